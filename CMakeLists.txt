@@ -1,0 +1,43 @@
+cmake_minimum_required(VERSION 3.25)
+project(mvalign VERSION 0.1.0 LANGUAGES C CXX)
+
+# Options (DESIGN.md section 2). Capture back-ends and the USB link are optional so that the
+# algorithm and format libraries build on a machine without them.
+option(MVALIGN_WITH_GST "Build the GStreamer/V4L2 capture source" ON)
+option(MVALIGN_WITH_ARAVIS "Build the GigE Vision (Aravis) capture source" ON)
+option(MVALIGN_WITH_USB "Build the libusb sync-box link" ON)
+option(MVALIGN_BENCH "Build the benchmarks in tests/bench" ON)
+option(MVALIGN_TESTS "Build the tests" ON)
+option(MVALIGN_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+option(MVALIGN_WERROR "Treat warnings as errors (CI turns this on)" OFF)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
+endif()
+
+# One place for warnings: every target of ours links this interface.
+add_library(mvalign_warnings INTERFACE)
+target_compile_options(mvalign_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local)
+if(MVALIGN_WERROR)
+  target_compile_options(mvalign_warnings INTERFACE -Werror)
+endif()
+
+# Native dependencies, all Debian 12 packages (.ci/debian-packages.txt lists them).
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d imgproc imgcodecs videoio)
+find_package(FlatBuffers REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
+find_program(FLATC flatc REQUIRED)
+
+enable_testing()
+
+add_subdirectory(proto)
+add_subdirectory(daemon)
+if(MVALIGN_TESTS)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,4 @@
+# Pure algorithms: Eigen + OpenCV core/calib3d only; no sockets, threads, files or clocks.
+add_library(mvalign_align STATIC
+  triangulate.cpp)
+target_link_libraries(mvalign_align PUBLIC mvalign_core PRIVATE mvalign_warnings)

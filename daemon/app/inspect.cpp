@@ -1,0 +1,193 @@
+#include "app/inspect.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "app/sample_session.hpp"
+#include "formats/c3d.hpp"
+#include "formats/calibration.hpp"
+#include "formats/load.hpp"
+
+namespace mvalign::app {
+namespace {
+
+void print_source(const SourceInfo& s) {
+  if (s.units == "px") std::printf("  units       px\n");
+  else if (!s.units.empty()) std::printf("  units       %s in the file (converted to m, Z up)\n", s.units.c_str());
+  if (!s.up_axis.empty()) std::printf("  up axis     %s in the file\n", s.up_axis.c_str());
+  if (!s.notes.empty()) std::printf("  notes       %s\n", s.notes.c_str());
+  for (const auto& w : s.warnings) std::printf("  warning     %s\n", w.c_str());
+}
+
+// Gap statistics of one point track: frames missing, number of gaps, longest gap.
+struct Gaps { int missing = 0, gaps = 0, longest = 0; };
+template <class Valid>
+Gaps gaps_of(int frames, Valid valid) {
+  Gaps g;
+  int run = 0;
+  for (int f = 0; f < frames; ++f) {
+    if (valid(f)) { run = 0; continue; }
+    ++g.missing;
+    if (run++ == 0) ++g.gaps;
+    g.longest = std::max(g.longest, run);
+  }
+  return g;
+}
+
+void print_gap_line(const std::string& name, const Gaps& g, int frames) {
+  std::printf("    %-14s %5.1f%% missing, %d gaps, longest %d frames\n", name.c_str(),
+              frames > 0 ? 100.0 * g.missing / frames : 0.0, g.gaps, g.longest);
+}
+
+void print_rate(double rate_hz, int frames) {
+  if (rate_hz > 0)
+    std::printf("  rate        %.6g Hz, %d frames, %.3f s\n", rate_hz, frames, frames / rate_hz);
+  else
+    std::printf("  rate        not stated, %d frames\n", frames);
+}
+
+void print_markers(const MarkerSequence& m) {
+  print_rate(m.rate_hz, m.frame_count);
+  std::printf("  markers     %d:", m.marker_count());
+  for (const auto& n : m.names) std::printf(" %s", n.c_str());
+  std::printf("\n");
+  int with_gaps = 0;
+  for (int i = 0; i < m.marker_count(); ++i)
+    with_gaps += gaps_of(m.frame_count, [&](int f) { return m.valid[m.at(f, i)] != 0; }).missing > 0;
+  std::printf("  gaps        %d of %d markers have gaps\n", with_gaps, m.marker_count());
+  for (int i = 0; i < m.marker_count(); ++i) {
+    const Gaps g = gaps_of(m.frame_count, [&](int f) { return m.valid[m.at(f, i)] != 0; });
+    if (g.missing > 0) print_gap_line(m.names[static_cast<std::size_t>(i)], g, m.frame_count);
+  }
+}
+
+void print_joints(const MocapSequence& s) {
+  std::printf("  joints      %d canonical joints in metres, Z up\n", kJointCount);
+  for (int j = 0; j < kJointCount; ++j) {
+    const Gaps g = gaps_of(s.frame_count, [&](int f) { return s.has(f, joint_at(j)); });
+    if (g.missing > 0) print_gap_line(std::string(joint_name(joint_at(j))), g, s.frame_count);
+  }
+  if (s.frame_count > 0) {
+    double top = -1e9, bottom = 1e9;
+    for (int f = 0; f < s.frame_count; ++f)
+      if (s.has(f, Joint::kHead) && s.has(f, Joint::kRAnkle)) {
+        top = std::max(top, s.pos(f, Joint::kHead).z());
+        bottom = std::min(bottom, s.pos(f, Joint::kRAnkle).z());
+      }
+    if (top > bottom) std::printf("  height      head centre %.2f m above the lowest ankle\n", top - bottom);
+  }
+}
+
+int inspect_mocap_like(const std::filesystem::path& path, FileKind kind) {
+  MocapLoadOptions options;
+  options.allow_truncated = true;  // inspect says what is there, truncation included
+  if (kind == FileKind::kC3d) {
+    Result<C3dFile> c3d = read_c3d(path, {.allow_truncated = true});
+    if (!c3d) { std::fprintf(stderr, "mvalign inspect: %s\n", c3d.status().message().c_str()); return 1; }
+    std::printf("  storage     %s, %s, POINT:SCALE %g\n", c3d->processor.c_str(), c3d->float_storage ? "float" : "integer", c3d->point_scale);
+    if (c3d->analog_channels > 0) std::printf("  analog      %d channels at %g Hz (skipped)\n", c3d->analog_channels, c3d->analog_rate_hz);
+  }
+  if (kind != FileKind::kBvh) {
+    Result<MarkerSequence> m = load_markers(path, options);
+    if (!m) { std::fprintf(stderr, "mvalign inspect: %s\n", m.status().message().c_str()); return 1; }
+    print_markers(*m);
+    print_source(m->source);
+  }
+  Result<MocapSequence> s = load_mocap(path, options);
+  if (!s) {
+    std::printf("  joints      not derivable: %s\n", s.status().message().c_str());
+    return 0;
+  }
+  if (kind == FileKind::kBvh) {
+    print_rate(s->rate_hz, s->frame_count);
+    print_source(s->source);
+  }
+  print_joints(*s);
+  return 0;
+}
+
+int inspect_keypoints(const std::filesystem::path& path) {
+  Result<KeypointSequence> k = load_keypoints(path);
+  if (!k) { std::fprintf(stderr, "mvalign inspect: %s\n", k.status().message().c_str()); return 1; }
+  print_rate(k->rate_hz, k->frame_count());
+  if (k->frame_count() > 0)
+    std::printf("  frames      %lld to %lld\n", static_cast<long long>(k->frame_index.front()),
+                static_cast<long long>(k->frame_index.back()));
+  std::printf("  layout      %s, mapped to %d canonical joints\n", k->layout.c_str(), kJointCount);
+  int multi = 0;
+  for (std::uint8_t n : k->person_count) multi += n > 1;
+  if (multi > 0) std::printf("  people      %d frames have more than one person (the main one is kept)\n", multi);
+  for (int j = 0; j < kJointCount; ++j) {
+    const Gaps g = gaps_of(k->frame_count(), [&](int r) { return k->has(r, joint_at(j)); });
+    if (g.missing > 0) print_gap_line(std::string(joint_name(joint_at(j))), g, k->frame_count());
+  }
+  print_source(k->source);
+  return 0;
+}
+
+int inspect_calibration(const std::filesystem::path& path) {
+  Result<CalibrationSet> set = read_calibration(path);
+  if (!set) { std::fprintf(stderr, "mvalign inspect: %s\n", set.status().message().c_str()); return 1; }
+  std::printf("  format      %s, %zu cameras (%s)\n", set->format.c_str(), set->cameras.size(), set->notes.c_str());
+  for (const auto& c : set->cameras) {
+    const Intrinsics& in = c.intrinsics;
+    std::printf("    %-10s %dx%d px, f %.1f/%.1f px, c %.1f,%.1f px", c.name.c_str(), in.width_px, in.height_px, in.fx_px, in.fy_px,
+                in.cx_px, in.cy_px);
+    if (c.has_pose) {
+      const Eigen::Vector3d centre = c.centre_in_world();
+      std::printf(", centre (%.3f, %.3f, %.3f) m", centre.x(), centre.y(), centre.z());
+    }
+    std::printf("\n");
+  }
+  return 0;
+}
+
+}  // namespace
+
+int inspect_path(const std::filesystem::path& path) {
+  const FileKind kind = guess_file_kind(path);
+  std::printf("%s\n  kind        %s\n", path.string().c_str(), file_kind_name(kind));
+  switch (kind) {
+    case FileKind::kC3d:
+    case FileKind::kBvh:
+    case FileKind::kTrc:
+    case FileKind::kPointCsv: return inspect_mocap_like(path, kind);
+    case FileKind::kKeypointsCsv:
+    case FileKind::kOpenPoseJson: return inspect_keypoints(path);
+    case FileKind::kCalibration: return inspect_calibration(path);
+    default:
+      std::fprintf(stderr, "mvalign inspect: %s: unknown kind of file (expected C3D, BVH, TRC, CSV, OpenPose JSON or a calibration)\n",
+                   path.string().c_str());
+      return 1;
+  }
+}
+
+int run_inspect(const std::vector<std::string>& args) {
+  if (args.empty()) {
+    std::fprintf(stderr, "usage: mvalign inspect FILE... | --sample [DIR]\n");
+    return 2;
+  }
+  std::vector<std::filesystem::path> paths;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == "--sample") {
+      const std::filesystem::path dir = i + 1 < args.size() ? std::filesystem::path(args[++i])
+                                                            : std::filesystem::temp_directory_path() / "mvalign-sample";
+      Result<std::vector<std::filesystem::path>> files = write_sample_session(dir);
+      if (!files) { std::fprintf(stderr, "mvalign inspect: %s\n", files.status().message().c_str()); return 1; }
+      std::printf("built-in sample session written to %s\n\n", dir.string().c_str());
+      paths.insert(paths.end(), files->begin(), files->end());
+    } else {
+      paths.emplace_back(args[i]);
+    }
+  }
+  int rc = 0;
+  for (const auto& p : paths) {
+    rc = std::max(rc, inspect_path(p));
+    std::printf("\n");
+  }
+  return rc;
+}
+
+}  // namespace mvalign::app

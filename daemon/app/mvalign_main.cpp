@@ -1,0 +1,41 @@
+// mvalign: the command-line tool on recorded files.
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "app/inspect.hpp"
+
+namespace {
+
+void usage(std::FILE* out) {
+  std::fputs(
+      "usage: mvalign <command> [options]\n"
+      "\n"
+      "commands:\n"
+      "  inspect FILE...        say what each file holds: kind, rate, frames, duration, joints\n"
+      "                         or markers, gaps, units (C3D, BVH, TRC, CSV, OpenPose JSON or\n"
+      "                         folder, keypoints CSV, calibration files)\n"
+      "  inspect --sample       the built-in sample session\n"
+      "  help                   this text\n",
+      out);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    usage(stderr);
+    return 2;
+  }
+  const std::string cmd = argv[1];
+  std::vector<std::string> args(argv + 2, argv + argc);
+  if (cmd == "help" || cmd == "--help" || cmd == "-h") {
+    usage(stdout);
+    return 0;
+  }
+  if (cmd == "inspect") return mvalign::app::run_inspect(args);
+  std::fprintf(stderr, "mvalign: unknown command '%s'\n\n", cmd.c_str());
+  usage(stderr);
+  return 2;
+}

@@ -1,0 +1,17 @@
+add_library(mvalign_formats STATIC
+  text/delimited.cpp
+  text/json.cpp
+  text/toml.cpp
+  bvh.cpp
+  c3d.cpp
+  calibration.cpp
+  file_bytes.cpp
+  joint_names.cpp
+  keypoints_csv.cpp
+  load.cpp
+  openpose_json.cpp
+  plugin_gait.cpp
+  point_csv.cpp
+  trc.cpp
+  units.cpp)
+target_link_libraries(mvalign_formats PUBLIC mvalign_core PRIVATE opencv_core mvalign_warnings)

@@ -1,0 +1,21 @@
+// Reading whole files for the parsers, which all work on in-memory bytes (and so can be fuzzed).
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "core/status.hpp"
+
+namespace mvalign {
+
+// The file's bytes; refuses files over `max_bytes` (default 4 GiB) with a clear error.
+Result<std::string> read_file_bytes(const std::filesystem::path& path,
+                                    std::uintmax_t max_bytes = 4ull << 30);
+
+// Writes atomically: to `path`.tmp, then renames, so a crash never leaves half a file.
+Status write_file_atomic(const std::filesystem::path& path, std::string_view bytes);
+
+// Lower-cased extension without the dot: "c3d", "bvh", "qca.txt" for double extensions we know.
+std::string file_kind_extension(const std::filesystem::path& path);
+
+}  // namespace mvalign

@@ -1,0 +1,86 @@
+#include "formats/load.hpp"
+
+#include "formats/c3d.hpp"
+#include "formats/file_bytes.hpp"
+#include "formats/keypoints_csv.hpp"
+#include "formats/point_csv.hpp"
+
+namespace mvalign {
+
+FileKind guess_file_kind(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) return FileKind::kOpenPoseJson;
+  const std::string ext = file_kind_extension(path);
+  if (ext == "c3d") return FileKind::kC3d;
+  if (ext == "bvh") return FileKind::kBvh;
+  if (ext == "trc") return FileKind::kTrc;
+  if (ext == "qca.txt" || ext == "toml" || ext == "yml" || ext == "yaml" || ext == "xml") return FileKind::kCalibration;
+  if (ext == "json") {
+    // OpenPose frames have "people"; Panoptic calibrations have "cameras".
+    Result<std::string> head = read_file_bytes(path);
+    if (head && head->find("\"cameras\"") != std::string::npos && head->find("\"people\"") == std::string::npos)
+      return FileKind::kCalibration;
+    return FileKind::kOpenPoseJson;
+  }
+  if (ext == "csv" || ext == "tsv") {
+    Result<std::string> text = read_file_bytes(path);
+    if (!text) return FileKind::kUnknown;
+    // The header row decides: keypoint CSVs start with "frame" and have _c columns.
+    std::size_t b = 0;
+    while (b < text->size() && (*text)[b] == '#') b = text->find('\n', b) + 1;
+    const std::string header = text->substr(b, text->find('\n', b) - b);
+    return header.find("_c") != std::string::npos ? FileKind::kKeypointsCsv : FileKind::kPointCsv;
+  }
+  return FileKind::kUnknown;
+}
+
+const char* file_kind_name(FileKind kind) {
+  switch (kind) {
+    case FileKind::kC3d: return "C3D";
+    case FileKind::kBvh: return "BVH";
+    case FileKind::kTrc: return "TRC";
+    case FileKind::kPointCsv: return "point CSV";
+    case FileKind::kKeypointsCsv: return "keypoints CSV";
+    case FileKind::kOpenPoseJson: return "OpenPose JSON";
+    case FileKind::kCalibration: return "calibration";
+    default: return "unknown";
+  }
+}
+
+Result<MarkerSequence> load_markers(const std::filesystem::path& path, const MocapLoadOptions& options) {
+  switch (guess_file_kind(path)) {
+    case FileKind::kC3d: {
+      Result<C3dFile> c3d = read_c3d(path, {.allow_truncated = options.allow_truncated});
+      if (!c3d) return c3d.status();
+      return std::move(c3d->markers);
+    }
+    case FileKind::kTrc: return read_trc(path, options.points);
+    case FileKind::kPointCsv: return read_point_csv(path, options.points);
+    default:
+      return Status(ErrorCode::kUnsupported, path.string() + ": not a marker file (expected .c3d, .trc or .csv)");
+  }
+}
+
+Result<MocapSequence> load_mocap(const std::filesystem::path& path, const MocapLoadOptions& options) {
+  if (guess_file_kind(path) == FileKind::kBvh) return read_bvh(path, options.bvh);
+  Result<MarkerSequence> markers = load_markers(path, options);
+  if (!markers) {
+    if (markers.status().code() == ErrorCode::kUnsupported)
+      return Status(ErrorCode::kUnsupported, path.string() + ": not a mocap file (expected .c3d, .bvh, .trc or .csv)");
+    return markers.status();
+  }
+  return markers_to_mocap(*markers, options.plugin_gait);
+}
+
+Result<KeypointSequence> load_keypoints(const std::filesystem::path& path, const KeypointReadOptions& options) {
+  const FileKind kind = guess_file_kind(path);
+  if (kind == FileKind::kOpenPoseJson) return read_openpose(path, options);
+  if (kind == FileKind::kKeypointsCsv) {
+    Result<KeypointSequence> k = read_keypoints_csv(path);
+    if (k && options.rate_hz > 0) k->rate_hz = options.rate_hz;
+    return k;
+  }
+  return Status(ErrorCode::kUnsupported, path.string() + ": not a keypoints file (expected an OpenPose JSON file or folder, or a keypoints CSV)");
+}
+
+}  // namespace mvalign

@@ -1,0 +1,34 @@
+// OpenPose JSON keypoints (format 1.x: {"people": [{"person_id": [..], "pose_keypoints_2d": [x, y, c, ...]}]}):
+// one file per frame, or a folder of them. The frame index is the last number in the file name
+// ("cam01.0012.json", "video_000000000012_keypoints.json"). The main person of a frame is the
+// one with the largest summed confidence over the canonical joints.
+#pragma once
+
+#include <filesystem>
+
+#include "core/keypoint_layouts.hpp"
+#include "core/sequence.hpp"
+#include "core/status.hpp"
+
+namespace mvalign {
+
+struct KeypointReadOptions {
+  std::string layout = "auto";   // a name from keypoint_layouts(), or "auto" (from the point count)
+  double rate_hz = 0;            // video rate when known (OpenPose JSON does not carry it)
+};
+
+// All people of one frame, as raw (x, y, c) arrays in the detector's layout.
+struct OpenPoseFrame {
+  std::vector<std::vector<float>> people;
+  std::vector<int> person_ids;
+};
+
+Result<OpenPoseFrame> parse_openpose_frame(std::string_view text, std::string_view name);
+
+// A single file or a folder of *.json files.
+Result<KeypointSequence> read_openpose(const std::filesystem::path& path, const KeypointReadOptions& options = {});
+
+// Frame number from a file name, or -1.
+std::int64_t frame_number_from_name(std::string_view file_name);
+
+}  // namespace mvalign

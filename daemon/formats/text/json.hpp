@@ -1,0 +1,66 @@
+// A small strict JSON (RFC 8259) reader: enough for OpenPose, Panoptic and our own records.
+// Depth-limited and bounds-checked so that any byte string gives a value or a located error.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/status.hpp"
+
+namespace mvalign::json {
+
+class Value {
+ public:
+  enum class Type { kNull, kBool, kNumber, kString, kArray, kObject };
+
+  Type type() const { return type_; }
+  bool is_null() const { return type_ == Type::kNull; }
+  bool is_number() const { return type_ == Type::kNumber; }
+  bool is_string() const { return type_ == Type::kString; }
+  bool is_array() const { return type_ == Type::kArray; }
+  bool is_object() const { return type_ == Type::kObject; }
+
+  double number() const { return number_; }
+  bool boolean() const { return bool_; }
+  const std::string& string() const { return string_; }
+  const std::vector<Value>& array() const { return array_; }
+  // nullptr when this is not an object or has no such key.
+  const Value* find(std::string_view key) const;
+  const std::vector<std::pair<std::string, Value>>& members() const { return object_; }
+  // For builders (the TOML reader assembles tables in place).
+  std::vector<Value>& mutable_array() { return array_; }
+  std::vector<std::pair<std::string, Value>>& mutable_members() { return object_; }
+  Value* find_mutable(std::string_view key);
+
+  static Value make_null() { return Value(Type::kNull); }
+  static Value make_bool(bool b) { Value v(Type::kBool); v.bool_ = b; return v; }
+  static Value make_number(double d) { Value v(Type::kNumber); v.number_ = d; return v; }
+  static Value make_string(std::string s) { Value v(Type::kString); v.string_ = std::move(s); return v; }
+  static Value make_array(std::vector<Value> a) { Value v(Type::kArray); v.array_ = std::move(a); return v; }
+  static Value make_object(std::vector<std::pair<std::string, Value>> o) {
+    Value v(Type::kObject); v.object_ = std::move(o); return v;
+  }
+
+ private:
+  explicit Value(Type t) : type_(t) {}
+  Type type_;
+  bool bool_ = false;
+  double number_ = 0;
+  std::string string_;
+  std::vector<Value> array_;
+  std::vector<std::pair<std::string, Value>> object_;  // in file order
+};
+
+// Errors read "line L column C: what".
+Result<Value> parse(std::string_view text);
+
+// Appends code point `cp` encoded as UTF-8.
+void append_utf8(std::string* out, unsigned cp);
+
+// Appends `s` as a quoted JSON string.
+void append_quoted(std::string* out, std::string_view s);
+
+}  // namespace mvalign::json

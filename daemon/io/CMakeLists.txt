@@ -1,0 +1,3 @@
+add_library(mvalign_io STATIC
+  wire/envelope_codec.cpp)
+target_link_libraries(mvalign_io PUBLIC mvalign_core mvalign_proto PRIVATE mvalign_warnings)
