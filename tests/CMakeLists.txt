@@ -1,2 +1,53 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
+
+# Real data lives beside the checkout (../shared/data); tests skip with a message without it.
+set(MVALIGN_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of real test data")
+set(MVALIGN_TEST_DATA "${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+add_executable(mvalign_unit_tests
+  unit/c3d_test.cpp
+  unit/calibration_test.cpp
+  unit/camera_test.cpp
+  unit/codec_test.cpp
+  unit/bvh_test.cpp
+  unit/joints_test.cpp
+  unit/keypoints_test.cpp
+  unit/plugin_gait_test.cpp
+  unit/point_table_test.cpp
+  unit/robustness_test.cpp
+  unit/text_parsers_test.cpp)
+target_include_directories(mvalign_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(mvalign_unit_tests PRIVATE
+  MVALIGN_TEST_DATA="${MVALIGN_TEST_DATA}" MVALIGN_SHARED_DATA="${MVALIGN_SHARED_DATA}")
+target_link_libraries(mvalign_unit_tests PRIVATE mvalign_app mvalign_io GTest::gtest_main mvalign_warnings)
+gtest_discover_tests(mvalign_unit_tests DISCOVERY_TIMEOUT 60)
+
+add_executable(mvalign_real_data_tests integration/real_data_test.cpp)
+target_include_directories(mvalign_real_data_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(mvalign_real_data_tests PRIVATE MVALIGN_SHARED_DATA="${MVALIGN_SHARED_DATA}")
+target_link_libraries(mvalign_real_data_tests PRIVATE mvalign_app GTest::gtest_main mvalign_warnings)
+gtest_discover_tests(mvalign_real_data_tests DISCOVERY_TIMEOUT 60)
+
+# Wire format evolution: every change must conform to the kept baseline (append-only).
+add_test(NAME proto_conform
+  COMMAND ${FLATC} --conform ${MVALIGN_SCHEMA_BASELINE} ${MVALIGN_SCHEMA})
+
+# The generated Python is committed for pip install; regenerating it must change nothing.
+add_test(NAME proto_python_up_to_date
+  COMMAND ${CMAKE_COMMAND} -DFLATC=${FLATC} -DSCHEMA=${MVALIGN_SCHEMA}
+          -DCOMMITTED=${PROJECT_SOURCE_DIR}/client/mvalign/proto -DWORK=${CMAKE_CURRENT_BINARY_DIR}/pygen
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_python_codegen.cmake)
+
+# The algorithm library stays free of I/O (DESIGN.md section 2).
+add_test(NAME align_has_no_io_includes
+  COMMAND ${CMAKE_COMMAND} -DDIR=${PROJECT_SOURCE_DIR}/daemon/align -P ${CMAKE_CURRENT_SOURCE_DIR}/check_align_no_io.cmake)
+
+# The CLI on the built-in sample and on a broken file (clear error, non-zero exit).
+add_test(NAME cli_inspect_sample COMMAND mvalign inspect --sample ${CMAKE_CURRENT_BINARY_DIR}/sample)
+add_test(NAME cli_inspect_broken COMMAND mvalign inspect ${MVALIGN_TEST_DATA}/broken/truncated_header.c3d)
+set_tests_properties(cli_inspect_broken PROPERTIES WILL_FAIL TRUE)
+
+if(MVALIGN_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -87,20 +87,25 @@ bool map_point3(const KeypointLayout& layout, const double* xyzc, Joint j, Eigen
 
 const KeypointLayout* guess_25_point_layout(std::span<const float> xyc_frames) {
   constexpr std::size_t kStride = 25 * 3;
+  // Two tests, each "is point m the midpoint of points a and b" (relative to |a - b|):
+  // BODY_25 has neck 1 = mid(shoulders 2, 5) and mid-hip 8 = mid(hips 9, 12); in BODY_25B those
+  // indices are eyes, shoulders, elbows and wrists, which never line up that way.
+  constexpr int kTests[2][3] = {{1, 2, 5}, {8, 9, 12}};
   std::vector<double> ratios;
   for (std::size_t f = 0; f + kStride <= xyc_frames.size(); f += kStride) {
     const float* p = xyc_frames.data() + f;
-    auto ok = [&](int i) { return p[3 * i + 2] > 0; };
-    if (!ok(1) || !ok(2) || !ok(5)) continue;
-    const double mx = 0.5 * (p[6] + p[15]), my = 0.5 * (p[7] + p[16]);
-    const double span = std::hypot(p[6] - p[15], p[7] - p[16]);
-    if (span < 1e-6) continue;
-    ratios.push_back(std::hypot(p[3] - mx, p[4] - my) / span);
+    for (const auto& t : kTests) {
+      const float* m = p + 3 * t[0];
+      const float* a = p + 3 * t[1];
+      const float* b = p + 3 * t[2];
+      if (!(m[2] > 0 && a[2] > 0 && b[2] > 0)) continue;
+      const double span = std::hypot(a[0] - b[0], a[1] - b[1]);
+      if (span < 1e-6) continue;
+      ratios.push_back(std::hypot(m[0] - 0.5 * (a[0] + b[0]), m[1] - 0.5 * (a[1] + b[1])) / span);
+    }
   }
   if (ratios.empty()) return nullptr;
-  std::nth_element(ratios.begin(), ratios.begin() + static_cast<long>(ratios.size() / 2),
-                   ratios.end());
-  // BODY_25's neck sits within a few % of the shoulder span from mid-shoulders.
+  std::nth_element(ratios.begin(), ratios.begin() + static_cast<long>(ratios.size() / 2), ratios.end());
   return find_keypoint_layout(ratios[ratios.size() / 2] < 0.25 ? "body25" : "body25b");
 }
 

@@ -35,8 +35,9 @@ Keypoint2 map_keypoint(const KeypointLayout& layout, const float* xyc, Joint j);
 bool map_point3(const KeypointLayout& layout, const double* xyzc, Joint j, Eigen::Vector3d* out);
 
 // BODY_25 and BODY_25B both have 25 points. Tells them apart from the data: in BODY_25 point 1
-// (neck) lies midway between points 2 and 5 (the shoulders); in BODY_25B those are eyes and a
-// shoulder. Returns nullptr when no frame has the points to decide.
+// (neck) lies midway between points 2 and 5 (the shoulders) and point 8 (mid-hip) between 9 and
+// 12 (the hips); in BODY_25B those are eyes, shoulders, elbows and wrists. Returns nullptr when
+// no frame has the points to decide.
 const KeypointLayout* guess_25_point_layout(std::span<const float> xyc_frames);
 
 }  // namespace mvalign

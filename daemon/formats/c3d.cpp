@@ -2,6 +2,7 @@
 
 #include <bit>
 #include <cmath>
+#include <algorithm>
 #include <cstring>
 
 #include "formats/file_bytes.hpp"
@@ -296,50 +297,69 @@ Result<C3dFile> read_c3d(const std::filesystem::path& path, const C3dReadOptions
 
 namespace {
 
-void put_u16(std::string* s, std::size_t off, std::uint16_t v) {
-  (*s)[off] = static_cast<char>(v & 0xFF);
-  (*s)[off + 1] = static_cast<char>(v >> 8);
-}
-void put_f32(std::string* s, std::size_t off, float v) {
-  const std::uint32_t b = std::bit_cast<std::uint32_t>(v);
-  for (int i = 0; i < 4; ++i) (*s)[off + static_cast<std::size_t>(i)] = static_cast<char>((b >> (8 * i)) & 0xFF);
-}
-
-// Appends one parameter (or group when `group_id` < 0 and data empty) in C3D layout.
-void append_entry(std::string* s, int id, const std::string& name, int type,
-                  const std::vector<int>& dims, const std::string& data) {
-  s->push_back(static_cast<char>(name.size()));
-  s->push_back(static_cast<char>(id));
-  *s += name;
-  std::string body;
-  if (id > 0) {
-    body.push_back(static_cast<char>(type));
-    body.push_back(static_cast<char>(dims.size()));
-    for (int d : dims) body.push_back(static_cast<char>(d));
-    body += data;
+// Little/big-endian and DEC-float writing, the mirror of Bytes.
+class Writer {
+ public:
+  explicit Writer(Processor p) : p_(p) {}
+  void u16(std::string* s, std::size_t off, std::uint16_t v) const {
+    const char lo = static_cast<char>(v & 0xFF), hi = static_cast<char>(v >> 8);
+    (*s)[off] = p_ == Processor::kMips ? hi : lo;
+    (*s)[off + 1] = p_ == Processor::kMips ? lo : hi;
   }
-  body.push_back(0);  // no description
-  const std::size_t next = 2 + body.size();
-  s->push_back(static_cast<char>(next & 0xFF));
-  s->push_back(static_cast<char>(next >> 8));
-  *s += body;
-}
+  void f32(std::string* s, std::size_t off, float v) const {
+    std::uint32_t b = std::bit_cast<std::uint32_t>(p_ == Processor::kDec && v != 0 ? v * 4.0f : v);
+    std::uint8_t out[4];
+    if (p_ == Processor::kMips) {
+      out[0] = static_cast<std::uint8_t>(b >> 24); out[1] = static_cast<std::uint8_t>(b >> 16);
+      out[2] = static_cast<std::uint8_t>(b >> 8); out[3] = static_cast<std::uint8_t>(b);
+    } else if (p_ == Processor::kDec) {
+      out[0] = static_cast<std::uint8_t>(b >> 16); out[1] = static_cast<std::uint8_t>(b >> 24);
+      out[2] = static_cast<std::uint8_t>(b); out[3] = static_cast<std::uint8_t>(b >> 8);
+    } else {
+      out[0] = static_cast<std::uint8_t>(b); out[1] = static_cast<std::uint8_t>(b >> 8);
+      out[2] = static_cast<std::uint8_t>(b >> 16); out[3] = static_cast<std::uint8_t>(b >> 24);
+    }
+    for (int i = 0; i < 4; ++i) (*s)[off + static_cast<std::size_t>(i)] = static_cast<char>(out[i]);
+  }
+  std::string i16_bytes(int v) const { std::string s(2, '\0'); u16(&s, 0, static_cast<std::uint16_t>(v)); return s; }
+  std::string f32_bytes(float v) const { std::string s(4, '\0'); f32(&s, 0, v); return s; }
 
-std::string f32_bytes(float v) { std::string s(4, '\0'); put_f32(&s, 0, v); return s; }
-std::string i16_bytes(int v) { std::string s(2, '\0'); put_u16(&s, 0, static_cast<std::uint16_t>(v)); return s; }
+  // Appends one group (id < 0) or parameter (id > 0) entry in C3D layout.
+  void entry(std::string* s, int id, const std::string& name, int type, const std::vector<int>& dims,
+             const std::string& data) const {
+    s->push_back(static_cast<char>(name.size()));
+    s->push_back(static_cast<char>(id));
+    *s += name;
+    std::string body;
+    if (id > 0) {
+      body.push_back(static_cast<char>(type));
+      body.push_back(static_cast<char>(dims.size()));
+      for (int d : dims) body.push_back(static_cast<char>(d));
+      body += data;
+    }
+    body.push_back(0);  // no description
+    *s += i16_bytes(static_cast<int>(2 + body.size()));
+    *s += body;
+  }
+
+ private:
+  Processor p_;
+};
 
 }  // namespace
 
-std::string write_c3d(const MarkerSequence& m) {
+std::string write_c3d(const MarkerSequence& m, const C3dWriteOptions& options) {
+  const Processor proc = options.processor == "dec" ? Processor::kDec : options.processor == "mips" ? Processor::kMips : Processor::kIntel;
+  const Writer w(proc);
   const int points = m.marker_count();
-  std::string params;
-  params += std::string{'\x01', '\x50', '\x00', '\x54'};  // block count patched below
-  append_entry(&params, -1, "POINT", 0, {}, "");
-  append_entry(&params, 1, "USED", 2, {}, i16_bytes(points));
-  append_entry(&params, 1, "SCALE", 4, {}, f32_bytes(-1.0f));
-  append_entry(&params, 1, "RATE", 4, {}, f32_bytes(static_cast<float>(m.rate_hz)));
-  append_entry(&params, 1, "FRAMES", 2, {}, i16_bytes(std::min(m.frame_count, 65535)));
-  append_entry(&params, 1, "UNITS", -1, {2}, "mm");
+  const float scale = options.float_storage ? -1.0f : static_cast<float>(options.integer_scale_mm);
+  std::string params{'\x01', '\x50', '\x00', static_cast<char>(proc)};  // block count patched below
+  w.entry(&params, -1, "POINT", 0, {}, "");
+  w.entry(&params, 1, "USED", 2, {}, w.i16_bytes(points));
+  w.entry(&params, 1, "SCALE", 4, {}, w.f32_bytes(scale));
+  w.entry(&params, 1, "RATE", 4, {}, w.f32_bytes(static_cast<float>(m.rate_hz)));
+  w.entry(&params, 1, "FRAMES", 2, {}, w.i16_bytes(std::min(m.frame_count, 65535)));
+  w.entry(&params, 1, "UNITS", -1, {2}, "mm");
   std::size_t len = 1;
   for (const auto& n : m.names) len = std::max(len, n.size());
   len = std::min<std::size_t>(len, 255);
@@ -349,14 +369,12 @@ std::string write_c3d(const MarkerSequence& m) {
     l.resize(len, ' ');
     labels += l;
   }
-  append_entry(&params, 1, "LABELS", -1, {static_cast<int>(len), points}, labels);
+  w.entry(&params, 1, "LABELS", -1, {static_cast<int>(len), points}, labels);
   const std::int64_t first = 1, last = first + m.frame_count - 1;
-  append_entry(&params, -2, "TRIAL", 0, {}, "");
-  std::string fields = i16_bytes(static_cast<int>(first & 0xFFFF)) + i16_bytes(static_cast<int>(first >> 16));
-  append_entry(&params, 2, "ACTUAL_START_FIELD", 2, {2}, fields);
-  fields = i16_bytes(static_cast<int>(last & 0xFFFF)) + i16_bytes(static_cast<int>(last >> 16));
-  append_entry(&params, 2, "ACTUAL_END_FIELD", 2, {2}, fields);
-  params += std::string(2, '\0');  // end marker
+  w.entry(&params, -2, "TRIAL", 0, {}, "");
+  w.entry(&params, 2, "ACTUAL_START_FIELD", 2, {2}, w.i16_bytes(static_cast<int>(first & 0xFFFF)) + w.i16_bytes(static_cast<int>(first >> 16)));
+  w.entry(&params, 2, "ACTUAL_END_FIELD", 2, {2}, w.i16_bytes(static_cast<int>(last & 0xFFFF)) + w.i16_bytes(static_cast<int>(last >> 16)));
+  params += std::string(2, '\0');  // end of the parameter section
   const std::size_t param_blocks = (params.size() + kBlock - 1) / kBlock;
   params.resize(param_blocks * kBlock, '\0');
   params[2] = static_cast<char>(param_blocks);
@@ -364,25 +382,32 @@ std::string write_c3d(const MarkerSequence& m) {
   std::string header(kBlock, '\0');
   header[0] = 2;
   header[1] = 0x50;
-  put_u16(&header, 2, static_cast<std::uint16_t>(points));
-  put_u16(&header, 6, 1);
-  put_u16(&header, 8, static_cast<std::uint16_t>(std::min<std::int64_t>(last, 65535)));
-  put_f32(&header, 12, -1.0f);
-  put_u16(&header, 16, static_cast<std::uint16_t>(2 + param_blocks));
-  put_f32(&header, 20, static_cast<float>(m.rate_hz));
+  w.u16(&header, 2, static_cast<std::uint16_t>(points));
+  w.u16(&header, 6, 1);
+  w.u16(&header, 8, static_cast<std::uint16_t>(std::min<std::int64_t>(last, 65535)));
+  w.f32(&header, 12, scale);
+  w.u16(&header, 16, static_cast<std::uint16_t>(2 + param_blocks));
+  w.f32(&header, 20, static_cast<float>(m.rate_hz));
 
-  std::string data(static_cast<std::size_t>(m.frame_count) * static_cast<std::size_t>(points) * 16, '\0');
+  const std::size_t word = options.float_storage ? 4 : 2;
+  std::string data(static_cast<std::size_t>(m.frame_count) * static_cast<std::size_t>(points) * 4 * word, '\0');
   for (int f = 0; f < m.frame_count; ++f)
     for (int i = 0; i < points; ++i) {
       const std::size_t k = m.at(f, i);
-      const std::size_t o = k * 16;
-      if (!m.valid[k]) { put_f32(&data, o + 12, -1.0f); continue; }
+      const std::size_t o = k * 4 * word;
       const Eigen::Vector3d mm = m.position_m[k] * 1000.0;
-      put_f32(&data, o, static_cast<float>(mm.x()));
-      put_f32(&data, o + 4, static_cast<float>(mm.y()));
-      put_f32(&data, o + 8, static_cast<float>(mm.z()));
-      const float res_mm = m.residual_m[k] >= 0 ? m.residual_m[k] * 1000.0f : 0.0f;
-      put_f32(&data, o + 12, std::min(std::round(res_mm), 255.0f));
+      const double res_mm = m.residual_m[k] >= 0 ? m.residual_m[k] * 1000.0 : 0.0;
+      if (options.float_storage) {
+        if (!m.valid[k]) { w.f32(&data, o + 12, -1.0f); continue; }
+        for (int c = 0; c < 3; ++c) w.f32(&data, o + 4 * static_cast<std::size_t>(c), static_cast<float>(mm[c]));
+        w.f32(&data, o + 12, static_cast<float>(std::min(std::round(res_mm), 255.0)));
+      } else {
+        if (!m.valid[k]) { w.u16(&data, o + 6, 0xFFFF); continue; }
+        for (int c = 0; c < 3; ++c)
+          w.u16(&data, o + 2 * static_cast<std::size_t>(c),
+                static_cast<std::uint16_t>(static_cast<std::int16_t>(std::clamp(std::lround(mm[c] / scale), -32768L, 32767L))));
+        w.u16(&data, o + 6, static_cast<std::uint16_t>(std::min(std::lround(res_mm / scale), 255L)));
+      }
     }
   std::string out = header + params + data;
   out.resize((out.size() + kBlock - 1) / kBlock * kBlock, '\0');

@@ -41,7 +41,13 @@ Result<C3dFile> parse_c3d(std::string_view bytes, std::string_view name,
                           const C3dReadOptions& options = {});
 Result<C3dFile> read_c3d(const std::filesystem::path& path, const C3dReadOptions& options = {});
 
-// Writes markers as an Intel float-storage C3D (millimetres), readable by any C3D tool.
-std::string write_c3d(const MarkerSequence& markers);
+struct C3dWriteOptions {
+  bool float_storage = true;
+  double integer_scale_mm = 0.1;     // POINT:SCALE for integer storage [mm per count]
+  std::string processor = "intel";   // "intel", "dec" or "mips"
+};
+
+// Writes markers in millimetres, readable by any C3D tool.
+std::string write_c3d(const MarkerSequence& markers, const C3dWriteOptions& options = {});
 
 }  // namespace mvalign

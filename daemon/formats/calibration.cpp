@@ -292,6 +292,8 @@ Result<CalibrationSet> parse_opencv_calibration(std::string_view text, std::stri
     set.cameras.push_back(cc);
   } catch (const cv::Exception& e) {
     return parse_error(where + ": " + e.msg);
+  } catch (const std::exception& e) {  // OpenCV's parser also throws std::length_error, bad_alloc
+    return parse_error(where + ": not a readable OpenCV YAML/XML file (" + e.what() + ")");
   }
   return set;
 }

@@ -42,7 +42,7 @@ class MarkerIndex {
 };
 
 constexpr std::string_view kRequired[] = {"LASI", "RASI", "LTHI", "RTHI", "LKNE", "RKNE", "LTIB", "RTIB",
-                                          "LANK", "RANK", "LSHO", "RSHO", "LUPA", "RUPA", "LELB", "RELB",
+                                          "LANK", "RANK", "LSHO", "RSHO", "LELB", "RELB",
                                           "LWRA", "LWRB", "RWRA", "RWRB", "LFHD", "RFHD", "LBHD", "RBHD",
                                           "C7",   "CLAV"};
 
@@ -110,7 +110,9 @@ Result<MocapSequence> plugin_gait_joints(const MarkerSequence& m, const PluginGa
       const Vector3d y = (*lasi - *rasi).normalized();
       const Vector3d back = origin - *sacrum;
       const Vector3d x = (back - back.dot(y) * y).normalized();
-      const Vector3d z = x.cross(y);
+      Vector3d z = x.cross(y);
+      // A mirrored (left-handed) recording would put the hips above the pelvis: keep z headward.
+      if (const auto neck_now = mid(get("C7"), get("CLAV")); neck_now && z.dot(*neck_now - origin) < 0) z = -z;
       const double pw_mm = (*lasi - *rasi).norm() * 1000.0;
       const double pd_mm = back.dot(x) * 1000.0;
       const double ant = (-0.24 * pd_mm - 9.9) / 1000.0, lat = (0.33 * pw_mm + 7.3) / 1000.0,
@@ -147,12 +149,13 @@ Result<MocapSequence> plugin_gait_joints(const MarkerSequence& m, const PluginGa
     auto arm = [&](char side, Joint shoulder, Joint elbow, Joint wrist) {
       const std::string s(1, side);
       std::optional<Vector3d> sjc, ejc;
-      const auto sho = get(s + "SHO"), upa = get(s + "UPA"), elb = get(s + "ELB");
+      const auto sho = get(s + "SHO"), elb = get(s + "ELB");
+      const auto wjc = mid(get(s + "WRA"), get(s + "WRB"));
       if (sho) sjc = *sho - (o.shoulder_offset_m + r) * thorax_up;
-      if (sjc && upa && elb) ejc = chord(*upa, *sjc, *elb, o.elbow_width_m / 2 + r);
+      if (sjc && wjc && elb) ejc = chord(*wjc, *sjc, *elb, o.elbow_width_m / 2 + r);
       set(shoulder, sjc);
       set(elbow, ejc);
-      set(wrist, mid(get(s + "WRA"), get(s + "WRB")));
+      set(wrist, wjc);
     };
     arm('L', Joint::kLShoulder, Joint::kLElbow, Joint::kLWrist);
     arm('R', Joint::kRShoulder, Joint::kRElbow, Joint::kRWrist);
@@ -182,7 +185,7 @@ Result<MocapSequence> markers_to_mocap(const MarkerSequence& m, const PluginGait
   return Status(ErrorCode::kNotFound,
                 m.source.path + ": cannot derive the canonical joints: neither joint centres named " +
                     (named ? missing_joints(*named) : std::string("?")) +
-                    " nor a full-body Plug-in-Gait marker set (LASI, RASI, LPSI/RPSI, THI, KNE, TIB, ANK, SHO, UPA, ELB, WRA/WRB, head markers, C7, CLAV)");
+                    " nor a full-body Plug-in-Gait marker set (LASI, RASI, LPSI/RPSI, THI, KNE, TIB, ANK, SHO, ELB, WRA/WRB, head markers, C7, CLAV)");
 }
 
 }  // namespace mvalign

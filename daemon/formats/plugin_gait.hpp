@@ -10,11 +10,15 @@
 //            centre at a right angle.
 //   ankle    the same chord with knee centre, tibia wand (TIB), ankle marker (ANK), ankle width.
 //   shoulder SHO moved down the thorax axis by shoulder offset + marker radius.
-//   elbow    chord with shoulder centre, upper-arm marker (UPA), elbow marker (ELB), elbow width.
 //   wrist    midpoint of the wrist bar (WRA, WRB).
+//   elbow    chord with shoulder centre, wrist centre (as the plane's third point), elbow marker
+//            (ELB), elbow width.
 //   head     centre of the four head markers; neck: midpoint of C7 and CLAV.
 // Without measured subject widths the defaults below stand in, so knee, ankle and elbow centres
-// carry 1-2 cm of error; bone lengths stay constant to within skin-motion artefact.
+// carry 1-2 cm of error. Bone lengths vary with skin-marker motion: on the real tennis serve
+// (tests/integration/real_data_test.cpp) the robust spread (1.48 MAD) of each long bone is
+// 4.5-11.4 mm and the standard deviation 6-13 mm, no more than the raw marker distances across
+// the same joints vary (SHO-ELB: 20-23 mm): what remains is skin-marker artefact.
 #pragma once
 
 #include "core/sequence.hpp"

@@ -22,7 +22,7 @@ Status normalise_point_table(MarkerSequence* m, std::string_view stated_units, c
       int n = 0;
       for (int i = 0; i < m->marker_count(); ++i)
         if (m->valid[m->at(f, i)]) { lo = lo.cwiseMin(m->position_m[m->at(f, i)]); hi = hi.cwiseMax(m->position_m[m->at(f, i)]); ++n; }
-      if (n >= 3) { spread += hi - lo; ++used; }
+      if (n >= 2) { spread += hi - lo; ++used; }
     }
     if (used > 0) spread.maxCoeff(&up);
     m->source.notes += std::string(m->source.notes.empty() ? "" : "; ") + "up axis " + "XYZ"[up] + " (largest spread of the body)";
@@ -98,6 +98,9 @@ Result<MarkerSequence> parse_trc(std::string_view text, std::string_view name, c
     const auto f = text::split_fields(lines[li], '\t');
     double frame = 0;
     if (!text::parse_double(f[0], &frame)) return fail(static_cast<int>(li + 1), "first column is not a frame number");
+    double time_s = 0;
+    if (f.size() > 1 && !text::trim(f[1]).empty() && !text::parse_double(f[1], &time_s))
+      return fail(static_cast<int>(li + 1), "column 2: '" + std::string(f[1]) + "' is not a time");
     std::vector<double> row(m.names.size() * 3, std::nan(""));
     for (std::size_t c = 2; c < f.size() && c - 2 < row.size(); ++c) {
       double v = 0;

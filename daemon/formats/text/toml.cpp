@@ -117,6 +117,7 @@ class Parser {
           next->mutable_array().push_back(Value::make_object({}));
           return &next->mutable_array().back();
         }
+        if (last) return error("'" + path[i] + "' is an array of tables, not a table");
         if (next->array().empty() || !next->array().back().is_object())
           return error("'" + path[i] + "' is an array, not a table");
         next = &next->mutable_array().back();

@@ -1,0 +1,7 @@
+file(GLOB_RECURSE sources ${DIR}/*.hpp ${DIR}/*.cpp)
+foreach(f ${sources})
+  file(STRINGS ${f} bad REGEX "#include *[<\"](zmq|cppzmq|gst/|arv|libusb|linux/videodev2|fstream|thread|chrono)")
+  if(bad)
+    message(FATAL_ERROR "${f} includes an I/O header: ${bad}")
+  endif()
+endforeach()
