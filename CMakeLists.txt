@@ -1,11 +1,8 @@
 cmake_minimum_required(VERSION 3.25)
 project(mvalign VERSION 0.1.0 LANGUAGES C CXX)
 
-# Options (DESIGN.md section 2). Capture back-ends and the USB link are optional so that the
-# algorithm and format libraries build on a machine without them.
-option(MVALIGN_WITH_GST "Build the GStreamer/V4L2 capture source" ON)
-option(MVALIGN_WITH_ARAVIS "Build the GigE Vision (Aravis) capture source" ON)
-option(MVALIGN_WITH_USB "Build the libusb sync-box link" ON)
+# Options (DESIGN.md section 2). The capture back-ends (MVALIGN_WITH_GST, _ARAVIS, _USB) join
+# with the code that uses them.
 option(MVALIGN_BENCH "Build the benchmarks in tests/bench" ON)
 option(MVALIGN_TESTS "Build the tests" ON)
 option(MVALIGN_FUZZ "Build libFuzzer targets (needs clang)" OFF)
@@ -40,4 +37,7 @@ add_subdirectory(proto)
 add_subdirectory(daemon)
 if(MVALIGN_TESTS)
   add_subdirectory(tests)
+endif()
+if(MVALIGN_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -8,7 +8,9 @@
 #include "app/sample_session.hpp"
 #include "formats/c3d.hpp"
 #include "formats/calibration.hpp"
+#include "formats/file_bytes.hpp"
 #include "formats/load.hpp"
+#include "io/wire/envelope_codec.hpp"
 
 namespace mvalign::app {
 namespace {
@@ -144,6 +146,15 @@ int inspect_calibration(const std::filesystem::path& path) {
   return 0;
 }
 
+int inspect_message(const std::filesystem::path& path) {
+  Result<std::string> bytes = read_file_bytes(path, wire::kMaxMessageBytes);
+  if (!bytes) { std::fprintf(stderr, "mvalign inspect: %s\n", bytes.status().message().c_str()); return 1; }
+  Result<Message> m = wire::decode(*bytes);
+  if (!m) { std::fprintf(stderr, "mvalign inspect: %s: %s\n", path.string().c_str(), m.status().message().c_str()); return 1; }
+  std::printf("  message     %s\n", wire::describe(*m).c_str());
+  return 0;
+}
+
 }  // namespace
 
 int inspect_path(const std::filesystem::path& path) {
@@ -157,6 +168,7 @@ int inspect_path(const std::filesystem::path& path) {
     case FileKind::kKeypointsCsv:
     case FileKind::kOpenPoseJson: return inspect_keypoints(path);
     case FileKind::kCalibration: return inspect_calibration(path);
+    case FileKind::kMessage: return inspect_message(path);
     default:
       std::fprintf(stderr, "mvalign inspect: %s: unknown kind of file (expected C3D, BVH, TRC, CSV, OpenPose JSON or a calibration)\n",
                    path.string().c_str());

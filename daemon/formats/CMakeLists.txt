@@ -2,6 +2,7 @@ add_library(mvalign_formats STATIC
   text/delimited.cpp
   text/json.cpp
   text/toml.cpp
+  text/yaml_lite.cpp
   bvh.cpp
   c3d.cpp
   calibration.cpp
@@ -14,4 +15,4 @@ add_library(mvalign_formats STATIC
   point_csv.cpp
   trc.cpp
   units.cpp)
-target_link_libraries(mvalign_formats PUBLIC mvalign_core PRIVATE opencv_core mvalign_warnings)
+target_link_libraries(mvalign_formats PUBLIC mvalign_core PRIVATE mvalign_warnings)

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstring>
 
+#include "core/numeric.hpp"
 #include "formats/file_bytes.hpp"
 
 namespace mvalign {
@@ -188,21 +189,27 @@ Result<C3dFile> parse_c3d(std::string_view bytes, std::string_view name,
   int data_block = in.u16(16);
   const float header_rate = in.f32(20);
 
-  points = static_cast<int>(number_or(out, "POINT:USED", points));
+  points = to_integer<int>(number_or(out, "POINT:USED", points), 0, 65535).value_or(-1);
   double scale = number_or(out, "POINT:SCALE", header_scale);
   double rate = number_or(out, "POINT:RATE", header_rate);
   if (const C3dParameter* p = param(out, "POINT:DATA_START"); p && !p->numbers.empty() && p->numbers[0] > 0)
-    data_block = static_cast<int>(p->numbers[0]);
-  if (const C3dParameter* p = param(out, "TRIAL:ACTUAL_START_FIELD"); p && p->numbers.size() >= 2)
-    first = static_cast<std::uint16_t>(p->numbers[0]) + 65536LL * static_cast<std::uint16_t>(p->numbers[1]);
-  if (const C3dParameter* p = param(out, "TRIAL:ACTUAL_END_FIELD"); p && p->numbers.size() >= 2)
-    last = static_cast<std::uint16_t>(p->numbers[0]) + 65536LL * static_cast<std::uint16_t>(p->numbers[1]);
+    data_block = to_integer<int>(p->numbers[0], 1, 65535).value_or(0);
+  // TRIAL fields are 32-bit frame numbers stored as two 16-bit words, low word first.
+  auto field = [&](const char* key, std::int64_t fallback) -> std::int64_t {
+    const C3dParameter* p = param(out, key);
+    if (!p || p->numbers.size() < 2) return fallback;
+    const auto lo = to_integer<int>(p->numbers[0], -32768, 65535), hi = to_integer<int>(p->numbers[1], -32768, 65535);
+    if (!lo || !hi) return fallback;
+    return static_cast<std::int64_t>(*lo & 0xFFFF) + 65536LL * (*hi & 0xFFFF);
+  };
+  first = field("TRIAL:ACTUAL_START_FIELD", first);
+  last = field("TRIAL:ACTUAL_END_FIELD", last);
   std::int64_t frames = last - first + 1;
   if (const C3dParameter* p = param(out, "POINT:FRAMES"); p && !p->numbers.empty()) {
     // Some writers store frame counts over 65535 as a float, or as an unsigned int16.
     double n = p->numbers[0];
     if (p->type == 2 && n < 0) n += 65536;
-    if (n > static_cast<double>(frames) && last == 65535) frames = static_cast<std::int64_t>(n);
+    if (n > static_cast<double>(frames) && last == 65535) frames = to_integer<std::int64_t>(n, 0, 1e9).value_or(frames);
   }
 
   if (points < 0 || points > 65535) return fail("POINT:USED = " + std::to_string(points) + " is out of range");
@@ -215,7 +222,7 @@ Result<C3dFile> parse_c3d(std::string_view bytes, std::string_view name,
   out.point_scale = scale;
   out.float_storage = scale < 0;
 
-  const int analog_used = static_cast<int>(number_or(out, "ANALOG:USED", 0));
+  const int analog_used = to_integer<int>(number_or(out, "ANALOG:USED", 0), 0, 65535).value_or(0);
   out.analog_channels = std::max(analog_used, 0);
   out.analog_rate_hz = number_or(out, "ANALOG:RATE", 0);
   const std::size_t word = out.float_storage ? 4 : 2;

@@ -2,13 +2,15 @@
 
 #include <cmath>
 #include <map>
-#include <opencv2/core.hpp>
-#include <opencv2/core/eigen.hpp>
+#include <cstdio>
+#include <optional>
 
+#include "core/numeric.hpp"
 #include "formats/file_bytes.hpp"
 #include "formats/text/delimited.hpp"
 #include "formats/text/json.hpp"
 #include "formats/text/toml.hpp"
+#include "formats/text/yaml_lite.hpp"
 
 namespace mvalign {
 
@@ -109,8 +111,8 @@ Result<CalibrationSet> parse_qualisys_qca(std::string_view text, std::string_vie
     k.distortion = {k1, k2, p1, p2, k3};
     double right = 0, bottom = 0;
     if (num(fov, "right", &right) && num(fov, "bottom", &bottom)) {
-      k.width_px = static_cast<int>(right) + 1;
-      k.height_px = static_cast<int>(bottom) + 1;
+      k.width_px = to_integer<int>(right, 0, 1e6).value_or(-1) + 1;
+      k.height_px = to_integer<int>(bottom, 0, 1e6).value_or(-1) + 1;
     }
     if (!(k.fx_px > 0 && k.fy_px > 0)) return parse_error(where + ": camera " + label + ": focal length is not positive");
     set.cameras.push_back(cc);
@@ -185,8 +187,8 @@ Result<CalibrationSet> parse_calibration_toml(std::string_view text, std::string
     MVALIGN_RETURN_IF_ERROR(numbers(d, nd, dist, what + ".distortions"));
     if (const json::Value* fe = table.find("fisheye"); fe && fe->type() == json::Value::Type::kBool && fe->boolean())
       return Status(ErrorCode::kUnsupported, what + ": fisheye cameras are not supported");
-    cc.intrinsics.width_px = static_cast<int>(size[0]);
-    cc.intrinsics.height_px = static_cast<int>(size[1]);
+    cc.intrinsics.width_px = to_integer<int>(size[0], 0, 1e6).value_or(0);
+    cc.intrinsics.height_px = to_integer<int>(size[1], 0, 1e6).value_or(0);
     MVALIGN_RETURN_IF_ERROR(intrinsics_from_matrix(K, &cc.intrinsics, what));
     cc.intrinsics.distortion = {dist[0], dist[1], dist[2], dist[3], dist[4]};
     cc.cam_from_world = Rigid3::from_matrix(rodrigues({r[0], r[1], r[2]}), {t[0], t[1], t[2]});
@@ -221,8 +223,8 @@ Result<CalibrationSet> parse_panoptic_calibration(std::string_view text, std::st
     MVALIGN_RETURN_IF_ERROR(numbers(c.find("distCoef"), 5, d, what + ".distCoef"));
     MVALIGN_RETURN_IF_ERROR(numbers(c.find("R"), 9, R, what + ".R"));
     MVALIGN_RETURN_IF_ERROR(numbers(c.find("t"), 3, t, what + ".t"));
-    cc.intrinsics.width_px = static_cast<int>(res[0]);
-    cc.intrinsics.height_px = static_cast<int>(res[1]);
+    cc.intrinsics.width_px = to_integer<int>(res[0], 0, 1e6).value_or(0);
+    cc.intrinsics.height_px = to_integer<int>(res[1], 0, 1e6).value_or(0);
     MVALIGN_RETURN_IF_ERROR(intrinsics_from_matrix(K, &cc.intrinsics, what));
     cc.intrinsics.distortion = {d[0], d[1], d[2], d[3], d[4]};
     const Eigen::Matrix3d Rm = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(R);
@@ -235,66 +237,105 @@ Result<CalibrationSet> parse_panoptic_calibration(std::string_view text, std::st
   return set;
 }
 
+namespace {
+
+// All numbers of a matrix node: an OpenCV matrix mapping {rows, cols, dt, data: [...]}, or a
+// plain (possibly nested) sequence.
+Status matrix_numbers(const json::Value* v, std::vector<double>* out, const std::string& what) {
+  if (v && v->is_object()) {
+    const json::Value* data = v->find("data");
+    if (!data) return parse_error(what + " has no data");
+    MVALIGN_RETURN_IF_ERROR(matrix_numbers(data, out, what));
+    const json::Value* rows = v->find("rows");
+    const json::Value* cols = v->find("cols");
+    if (rows && cols && rows->is_number() && cols->is_number() &&
+        rows->number() * cols->number() != static_cast<double>(out->size()))
+      return parse_error(what + " is " + std::to_string(rows->number()) + " x " + std::to_string(cols->number()) +
+                         " but holds " + std::to_string(out->size()) + " numbers");
+    return Status::ok();
+  }
+  if (!v || !v->is_array()) return parse_error(what + " is not a matrix");
+  for (const auto& x : v->array()) {
+    if (x.is_array()) {
+      MVALIGN_RETURN_IF_ERROR(matrix_numbers(&x, out, what));
+    } else if (x.is_number() && std::isfinite(x.number())) {
+      out->push_back(x.number());
+    } else {
+      return parse_error(what + " holds something other than a finite number");
+    }
+  }
+  return Status::ok();
+}
+
+const json::Value* first_of(const json::Value& doc, std::initializer_list<const char*> keys, std::string* found) {
+  for (const char* k : keys)
+    if (const json::Value* v = doc.find(k)) {
+      *found = k;
+      return v;
+    }
+  return nullptr;
+}
+
+}  // namespace
+
 Result<CalibrationSet> parse_opencv_calibration(std::string_view text, std::string_view name) {
   const std::string where(name);
+  if (text::trim(text).starts_with("<"))
+    return Status(ErrorCode::kUnsupported, where + ": OpenCV XML calibrations are not read; save it as YAML");
+  Result<json::Value> doc = yaml::parse(text);
+  if (!doc) return doc.status().with_context(where);
+  if (!doc->is_object()) return parse_error(where + ": not a YAML mapping");
   CalibrationSet set;
   set.path = where;
   set.format = "opencv";
-  set.notes = "OpenCV FileStorage; T taken in metres";
-  try {
-    cv::FileStorage fs(std::string(text), cv::FileStorage::READ | cv::FileStorage::MEMORY);
-    if (!fs.isOpened()) return parse_error(where + ": not an OpenCV YAML/XML file");
-    auto node_of = [&](std::initializer_list<const char*> keys) {
-      for (const char* k : keys) {
-        cv::FileNode n = fs[k];
-        if (!n.empty()) return n;
-      }
-      return cv::FileNode();
-    };
-    auto mat_of = [&](std::initializer_list<const char*> keys, cv::Mat* out) {
-      cv::FileNode n = node_of(keys);
-      if (n.empty() || !n.isMap()) return false;
-      n >> *out;
-      if (!out->empty()) out->convertTo(*out, CV_64F);
-      return !out->empty();
-    };
-    CameraCalibration cc;
-    cc.name = std::filesystem::path(where).stem().string();
-    cv::Mat K, D, R, T;
-    if (!mat_of({"camera_matrix", "cameraMatrix", "K", "M"}, &K) || K.total() != 9)
-      return parse_error(where + ": no 3x3 camera_matrix (also tried cameraMatrix, K, M)");
-    MVALIGN_RETURN_IF_ERROR(intrinsics_from_matrix(K.ptr<double>(), &cc.intrinsics, where));
-    if (mat_of({"distortion_coefficients", "dist_coeffs", "distCoeffs", "D"}, &D)) {
-      if (D.total() < 4 || D.total() > 14) return parse_error(where + ": distortion has " + std::to_string(D.total()) + " coefficients");
-      if (D.total() > 5) set.notes += "; distortion terms beyond k3 ignored";
-      for (std::size_t i = 0; i < std::min<std::size_t>(5, D.total()); ++i) cc.intrinsics.distortion[i] = D.ptr<double>()[i];
-    }
-    cv::FileNode w = node_of({"image_width"}), h = node_of({"image_height"});
-    if (!w.empty() && !h.empty()) {
-      cc.intrinsics.width_px = static_cast<int>(w);
-      cc.intrinsics.height_px = static_cast<int>(h);
-    } else if (cv::FileNode s = node_of({"image_size", "imageSize"}); !s.empty() && s.size() == 2) {
-      cc.intrinsics.width_px = static_cast<int>(s[0]);
-      cc.intrinsics.height_px = static_cast<int>(s[1]);
-    }
-    const bool has_r = mat_of({"R", "rotation_matrix", "rvec", "rotation"}, &R);
-    const bool has_t = mat_of({"T", "t", "tvec", "translation"}, &T);
-    if (has_r && has_t) {
-      if (T.total() != 3) return parse_error(where + ": translation must have 3 numbers");
-      Eigen::Matrix3d Rm;
-      if (R.total() == 3) Rm = rodrigues({R.ptr<double>()[0], R.ptr<double>()[1], R.ptr<double>()[2]});
-      else if (R.total() == 9) Rm = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(R.ptr<double>());
-      else return parse_error(where + ": rotation must be 3 (Rodrigues) or 9 numbers");
-      if (!is_rotation(Rm)) return parse_error(where + ": R is not a rotation");
-      cc.cam_from_world = Rigid3::from_matrix(Rm, {T.ptr<double>()[0], T.ptr<double>()[1], T.ptr<double>()[2]});
-      cc.has_pose = true;
-    }
-    set.cameras.push_back(cc);
-  } catch (const cv::Exception& e) {
-    return parse_error(where + ": " + e.msg);
-  } catch (const std::exception& e) {  // OpenCV's parser also throws std::length_error, bad_alloc
-    return parse_error(where + ": not a readable OpenCV YAML/XML file (" + e.what() + ")");
+  set.notes = "OpenCV YAML; T taken in metres";
+  CameraCalibration cc;
+  cc.name = std::filesystem::path(where).stem().string();
+  std::string key;
+  std::vector<double> K;
+  const json::Value* kv = first_of(*doc, {"camera_matrix", "cameraMatrix", "K", "M"}, &key);
+  if (!kv) return parse_error(where + ": no camera_matrix (also tried cameraMatrix, K, M)");
+  MVALIGN_RETURN_IF_ERROR(matrix_numbers(kv, &K, where + ": " + key));
+  if (K.size() != 9) return parse_error(where + ": " + key + " has " + std::to_string(K.size()) + " numbers, expected 9");
+  MVALIGN_RETURN_IF_ERROR(intrinsics_from_matrix(K.data(), &cc.intrinsics, where));
+  if (const json::Value* dv = first_of(*doc, {"distortion_coefficients", "dist_coeffs", "distCoeffs", "D"}, &key)) {
+    std::vector<double> D;
+    MVALIGN_RETURN_IF_ERROR(matrix_numbers(dv, &D, where + ": " + key));
+    if (D.size() < 4 || D.size() > 14) return parse_error(where + ": " + key + " has " + std::to_string(D.size()) + " coefficients");
+    if (D.size() > 5) set.notes += "; distortion terms beyond k3 ignored";
+    for (std::size_t i = 0; i < std::min<std::size_t>(5, D.size()); ++i) cc.intrinsics.distortion[i] = D[i];
   }
+  auto int_of = [&](const char* k) -> std::optional<int> {
+    const json::Value* v = doc->find(k);
+    return v && v->is_number() ? to_integer<int>(v->number(), 0, 1e6) : std::nullopt;
+  };
+  if (auto w = int_of("image_width"), h = int_of("image_height"); w && h) {
+    cc.intrinsics.width_px = *w;
+    cc.intrinsics.height_px = *h;
+  } else if (const json::Value* sz = first_of(*doc, {"image_size", "imageSize"}, &key)) {
+    std::vector<double> wh;
+    MVALIGN_RETURN_IF_ERROR(matrix_numbers(sz, &wh, where + ": " + key));
+    if (wh.size() != 2) return parse_error(where + ": " + key + " must hold width and height");
+    cc.intrinsics.width_px = to_integer<int>(wh[0], 0, 1e6).value_or(0);
+    cc.intrinsics.height_px = to_integer<int>(wh[1], 0, 1e6).value_or(0);
+  }
+  std::string rkey, tkey;
+  const json::Value* rv = first_of(*doc, {"R", "rotation_matrix", "rvec", "rotation"}, &rkey);
+  const json::Value* tv = first_of(*doc, {"T", "t", "tvec", "translation"}, &tkey);
+  if (rv && tv) {
+    std::vector<double> R, T;
+    MVALIGN_RETURN_IF_ERROR(matrix_numbers(rv, &R, where + ": " + rkey));
+    MVALIGN_RETURN_IF_ERROR(matrix_numbers(tv, &T, where + ": " + tkey));
+    if (T.size() != 3) return parse_error(where + ": " + tkey + " must have 3 numbers");
+    Eigen::Matrix3d Rm;
+    if (R.size() == 3) Rm = rodrigues({R[0], R[1], R[2]});
+    else if (R.size() == 9) Rm = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(R.data());
+    else return parse_error(where + ": " + rkey + " must be 3 (Rodrigues) or 9 numbers");
+    if (!is_rotation(Rm)) return parse_error(where + ": " + rkey + " is not a rotation");
+    cc.cam_from_world = Rigid3::from_matrix(Rm, {T[0], T[1], T[2]});
+    cc.has_pose = true;
+  }
+  set.cameras.push_back(cc);
   return set;
 }
 
@@ -310,21 +351,34 @@ Result<CalibrationSet> read_calibration(const std::filesystem::path& path) {
                                              "' (expected .qca.txt, .toml, .json, .yml/.yaml/.xml)");
 }
 
-std::string write_opencv_calibration(const CameraCalibration& camera) {
-  cv::FileStorage fs(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
-  const Intrinsics& in = camera.intrinsics;
-  fs << "image_width" << in.width_px << "image_height" << in.height_px;
-  cv::Mat K;
-  cv::eigen2cv(in.K(), K);
-  fs << "camera_matrix" << K;
-  fs << "distortion_coefficients" << cv::Mat(1, 5, CV_64F, const_cast<double*>(in.distortion.data())).clone();
-  if (camera.has_pose) {
-    cv::Mat R, T;
-    cv::eigen2cv(Eigen::Matrix3d(camera.cam_from_world.rotation.toRotationMatrix()), R);
-    cv::eigen2cv(Eigen::Vector3d(camera.cam_from_world.translation), T);
-    fs << "R" << R << "T" << T;
+namespace {
+
+std::string opencv_matrix(const char* name, int rows, int cols, const double* data) {
+  std::string out = std::string(name) + ": !!opencv-matrix\n   rows: " + std::to_string(rows) + "\n   cols: " +
+                    std::to_string(cols) + "\n   dt: d\n   data: [ ";
+  char buf[40];
+  for (int i = 0; i < rows * cols; ++i) {
+    std::snprintf(buf, sizeof buf, "%s%.17g", i ? ", " : "", data[i]);
+    out += buf;
   }
-  return fs.releaseAndGetString();
+  return out + " ]\n";
+}
+
+}  // namespace
+
+std::string write_opencv_calibration(const CameraCalibration& camera) {
+  const Intrinsics& in = camera.intrinsics;
+  std::string out = "%YAML:1.0\n---\n";
+  out += "image_width: " + std::to_string(in.width_px) + "\nimage_height: " + std::to_string(in.height_px) + "\n";
+  const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> K = in.K();
+  out += opencv_matrix("camera_matrix", 3, 3, K.data());
+  out += opencv_matrix("distortion_coefficients", 1, 5, in.distortion.data());
+  if (camera.has_pose) {
+    const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R = camera.cam_from_world.rotation.toRotationMatrix();
+    out += opencv_matrix("R", 3, 3, R.data());
+    out += opencv_matrix("T", 3, 1, camera.cam_from_world.translation.data());
+  }
+  return out;
 }
 
 }  // namespace mvalign

@@ -1,5 +1,5 @@
 // Camera calibrations: Qualisys .qca.txt, Pose2Sim / Anipose TOML, CMU Panoptic JSON and OpenCV
-// YAML/XML (FileStorage). All come out in OpenCV's camera convention (+z forward, y down) with
+// YAML. All come out in OpenCV's camera convention (+z forward, y down) with
 // cam_from_world in metres and OpenCV distortion (k1, k2, p1, p2, k3), in the world frame of the
 // calibration itself. SourceInfo-style notes say what was converted.
 #pragma once
@@ -31,10 +31,10 @@ Result<CalibrationSet> parse_calibration_toml(std::string_view text, std::string
 // CMU Panoptic: cameras[] with K, distCoef, R, t [cm]; `camera_type` keeps "hd", "vga", "kinect" or all ("").
 Result<CalibrationSet> parse_panoptic_calibration(std::string_view text, std::string_view name,
                                                   std::string_view camera_type = "");
-// OpenCV FileStorage (YAML or XML). Translation is taken in metres.
+// OpenCV YAML (as FileStorage writes it; XML is refused with a message). T is taken in metres.
 Result<CalibrationSet> parse_opencv_calibration(std::string_view text, std::string_view name);
 
-// By extension: .qca.txt, .toml, .json (Panoptic), .yml/.yaml/.xml (OpenCV).
+// By extension: .qca.txt, .toml, .json (Panoptic), .yml/.yaml (OpenCV).
 Result<CalibrationSet> read_calibration(const std::filesystem::path& path);
 
 // One camera as OpenCV YAML (camera_matrix, distortion_coefficients, image size, R, T [m]).

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "core/numeric.hpp"
 #include "formats/file_bytes.hpp"
 #include "formats/text/delimited.hpp"
 
@@ -48,7 +49,8 @@ Result<KeypointSequence> parse_keypoints_csv(std::string_view text, std::string_
     const auto f = text::split_fields(lines[li], sep);
     if (f.size() != header.size()) return fail(li + 1, std::to_string(f.size()) + " fields, header has " + std::to_string(header.size()));
     double frame = 0;
-    if (!text::parse_double(f[0], &frame) || std::isnan(frame)) return fail(li + 1, "frame is not a number");
+    if (!text::parse_double(f[0], &frame) || !to_integer<std::int64_t>(frame, -1e15, 1e15))
+      return fail(li + 1, "frame is not a frame number");
     std::array<float, kJointCount * 3> v;
     v.fill(std::nanf(""));
     for (std::size_t c = 1; c < f.size(); ++c) {
@@ -58,7 +60,7 @@ Result<KeypointSequence> parse_keypoints_csv(std::string_view text, std::string_
         return fail(li + 1, "column '" + std::string(text::trim(header[c])) + "': '" + std::string(f[c]) + "' is not a number");
       v[static_cast<std::size_t>(cols[c].first * 3 + cols[c].second)] = static_cast<float>(x);
     }
-    seq.frame_index.push_back(static_cast<std::int64_t>(frame));
+    seq.frame_index.push_back(*to_integer<std::int64_t>(frame, -1e15, 1e15));
     seq.person_count.push_back(1);
     for (int j = 0; j < kJointCount; ++j) {
       const float* p = v.data() + 3 * j;

@@ -14,6 +14,7 @@ FileKind guess_file_kind(const std::filesystem::path& path) {
   if (ext == "c3d") return FileKind::kC3d;
   if (ext == "bvh") return FileKind::kBvh;
   if (ext == "trc") return FileKind::kTrc;
+  if (ext == "mva") return FileKind::kMessage;
   if (ext == "qca.txt" || ext == "toml" || ext == "yml" || ext == "yaml" || ext == "xml") return FileKind::kCalibration;
   if (ext == "json") {
     // OpenPose frames have "people"; Panoptic calibrations have "cameras".
@@ -43,6 +44,7 @@ const char* file_kind_name(FileKind kind) {
     case FileKind::kKeypointsCsv: return "keypoints CSV";
     case FileKind::kOpenPoseJson: return "OpenPose JSON";
     case FileKind::kCalibration: return "calibration";
+    case FileKind::kMessage: return "wire message (Envelope)";
     default: return "unknown";
   }
 }

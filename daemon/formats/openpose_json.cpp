@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/numeric.hpp"
 #include "formats/file_bytes.hpp"
 #include "formats/text/json.hpp"
 
@@ -49,8 +50,9 @@ Result<OpenPoseFrame> parse_openpose_frame(std::string_view text, std::string_vi
     }
     int id = -1;
     if (const json::Value* pid = person.find("person_id")) {
-      if (pid->is_number()) id = static_cast<int>(pid->number());
-      else if (pid->is_array() && !pid->array().empty() && pid->array()[0].is_number()) id = static_cast<int>(pid->array()[0].number());
+      if (pid->is_number()) id = to_integer<int>(pid->number()).value_or(-1);
+      else if (pid->is_array() && !pid->array().empty() && pid->array()[0].is_number())
+        id = to_integer<int>(pid->array()[0].number()).value_or(-1);
     }
     out.people.push_back(std::move(xyc));
     out.person_ids.push_back(id);

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "core/numeric.hpp"
 #include "formats/file_bytes.hpp"
 #include "formats/text/delimited.hpp"
 #include "formats/units.hpp"
@@ -97,7 +98,8 @@ Result<MarkerSequence> parse_trc(std::string_view text, std::string_view name, c
     if (text::trim(lines[li]).empty()) continue;
     const auto f = text::split_fields(lines[li], '\t');
     double frame = 0;
-    if (!text::parse_double(f[0], &frame)) return fail(static_cast<int>(li + 1), "first column is not a frame number");
+    if (!text::parse_double(f[0], &frame) || !to_integer<std::int64_t>(frame, -1e15, 1e15))
+      return fail(static_cast<int>(li + 1), "first column is not a frame number");
     double time_s = 0;
     if (f.size() > 1 && !text::trim(f[1]).empty() && !text::parse_double(f[1], &time_s))
       return fail(static_cast<int>(li + 1), "column 2: '" + std::string(f[1]) + "' is not a time");
@@ -112,10 +114,10 @@ Result<MarkerSequence> parse_trc(std::string_view text, std::string_view name, c
     rows.push_back(std::move(row));
     frame_numbers.push_back(frame);
   }
-  if (declared_frames >= 0 && static_cast<std::size_t>(declared_frames) != rows.size())
-    m.source.warnings.push_back("header says " + std::to_string(static_cast<long>(declared_frames)) + " frames, file has " +
+  if (const auto declared = to_integer<long>(declared_frames, 0, 1e12); declared && static_cast<std::size_t>(*declared) != rows.size())
+    m.source.warnings.push_back("header says " + std::to_string(*declared) + " frames, file has " +
                                 std::to_string(rows.size()));
-  m.first_frame = frame_numbers.empty() ? 1 : static_cast<std::int64_t>(frame_numbers[0]);
+  m.first_frame = frame_numbers.empty() ? 1 : *to_integer<std::int64_t>(frame_numbers[0]);
   m.resize(static_cast<int>(rows.size()));
   for (int f = 0; f < m.frame_count; ++f)
     for (int i = 0; i < m.marker_count(); ++i) {

@@ -14,7 +14,9 @@ void expect_same_markers(const MarkerSequence& a, const MarkerSequence& b, doubl
     for (int i = 0; i < a.marker_count(); ++i) {
       const std::size_t k = a.at(f, i);
       ASSERT_EQ(a.valid[k], b.valid[k]) << "frame " << f << " marker " << i;
-      if (a.valid[k]) EXPECT_LT((a.position_m[k] - b.position_m[k]).norm(), tol_m);
+      if (a.valid[k]) {
+        EXPECT_LT((a.position_m[k] - b.position_m[k]).norm(), tol_m);
+      }
     }
 }
 

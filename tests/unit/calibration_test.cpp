@@ -107,5 +107,46 @@ TEST(OpenCvYaml, RoundTripsThroughTheWriter) {
   EXPECT_FALSE(parse_opencv_calibration("not yaml at all: [", "g.yml"));
 }
 
+TEST(OpenCvYaml, ReadsWhatFileStorageWritesIncludingWrappedData) {
+  // Verbatim layout of cv::FileStorage output (OpenCV 4.6), data wrapped over two lines.
+  const char* text = R"(%YAML:1.0
+---
+image_width: 1920
+image_height: 1080
+camera_matrix: !!opencv-matrix
+   rows: 3
+   cols: 3
+   dt: d
+   data: [ 1.4e+03, 0., 9.6e+02, 0., 1.4e+03, 5.4e+02, 0., 0., 1. ]
+distortion_coefficients: !!opencv-matrix
+   rows: 1
+   cols: 5
+   dt: d
+   data: [ -1.0000000000000001e-01, 2.0000000000000000e-02, 0., 0.,
+       1.0000000000000000e-03 ]
+rvec: [ 0., 0., 0. ]   # Rodrigues
+tvec:
+   - 0.5
+   - 1.0
+   - 2.0
+)";
+  Result<CalibrationSet> set = parse_opencv_calibration(text, "fs.yml");
+  ASSERT_TRUE(set) << set.status().message();
+  const CameraCalibration& c = set->cameras.at(0);
+  EXPECT_DOUBLE_EQ(c.intrinsics.fx_px, 1400);
+  EXPECT_DOUBLE_EQ(c.intrinsics.cy_px, 540);
+  EXPECT_DOUBLE_EQ(c.intrinsics.distortion[4], 0.001);
+  ASSERT_TRUE(c.has_pose);
+  EXPECT_LT((c.cam_from_world.translation - Eigen::Vector3d(0.5, 1.0, 2.0)).norm(), 1e-12);
+  // Nested-list matrices (as other tools write) and errors that name the key.
+  EXPECT_TRUE(parse_opencv_calibration("K: [[1000, 0, 640], [0, 1000, 360], [0, 0, 1]]\n", "k.yml"));
+  Result<CalibrationSet> wrong = parse_opencv_calibration("camera_matrix: !!opencv-matrix\n  rows: 3\n  cols: 3\n  data: [1, 2]\n", "w.yml");
+  ASSERT_FALSE(wrong);
+  EXPECT_NE(wrong.status().message().find("camera_matrix is 3"), std::string::npos) << wrong.status().message();
+  Result<CalibrationSet> xml = parse_opencv_calibration("<?xml version=\"1.0\"?><opencv_storage/>", "x.xml");
+  ASSERT_FALSE(xml);
+  EXPECT_NE(xml.status().message().find("YAML"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace mvalign

@@ -87,7 +87,9 @@ TEST(Codec, RejectsWhatIsNotAValidEnvelope) {
   // loses nothing.
   for (std::size_t n = 8; n < good.size(); ++n) {
     Result<Message> cut = wire::decode(good.substr(0, n));
-    if (cut) EXPECT_EQ(wire::encode(*cut), good) << "cut at " << n << " of " << good.size();
+    if (cut) {
+      EXPECT_EQ(wire::encode(*cut), good) << "cut at " << n << " of " << good.size();
+    }
   }
 }
 

@@ -22,8 +22,12 @@ TEST(Joints, MirrorSwapsSidesAndIsAnInvolution) {
     EXPECT_EQ(mirror(mirror(j)), j);
     EXPECT_EQ(is_left(j), is_right(mirror(j))) << joint_name(j);
     // Names agree with sides.
-    if (is_left(j)) EXPECT_EQ(joint_name(j)[0], 'l');
-    if (is_right(j)) EXPECT_EQ(joint_name(j)[0], 'r');
+    if (is_left(j)) {
+      EXPECT_EQ(joint_name(j)[0], 'l');
+    }
+    if (is_right(j)) {
+      EXPECT_EQ(joint_name(j)[0], 'r');
+    }
   }
 }
 

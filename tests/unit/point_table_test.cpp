@@ -13,7 +13,9 @@ void expect_near_markers(const MarkerSequence& a, const MarkerSequence& b) {
   EXPECT_NEAR(a.rate_hz, b.rate_hz, 1e-6);
   for (std::size_t k = 0; k < a.valid.size(); ++k) {
     ASSERT_EQ(a.valid[k], b.valid[k]) << k;
-    if (a.valid[k]) EXPECT_LT((a.position_m[k] - b.position_m[k]).norm(), 1e-5);
+    if (a.valid[k]) {
+      EXPECT_LT((a.position_m[k] - b.position_m[k]).norm(), 1e-5);
+    }
   }
 }
 

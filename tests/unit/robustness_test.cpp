@@ -117,9 +117,13 @@ TEST(Robustness, TruncationsNeverCrashAndBinaryOnesFail) {
     const std::size_t step = std::max<std::size_t>(1, bytes.size() / 400);
     for (std::size_t n = 0; n < bytes.size(); n += step) {
       const Status st = parsers().at(kind)(std::string_view(bytes).substr(0, n));
-      if (!st.is_ok()) EXPECT_FALSE(st.message().empty());
+      if (!st.is_ok()) {
+        EXPECT_FALSE(st.message().empty());
+      }
       // C3D pads to whole 512-byte blocks: cutting into the frames must fail.
-      if (kind == "c3d" && n < bytes.size() - 512) EXPECT_FALSE(st.is_ok()) << "c3d cut at " << n;
+      if (kind == "c3d" && n < bytes.size() - 512) {
+        EXPECT_FALSE(st.is_ok()) << "c3d cut at " << n;
+      }
     }
   }
 }
@@ -140,7 +144,9 @@ TEST(Robustness, RandomCorruptionNeverCrashes) {
         if (b.empty()) b = "x";
       }
       const Status st = parsers().at(kind)(b);
-      if (!st.is_ok()) EXPECT_FALSE(st.message().empty()) << kind;
+      if (!st.is_ok()) {
+        EXPECT_FALSE(st.message().empty()) << kind;
+      }
     }
     for (int trial = 0; trial < 50; ++trial) {
       std::string junk(rng() % 2048, '\0');

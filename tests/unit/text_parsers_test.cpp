@@ -2,6 +2,7 @@
 
 #include "formats/text/json.hpp"
 #include "formats/text/toml.hpp"
+#include "formats/text/yaml_lite.hpp"
 
 namespace mvalign {
 namespace {
@@ -89,6 +90,27 @@ TEST(Toml, ErrorsNameTheLine) {
   EXPECT_NE(date.status().message().find("dates"), std::string::npos);
   for (const char* bad : {"=1", "a = ", "[a", "a = \"x", "a = 1 2", "a = [1,,2]", "[[a]]\n[a]\n"})
     EXPECT_FALSE(toml::parse(bad)) << bad;
+}
+
+TEST(YamlLite, BlockAndFlowCollections) {
+  Result<json::Value> v = yaml::parse("%YAML:1.0\n---\na: 1\nb:\n  c: [1, [2, 3], {d: x}]\n  e: 'quoted # not a comment'\nlist:\n- 4\n- five\n# done\n");
+  ASSERT_TRUE(v) << v.status().message();
+  EXPECT_EQ(v->find("a")->number(), 1);
+  const json::Value* c = v->find("b")->find("c");
+  ASSERT_TRUE(c && c->is_array());
+  EXPECT_EQ(c->array()[1].array()[1].number(), 3);
+  EXPECT_EQ(c->array()[2].find("d")->string(), "x");
+  EXPECT_EQ(v->find("b")->find("e")->string(), "quoted # not a comment");
+  EXPECT_EQ(v->find("list")->array()[1].string(), "five");
+}
+
+TEST(YamlLite, ErrorsNameTheLine) {
+  Result<json::Value> v = yaml::parse("a: 1\nb: [1, 2\nc: 3\n");
+  ASSERT_FALSE(v);
+  EXPECT_EQ(v.status().message().rfind("line 2", 0), 0u) << v.status().message();
+  EXPECT_FALSE(yaml::parse("a: 1\na: 2\n"));
+  EXPECT_FALSE(yaml::parse("a: 1\n   b: 2\n"));
+  EXPECT_FALSE(yaml::parse(std::string(10000, '[')));
 }
 
 }  // namespace

@@ -27,3 +27,10 @@ inline Result<Message> decode(std::string_view bytes) {
 const char* payload_name(const Payload& payload);
 
 }  // namespace mvalign::wire
+
+namespace mvalign::wire {
+
+// One line that says what a message is: "seq 5 from pytest at 123 ns: ControlRequest recording_start '/tmp/rec.mcap'".
+std::string describe(const Message& message);
+
+}  // namespace mvalign::wire
