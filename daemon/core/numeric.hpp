@@ -16,4 +16,12 @@ std::optional<Int> to_integer(double v, double lo = static_cast<double>(std::num
   return static_cast<Int>(std::floor(v));
 }
 
+// Narrowing to float without undefined behaviour: out-of-range values become +-infinity.
+inline float to_float(double v) {
+  if (std::isnan(v)) return std::numeric_limits<float>::quiet_NaN();
+  if (std::abs(v) > static_cast<double>(std::numeric_limits<float>::max()))
+    return v > 0 ? std::numeric_limits<float>::infinity() : -std::numeric_limits<float>::infinity();
+  return static_cast<float>(v);
+}
+
 }  // namespace mvalign

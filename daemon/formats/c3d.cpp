@@ -286,11 +286,11 @@ Result<C3dFile> parse_c3d(std::string_view bytes, std::string_view name,
       const std::size_t k = m.at(static_cast<int>(f), i);
       // Residual word: negative means invalid; low byte x |scale| is the residual.
       const bool zero = x == 0 && y == 0 && z == 0;
-      if (r < 0 || zero || !std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) continue;
+      if (!(r >= 0) || zero || !std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) continue;
       m.position_m[k] = Eigen::Vector3d(x, y, z) * coord_scale;
       m.valid[k] = 1;
-      const int rw = static_cast<int>(r);
-      m.residual_m[k] = static_cast<float>((rw & 0xFF) * residual_scale);
+      // Bits 8-15 of the residual word are the camera mask; beyond 16 bits it is not a residual.
+      if (const auto rw = to_integer<int>(r, 0, 65535)) m.residual_m[k] = to_float((*rw & 0xFF) * residual_scale);
     }
   }
   return out;

@@ -58,7 +58,7 @@ Result<KeypointSequence> parse_keypoints_csv(std::string_view text, std::string_
       double x = 0;
       if (!text::parse_double(f[c], &x))
         return fail(li + 1, "column '" + std::string(text::trim(header[c])) + "': '" + std::string(f[c]) + "' is not a number");
-      v[static_cast<std::size_t>(cols[c].first * 3 + cols[c].second)] = static_cast<float>(x);
+      v[static_cast<std::size_t>(cols[c].first * 3 + cols[c].second)] = to_float(x);
     }
     seq.frame_index.push_back(*to_integer<std::int64_t>(frame, -1e15, 1e15));
     seq.person_count.push_back(1);

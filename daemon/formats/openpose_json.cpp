@@ -46,7 +46,7 @@ Result<OpenPoseFrame> parse_openpose_frame(std::string_view text, std::string_vi
       const json::Value& v = kp->array()[i];
       if (!v.is_number() && !v.is_null())
         return parse_error(where + ": people[" + std::to_string(p) + "].pose_keypoints_2d[" + std::to_string(i) + "] is not a number");
-      xyc.push_back(v.is_number() ? static_cast<float>(v.number()) : std::nanf(""));
+      xyc.push_back(v.is_number() ? to_float(v.number()) : std::nanf(""));
     }
     int id = -1;
     if (const json::Value* pid = person.find("person_id")) {
