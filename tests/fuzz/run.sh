@@ -19,7 +19,7 @@ status=0
 for name in c3d bvh trc point_csv keypoints_csv openpose json toml calibration envelope; do
   mkdir -p "$seeds/$name" "$build/fuzz-corpus/$name"
   for g in ${globs[$name]}; do
-    find "$top/tests/data" "$build/sample" -name "$g" -size -200k -exec cp {} "$seeds/$name/" \; 2>/dev/null || true
+    find "$top/tests/data" "$top/build/tests/sample" -name "$g" -size -200k -exec cp {} "$seeds/$name/" \; 2>/dev/null || true
   done
   echo "fuzz_$name: ${seconds}s from $(ls "$seeds/$name" | wc -l) seeds"
   if ! "$build/tests/fuzz/fuzz_$name" -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=10 \

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Every test: set up, build, then ctest (C++ unit, integration, real-data, schema checks),
+# pytest (Python client) and a bounded libFuzzer run of every parser.
+set -uo pipefail
+top=$(cd "$(dirname "$0")/.." && pwd)
+source "$top/.ci/setup.sh" || exit 1
+set +e
+status=0
+
+echo "== ctest"
+(cd "$top/build" && ctest -j"$(nproc)" --output-on-failure --timeout 600) || status=1
+
+echo "== pytest"
+MVALIGN_BIN="$top/build/daemon/app/mvalign" "$top/.venv/bin/python" -m pytest -q "$top/client/tests" || status=1
+
+echo "== fuzz (${FUZZ_SECONDS:-20} s per parser)"
+FUZZ_SECONDS=${FUZZ_SECONDS:-20} bash "$top/tests/fuzz/run.sh" || status=1
+
+if [ $status -eq 0 ]; then echo "== all tests passed"; else echo "== some tests FAILED"; fi
+exit $status
