@@ -18,7 +18,8 @@ endif()
 
 # One place for warnings: every target of ours links this interface.
 add_library(mvalign_warnings INTERFACE)
-target_compile_options(mvalign_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local)
+# Designated initializers that leave members at their defaults are idiomatic C++20, not a mistake.
+target_compile_options(mvalign_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local -Wno-missing-field-initializers)
 if(MVALIGN_WERROR)
   target_compile_options(mvalign_warnings INTERFACE -Werror)
 endif()

@@ -32,9 +32,7 @@ if [ ! -x "$venv/bin/python" ] || [ "$top/client/pyproject.toml" -nt "$stamp" ];
 fi
 
 # 3. Build (warnings are errors here, as in CI).
-if [ ! -f "$build/build.ninja" ]; then
-  cmake -S "$top" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMVALIGN_WERROR=ON >/dev/null
-fi
+cmake -S "$top" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMVALIGN_WERROR=ON >/dev/null
 echo "== building in $build"
 cmake --build "$build" -j"$(nproc)" | grep -vE '^\[[0-9]+/[0-9]+\] ' || true
 test -x "$build/daemon/app/mvalign"
