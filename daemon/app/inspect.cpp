@@ -82,8 +82,7 @@ void print_joints(const MocapSequence& s) {
   }
 }
 
-int inspect_mocap_like(const std::filesystem::path& path, FileKind kind) {
-  MocapLoadOptions options;
+int inspect_mocap_like(const std::filesystem::path& path, FileKind kind, MocapLoadOptions options) {
   options.allow_truncated = true;  // inspect says what is there, truncation included
   if (kind == FileKind::kC3d) {
     Result<C3dFile> c3d = read_c3d(path, {.allow_truncated = true});
@@ -110,8 +109,8 @@ int inspect_mocap_like(const std::filesystem::path& path, FileKind kind) {
   return 0;
 }
 
-int inspect_keypoints(const std::filesystem::path& path) {
-  Result<KeypointSequence> k = load_keypoints(path);
+int inspect_keypoints(const std::filesystem::path& path, const KeypointReadOptions& options) {
+  Result<KeypointSequence> k = load_keypoints(path, options);
   if (!k) { std::fprintf(stderr, "mvalign inspect: %s\n", k.status().message().c_str()); return 1; }
   print_rate(k->rate_hz, k->frame_count());
   if (k->frame_count() > 0)
@@ -157,16 +156,16 @@ int inspect_message(const std::filesystem::path& path) {
 
 }  // namespace
 
-int inspect_path(const std::filesystem::path& path) {
+int inspect_path(const std::filesystem::path& path, const InspectOptions& options) {
   const FileKind kind = guess_file_kind(path);
   std::printf("%s\n  kind        %s\n", path.string().c_str(), file_kind_name(kind));
   switch (kind) {
     case FileKind::kC3d:
     case FileKind::kBvh:
     case FileKind::kTrc:
-    case FileKind::kPointCsv: return inspect_mocap_like(path, kind);
+    case FileKind::kPointCsv: return inspect_mocap_like(path, kind, options.mocap);
     case FileKind::kKeypointsCsv:
-    case FileKind::kOpenPoseJson: return inspect_keypoints(path);
+    case FileKind::kOpenPoseJson: return inspect_keypoints(path, options.keypoints);
     case FileKind::kCalibration: return inspect_calibration(path);
     case FileKind::kMessage: return inspect_message(path);
     default:
@@ -177,26 +176,59 @@ int inspect_path(const std::filesystem::path& path) {
 }
 
 int run_inspect(const std::vector<std::string>& args) {
+  constexpr const char* kUsage =
+      "usage: mvalign inspect [options] FILE... | --sample [DIR]\n"
+      "  --units U            length unit of BVH/TRC/CSV files: m, cm, mm, in, cmu (default: stated or guessed)\n"
+      "  --up AXIS            up axis of TRC/CSV (X, Y, Z) or BVH (Y, Z)\n"
+      "  --joint NAME=SOURCE  take canonical joint NAME from the BVH joint SOURCE (repeatable)\n"
+      "  --layout NAME        keypoint layout: body25, body25b, coco17, coco18, mediapipe33, h36m17, panoptic19\n"
+      "  --rate HZ            video frame rate of keypoint files\n";
   if (args.empty()) {
-    std::fprintf(stderr, "usage: mvalign inspect FILE... | --sample [DIR]\n");
+    std::fputs(kUsage, stderr);
     return 2;
   }
+  InspectOptions options;
+  options.mocap.allow_truncated = true;  // inspect says what is there, truncation included
   std::vector<std::filesystem::path> paths;
   for (std::size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--sample") {
-      const std::filesystem::path dir = i + 1 < args.size() ? std::filesystem::path(args[++i])
-                                                            : std::filesystem::temp_directory_path() / "mvalign-sample";
+    const std::string& a = args[i];
+    auto value = [&]() -> const std::string* {
+      if (i + 1 >= args.size()) { std::fprintf(stderr, "mvalign inspect: %s needs a value\n%s", a.c_str(), kUsage); return nullptr; }
+      return &args[++i];
+    };
+    if (a == "--sample") {
+      const std::filesystem::path dir = i + 1 < args.size() && !args[i + 1].starts_with("--")
+                                            ? std::filesystem::path(args[++i])
+                                            : std::filesystem::temp_directory_path() / "mvalign-sample";
       Result<std::vector<std::filesystem::path>> files = write_sample_session(dir);
       if (!files) { std::fprintf(stderr, "mvalign inspect: %s\n", files.status().message().c_str()); return 1; }
       std::printf("built-in sample session written to %s\n\n", dir.string().c_str());
       paths.insert(paths.end(), files->begin(), files->end());
+    } else if (a == "--units" || a == "--up" || a == "--joint" || a == "--layout" || a == "--rate") {
+      const std::string* v = value();
+      if (!v) return 2;
+      if (a == "--units") options.mocap.bvh.units = options.mocap.points.units = *v;
+      if (a == "--up") options.mocap.bvh.up_axis = options.mocap.points.up_axis = *v;
+      if (a == "--layout") options.keypoints.layout = *v;
+      if (a == "--rate" && !(std::sscanf(v->c_str(), "%lf", &options.keypoints.rate_hz) == 1 && options.keypoints.rate_hz > 0)) {
+        std::fprintf(stderr, "mvalign inspect: --rate %s is not a positive number\n", v->c_str());
+        return 2;
+      }
+      if (a == "--joint") {
+        const auto eq = v->find('=');
+        if (eq == std::string::npos) { std::fprintf(stderr, "mvalign inspect: --joint wants NAME=SOURCE, got '%s'\n", v->c_str()); return 2; }
+        options.mocap.bvh.joint_names[v->substr(0, eq)] = v->substr(eq + 1);
+      }
+    } else if (a.starts_with("--")) {
+      std::fprintf(stderr, "mvalign inspect: unknown option %s\n%s", a.c_str(), kUsage);
+      return 2;
     } else {
-      paths.emplace_back(args[i]);
+      paths.emplace_back(a);
     }
   }
   int rc = 0;
   for (const auto& p : paths) {
-    rc = std::max(rc, inspect_path(p));
+    rc = std::max(rc, inspect_path(p, options));
     std::printf("\n");
   }
   return rc;

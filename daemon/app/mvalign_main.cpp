@@ -15,8 +15,9 @@ void usage(std::FILE* out) {
       "commands:\n"
       "  inspect FILE...        say what each file holds: kind, rate, frames, duration, joints\n"
       "                         or markers, gaps, units (C3D, BVH, TRC, CSV, OpenPose JSON or\n"
-      "                         folder, keypoints CSV, calibration files)\n"
-      "  inspect --sample       the built-in sample session\n"
+      "                         folder, keypoints CSV, calibrations, .mva wire messages);\n"
+      "                         'mvalign inspect' alone lists its options\n"
+      "  inspect --sample [DIR] write the built-in sample session and inspect it\n"
       "  help                   this text\n",
       out);
 }
