@@ -38,6 +38,14 @@ void append_utf8(std::string* out, unsigned cp) {
   }
 }
 
+bool append_simple_escape(char e, std::string* out) {
+  constexpr std::string_view kFrom = "\"\\bfnrt", kTo = "\"\\\b\f\n\r\t";
+  const std::size_t i = kFrom.find(e);
+  if (i == std::string_view::npos) return false;
+  out->push_back(kTo[i]);
+  return true;
+}
+
 namespace {
 
 constexpr int kMaxDepth = 256;
@@ -154,15 +162,9 @@ class Parser {
       if (c != '\\') { out->push_back(c); continue; }
       if (pos_ >= s_.size()) return error("unterminated escape");
       const char e = s_[pos_++];
+      if (append_simple_escape(e, out)) continue;
       switch (e) {
-        case '"': out->push_back('"'); break;
-        case '\\': out->push_back('\\'); break;
         case '/': out->push_back('/'); break;
-        case 'b': out->push_back('\b'); break;
-        case 'f': out->push_back('\f'); break;
-        case 'n': out->push_back('\n'); break;
-        case 'r': out->push_back('\r'); break;
-        case 't': out->push_back('\t'); break;
         case 'u': {
           unsigned cp = 0;
           MVALIGN_RETURN_IF_ERROR(hex4(&cp));

@@ -60,6 +60,9 @@ Result<Value> parse(std::string_view text);
 // Appends code point `cp` encoded as UTF-8.
 void append_utf8(std::string* out, unsigned cp);
 
+// The escapes JSON and TOML share (\" \\ \b \f \n \r \t): appends the character, or false.
+bool append_simple_escape(char e, std::string* out);
+
 // Appends `s` as a quoted JSON string.
 void append_quoted(std::string* out, std::string_view s);
 

@@ -277,14 +277,8 @@ class Parser {
       if (c != '\\') { out->push_back(c); continue; }
       if (pos_ >= s_.size()) return error("unterminated escape");
       const char e = s_[pos_++];
+      if (json::append_simple_escape(e, out)) continue;
       switch (e) {
-        case '"': out->push_back('"'); break;
-        case '\\': out->push_back('\\'); break;
-        case 'b': out->push_back('\b'); break;
-        case 'f': out->push_back('\f'); break;
-        case 'n': out->push_back('\n'); break;
-        case 'r': out->push_back('\r'); break;
-        case 't': out->push_back('\t'); break;
         case '\n':  // line-ending backslash in a multi-line string
           while (pos_ < s_.size() && (s_[pos_] == ' ' || s_[pos_] == '\t' || s_[pos_] == '\n')) ++pos_;
           break;
