@@ -12,6 +12,7 @@ add_executable(mvalign_unit_tests
   unit/codec_test.cpp
   unit/bvh_test.cpp
   unit/joints_test.cpp
+  unit/keypoint_cleaner_test.cpp
   unit/keypoints_test.cpp
   unit/plugin_gait_test.cpp
   unit/point_table_test.cpp
