@@ -11,6 +11,7 @@ add_executable(mvalign_unit_tests
   unit/camera_test.cpp
   unit/codec_test.cpp
   unit/bvh_test.cpp
+  unit/global_offset_test.cpp
   unit/joints_test.cpp
   unit/keypoint_cleaner_test.cpp
   unit/keypoints_test.cpp
