@@ -18,6 +18,7 @@ add_executable(mvalign_unit_tests
   unit/plugin_gait_test.cpp
   unit/point_table_test.cpp
   unit/robustness_test.cpp
+  unit/temporal_warp_test.cpp
   unit/text_parsers_test.cpp)
 target_include_directories(mvalign_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(mvalign_unit_tests PRIVATE

@@ -1,0 +1,153 @@
+#include "align/temporal/dtw.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace mvalign {
+
+DtwBand DtwBand::full(int n, int m) {
+  DtwBand b;
+  b.lo.assign(static_cast<std::size_t>(n), 0);
+  b.hi.assign(static_cast<std::size_t>(n), m - 1);
+  return b;
+}
+
+DtwBand DtwBand::around(const std::vector<double>& centre, int radius, int m) {
+  DtwBand b;
+  const std::size_t n = centre.size();
+  b.lo.resize(n);
+  b.hi.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    b.lo[i] = std::clamp(static_cast<int>(std::floor(centre[i])) - radius, 0, m - 1);
+    b.hi[i] = std::clamp(static_cast<int>(std::ceil(centre[i])) + radius, 0, m - 1);
+  }
+  b.make_feasible(m);
+  return b;
+}
+
+void DtwBand::make_feasible(int m) {
+  const std::size_t n = lo.size();
+  if (n == 0) return;
+  lo[0] = 0;
+  hi[n - 1] = m - 1;
+  // lo must not decrease and hi must not decrease; each row must touch the previous one.
+  for (std::size_t i = 1; i < n; ++i) lo[i] = std::max(lo[i], lo[i - 1]);
+  for (std::size_t i = n - 1; i-- > 0;) hi[i] = std::min(hi[i], hi[i + 1]);
+  for (std::size_t i = 0; i < n; ++i) {
+    hi[i] = std::max(hi[i], lo[i]);
+    if (i > 0 && lo[i] > hi[i - 1] + 1) lo[i] = hi[i - 1] + 1;
+    if (i > 0) hi[i] = std::max(hi[i], hi[i - 1]);
+  }
+}
+
+std::int64_t DtwBand::cells() const {
+  std::int64_t c = 0;
+  for (std::size_t i = 0; i < lo.size(); ++i) c += hi[i] - lo[i] + 1;
+  return c;
+}
+
+Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y) {
+  return dtw(X, Y, DtwBand::full(static_cast<int>(X.rows()), static_cast<int>(Y.rows())));
+}
+
+Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand& band) {
+  const int n = static_cast<int>(X.rows()), m = static_cast<int>(Y.rows());
+  if (n == 0 || m == 0) return invalid_argument("DTW needs two non-empty sequences");
+  if (X.cols() != Y.cols())
+    return invalid_argument("DTW needs frames of one dimension: " + std::to_string(X.cols()) + " vs " + std::to_string(Y.cols()));
+  if (static_cast<int>(band.lo.size()) != n || static_cast<int>(band.hi.size()) != n)
+    return invalid_argument("DTW band has " + std::to_string(band.lo.size()) + " rows for " + std::to_string(n) + " frames");
+  if (band.lo[0] != 0 || band.hi[static_cast<std::size_t>(n - 1)] != m - 1)
+    return invalid_argument("DTW band must contain (0, 0) and (n-1, m-1)");
+  for (int i = 0; i < n; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    if (band.lo[k] < 0 || band.hi[k] >= m || band.lo[k] > band.hi[k] ||
+        (i > 0 && (band.lo[k] < band.lo[k - 1] || band.lo[k] > band.hi[k - 1] + 1 || band.hi[k] < band.hi[k - 1])))
+      return invalid_argument("DTW band is not monotone and connected at row " + std::to_string(i));
+  }
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  constexpr std::uint8_t kDiag = 0, kUp = 1, kLeft = 2;  // predecessor (i-1,j-1), (i-1,j), (i,j-1)
+  const int d = static_cast<int>(X.cols());
+  // Per-row offsets into the direction store.
+  std::vector<std::int64_t> offset(static_cast<std::size_t>(n) + 1, 0);
+  for (int i = 0; i < n; ++i)
+    offset[static_cast<std::size_t>(i) + 1] = offset[static_cast<std::size_t>(i)] + band.hi[static_cast<std::size_t>(i)] - band.lo[static_cast<std::size_t>(i)] + 1;
+  std::vector<std::uint8_t> dir(static_cast<std::size_t>(offset.back()));
+  // Accumulated cost of the previous and current rows, indexed by column (full width keeps
+  // indexing simple; only [lo, hi] of each row is written).
+  std::vector<double> prev(static_cast<std::size_t>(m), kInf), cur(static_cast<std::size_t>(m), kInf);
+  for (int i = 0; i < n; ++i) {
+    const int lo = band.lo[static_cast<std::size_t>(i)], hi = band.hi[static_cast<std::size_t>(i)];
+    const double* x = X.row(i).data();
+    std::uint8_t* row_dir = dir.data() + offset[static_cast<std::size_t>(i)];
+    const int plo = i > 0 ? band.lo[static_cast<std::size_t>(i - 1)] : 0, phi = i > 0 ? band.hi[static_cast<std::size_t>(i - 1)] : -1;
+    double left = kInf;  // cur[j-1]
+    for (int j = lo; j <= hi; ++j) {
+      const double* y = Y.row(j).data();
+      double c = 0;
+      for (int k = 0; k < d; ++k) {
+        const double e = x[k] - y[k];
+        c += e * e;
+      }
+      double best;
+      std::uint8_t from;
+      if (i == 0 && j == 0) {
+        best = 0;
+        from = kDiag;
+      } else {
+        const double diag = (i > 0 && j > 0 && j - 1 >= plo && j - 1 <= phi) ? prev[static_cast<std::size_t>(j - 1)] : kInf;
+        const double up = (i > 0 && j >= plo && j <= phi) ? prev[static_cast<std::size_t>(j)] : kInf;
+        best = diag;
+        from = kDiag;
+        if (up < best) { best = up; from = kUp; }
+        if (left < best) { best = left; from = kLeft; }
+      }
+      const double acc = best + c;
+      cur[static_cast<std::size_t>(j)] = acc;
+      row_dir[j - lo] = from;
+      left = acc;
+    }
+    // Reads of prev are limited to the previous row's band, so stale columns never matter.
+    std::swap(prev, cur);
+  }
+  DtwResult out;
+  out.distance = prev[static_cast<std::size_t>(m - 1)];
+  out.cells = offset.back();
+  if (!std::isfinite(out.distance)) return Status(ErrorCode::kFailedPrecondition, "no warp path fits in the DTW band");
+  int i = n - 1, j = m - 1;
+  out.path.reserve(static_cast<std::size_t>(n + m));
+  while (true) {
+    out.path.emplace_back(i, j);
+    if (i == 0 && j == 0) break;
+    const std::uint8_t from = dir[static_cast<std::size_t>(offset[static_cast<std::size_t>(i)] + j - band.lo[static_cast<std::size_t>(i)])];
+    if (from == kDiag) { --i; --j; }
+    else if (from == kUp) { --i; }
+    else { --j; }
+  }
+  std::reverse(out.path.begin(), out.path.end());
+  return out;
+}
+
+std::vector<double> warp_centre(const WarpPath& path, int n) {
+  std::vector<double> sum(static_cast<std::size_t>(n), 0), count(static_cast<std::size_t>(n), 0);
+  for (const auto& [i, j] : path) {
+    if (i < 0 || i >= n) continue;
+    sum[static_cast<std::size_t>(i)] += j;
+    count[static_cast<std::size_t>(i)] += 1;
+  }
+  for (int i = 0; i < n; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    sum[k] = count[k] > 0 ? sum[k] / count[k] : (i > 0 ? sum[k - 1] : 0);
+  }
+  return sum;
+}
+
+double warp_difference(const WarpPath& a, const WarpPath& b, int n) {
+  const std::vector<double> wa = warp_centre(a, n), wb = warp_centre(b, n);
+  double s = 0;
+  for (int i = 0; i < n; ++i) s += std::abs(wa[static_cast<std::size_t>(i)] - wb[static_cast<std::size_t>(i)]);
+  return n > 0 ? s / n : 0;
+}
+
+}  // namespace mvalign
