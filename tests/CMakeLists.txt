@@ -7,6 +7,7 @@ set(MVALIGN_TEST_DATA "${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 add_executable(mvalign_unit_tests
   unit/c3d_test.cpp
+  unit/camera_pose_test.cpp
   unit/calibration_test.cpp
   unit/camera_test.cpp
   unit/codec_test.cpp

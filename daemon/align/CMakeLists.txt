@@ -1,9 +1,10 @@
 # Pure algorithms: Eigen + OpenCV core/calib3d only; no sockets, threads, files or clocks.
 add_library(mvalign_align STATIC
   clean/keypoint_cleaner.cpp
+  spatial/camera_pose.cpp
   temporal/cca.cpp
   temporal/ctw.cpp
   temporal/dtw.cpp
   temporal/global_offset.cpp
   triangulate.cpp)
-target_link_libraries(mvalign_align PUBLIC mvalign_core PRIVATE mvalign_warnings)
+target_link_libraries(mvalign_align PUBLIC mvalign_core PRIVATE opencv_core opencv_calib3d mvalign_warnings)

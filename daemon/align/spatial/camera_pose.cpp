@@ -1,0 +1,320 @@
+#include "align/spatial/camera_pose.hpp"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <random>
+
+namespace mvalign {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+struct State {
+  Eigen::Matrix3d R;   // cam_from_world rotation
+  Eigen::Vector3d c;   // camera centre in world [m]
+  double focal_scale = 1;
+  double energy = 0;   // sum of weighted clamped distances [px]
+};
+
+CameraCalibration to_camera(const State& s, const Intrinsics& base) {
+  CameraCalibration cam;
+  cam.intrinsics = base;
+  cam.intrinsics.fx_px *= s.focal_scale;
+  cam.intrinsics.fy_px *= s.focal_scale;
+  cam.cam_from_world = Rigid3::from_matrix(s.R, -s.R * s.c);
+  cam.has_pose = true;
+  return cam;
+}
+
+double energy(const State& s, const Intrinsics& base, const std::vector<Correspondence>& corr, double clamp) {
+  const double fx = base.fx_px * s.focal_scale, fy = base.fy_px * s.focal_scale;
+  const bool distorted = base.has_distortion();
+  double e = 0;
+  for (const Correspondence& k : corr) {
+    const Eigen::Vector3d p = s.R * (k.point_in_world - s.c);
+    double d = clamp;
+    if (p.z() > 1e-6) {
+      Eigen::Vector2d xn = p.head<2>() / p.z();
+      if (distorted) xn = distort(base.distortion, xn);
+      d = std::min(std::hypot(fx * xn.x() + base.cx_px - k.pixel.x(), fy * xn.y() + base.cy_px - k.pixel.y()), clamp);
+    }
+    e += k.weight * d;
+  }
+  return e;
+}
+
+Eigen::Matrix3d small_rotation(const Eigen::Vector3d& w) {
+  const double a = w.norm();
+  return a < 1e-15 ? Eigen::Matrix3d::Identity() : Eigen::AngleAxisd(a, w / a).toRotationMatrix();
+}
+
+// Robust Levenberg-Marquardt on the reprojection error: points beyond `clamp` carry no weight
+// (the clamped cost is flat there), the rest a Huber weight.
+State refine_lm(State s, const Intrinsics& base, const std::vector<Correspondence>& corr, double clamp, bool focal) {
+  const int np = focal ? 7 : 6;
+  auto residuals = [&](const State& st, std::vector<double>* r, std::vector<double>* w) {
+    const double fx = base.fx_px * st.focal_scale, fy = base.fy_px * st.focal_scale;
+    r->assign(2 * corr.size(), 0);
+    w->assign(corr.size(), 0);
+    for (std::size_t i = 0; i < corr.size(); ++i) {
+      const Eigen::Vector3d p = st.R * (corr[i].point_in_world - st.c);
+      if (p.z() <= 1e-6) continue;
+      Eigen::Vector2d xn = p.head<2>() / p.z();
+      if (base.has_distortion()) xn = distort(base.distortion, xn);
+      const double rx = fx * xn.x() + base.cx_px - corr[i].pixel.x(), ry = fy * xn.y() + base.cy_px - corr[i].pixel.y();
+      (*r)[2 * i] = rx;
+      (*r)[2 * i + 1] = ry;
+      const double d = std::hypot(rx, ry);
+      const double huber = clamp / 10;
+      (*w)[i] = d >= clamp ? 0 : corr[i].weight * (d <= huber ? 1.0 : huber / d);
+    }
+  };
+  auto perturbed = [&](const State& st, const Eigen::VectorXd& delta) {
+    State out = st;
+    out.R = small_rotation(delta.head<3>()) * st.R;
+    out.c = st.c + delta.segment<3>(3);
+    if (focal) out.focal_scale = st.focal_scale * std::exp(delta[6]);
+    return out;
+  };
+  double lambda = 1e-3;
+  std::vector<double> r, w, r2, w2;
+  bool converged = false;
+  for (int it = 0; it < 30 && !converged; ++it) {
+    residuals(s, &r, &w);
+    double cost = 0;
+    for (std::size_t i = 0; i < corr.size(); ++i) cost += w[i] * (r[2 * i] * r[2 * i] + r[2 * i + 1] * r[2 * i + 1]);
+    // Numerical Jacobian by central differences.
+    Eigen::MatrixXd J(2 * static_cast<Eigen::Index>(corr.size()), np);
+    for (int k = 0; k < np; ++k) {
+      Eigen::VectorXd d = Eigen::VectorXd::Zero(np);
+      d[k] = 1e-6;  // [rad], [m], log focal
+      std::vector<double> rp, rm, wp, wm;
+      residuals(perturbed(s, d), &rp, &wp);
+      residuals(perturbed(s, -d), &rm, &wm);
+      for (std::size_t i = 0; i < rp.size(); ++i) J(static_cast<Eigen::Index>(i), k) = (rp[i] - rm[i]) / (2 * d[k]);
+    }
+    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(np, np);
+    Eigen::VectorXd g = Eigen::VectorXd::Zero(np);
+    for (std::size_t i = 0; i < corr.size(); ++i) {
+      if (w[i] == 0) continue;
+      for (int a = 0; a < 2; ++a) {
+        const auto row = static_cast<Eigen::Index>(2 * i + static_cast<std::size_t>(a));
+        H += w[i] * J.row(row).transpose() * J.row(row);
+        g += w[i] * J.row(row).transpose() * r[2 * i + static_cast<std::size_t>(a)];
+      }
+    }
+    bool improved = false;
+    for (int tries = 0; tries < 10 && !improved; ++tries) {
+      Eigen::MatrixXd Hd = H;
+      Hd.diagonal() *= (1 + lambda);
+      const Eigen::VectorXd step = -Hd.ldlt().solve(g);
+      if (!step.allFinite()) break;
+      const State cand = perturbed(s, step);
+      residuals(cand, &r2, &w2);
+      double c2 = 0;
+      for (std::size_t i = 0; i < corr.size(); ++i) c2 += w[i] * (r2[2 * i] * r2[2 * i] + r2[2 * i + 1] * r2[2 * i + 1]);
+      if (c2 < cost) {
+        s = cand;
+        lambda = std::max(lambda / 10, 1e-9);
+        improved = true;
+        converged = cost - c2 < 1e-10 * cost;
+      } else {
+        lambda *= 10;
+      }
+    }
+    if (!improved) break;
+  }
+  return s;
+}
+
+}  // namespace
+
+Status McmcCameraOptions::check() const {
+  if (!(clamp_px > 0)) return invalid_argument("clamp_px must be > 0");
+  if (!(temperature_px > 0)) return invalid_argument("temperature_px must be > 0");
+  if (!(start_temperature_px >= 0)) return invalid_argument("start_temperature_px must be >= 0");
+  if (!(location_sd_m > 0) || !(rotation_sd_deg > 0)) return invalid_argument("diffusion sizes must be > 0");
+  if (!(location_move_probability >= 0 && location_move_probability <= 1)) return invalid_argument("location_move_probability must be in [0, 1]");
+  if (chains < 1 || iterations < 10) return invalid_argument("MCMC needs at least 1 chain of 10 iterations");
+  return Status::ok();
+}
+
+double mean_clamped_distance(const CameraCalibration& camera, const std::vector<Correspondence>& c, double clamp_px) {
+  if (c.empty()) return 0;
+  double s = 0;
+  for (const Correspondence& k : c) {
+    Eigen::Vector2d px;
+    s += project(camera, k.point_in_world, &px) ? std::min((px - k.pixel).norm(), clamp_px) : clamp_px;
+  }
+  return s / static_cast<double>(c.size());
+}
+
+std::vector<Rigid3> poses_around(const std::vector<Correspondence>& c, const std::vector<double>& distances_m, int azimuths,
+                                 double height_m) {
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (const Correspondence& k : c) centroid += k.point_in_world;
+  if (!c.empty()) centroid /= static_cast<double>(c.size());
+  std::vector<Rigid3> out;
+  for (double d : distances_m)
+    for (int a = 0; a < azimuths; ++a) {
+      const double az = 2 * M_PI * a / azimuths;
+      const Eigen::Vector3d centre = centroid + Eigen::Vector3d(d * std::cos(az), d * std::sin(az), 0) +
+                                     Eigen::Vector3d(0, 0, height_m - centroid.z());
+      const Eigen::Vector3d z = (centroid - centre).normalized();               // optical axis
+      const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();  // image right
+      const Eigen::Vector3d y = z.cross(x);                                      // image down
+      Eigen::Matrix3d R;
+      R.row(0) = x;
+      R.row(1) = y;
+      R.row(2) = z;
+      out.push_back(Rigid3::from_matrix(R, -R * centre));
+    }
+  return out;
+}
+
+Result<CameraPoseEstimate> estimate_camera_mcmc(const std::vector<Correspondence>& corr, const Intrinsics& intrinsics,
+                                                const std::vector<Rigid3>& starts, const McmcCameraOptions& o) {
+  MVALIGN_RETURN_IF_ERROR(o.check());
+  if (corr.size() < 6) return Status(ErrorCode::kFailedPrecondition, "camera pose needs at least 6 correspondences, got " + std::to_string(corr.size()));
+  if (starts.empty()) return invalid_argument("camera pose MCMC needs at least one starting pose");
+  if (!(intrinsics.fx_px > 0 && intrinsics.fy_px > 0)) return invalid_argument("camera pose needs a positive focal length");
+  Eigen::Vector3d pbar = Eigen::Vector3d::Zero();
+  for (const Correspondence& k : corr) pbar += k.point_in_world;
+  pbar /= static_cast<double>(corr.size());
+  double total_weight = 0;
+  for (const Correspondence& k : corr) total_weight += k.weight;
+
+  std::mt19937_64 rng(o.seed);
+  std::normal_distribution<double> gauss(0, 1);
+  std::uniform_real_distribution<double> uni(0, 1);
+  const int chains = std::max<int>(o.chains, static_cast<int>(std::min<std::size_t>(starts.size(), 64)));
+  const int burn = o.iterations / 2;
+
+  CameraPoseEstimate out;
+  State best;
+  best.energy = std::numeric_limits<double>::infinity();
+  std::vector<State> final_samples;
+  for (int ch = 0; ch < chains; ++ch) {
+    const Rigid3& start = starts[static_cast<std::size_t>(ch) % starts.size()];
+    State s;
+    s.R = start.rotation.toRotationMatrix();
+    s.c = start.inverse().translation;
+    s.energy = energy(s, intrinsics, corr, o.clamp_px);
+    const double t0 = o.start_temperature_px > 0 ? o.start_temperature_px : std::max(3.0 * s.energy / total_weight, o.temperature_px);
+    State chain_best = s;
+    std::vector<State> samples;
+    for (int it = 0; it < o.iterations; ++it) {
+      // Anneal geometrically from t0 to the final temperature over the first half.
+      const double frac = std::min(1.0, static_cast<double>(it) / std::max(burn, 1));
+      const double T = t0 * std::pow(o.temperature_px / t0, frac);
+      State prop = s;
+      const double u = uni(rng);
+      if (o.estimate_focal && u < 0.2) {
+        prop.focal_scale = s.focal_scale * std::exp(o.focal_sd_fraction * gauss(rng));
+      } else if (u < (o.estimate_focal ? 0.2 : 0.0) + o.location_move_probability * (o.estimate_focal ? 0.8 : 1.0)) {
+        // Location diffusion; anneal its size with the temperature so late moves stay local.
+        const double scale = o.location_sd_m * std::sqrt(T / t0) + 0.01 * o.location_sd_m;
+        prop.c = s.c + scale * Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng));
+      } else {
+        // Rotation diffusion in the camera frame with the compensating location of eq. 3.
+        const double sd = o.rotation_sd_deg * kDeg;
+        const Eigen::Matrix3d S = small_rotation(sd * Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng))) * s.R;
+        prop.c = (Eigen::Matrix3d::Identity() - S.transpose() * s.R) * pbar + S.transpose() * s.R * s.c;
+        prop.R = S;
+      }
+      prop.energy = energy(prop, intrinsics, corr, o.clamp_px);
+      ++out.proposals;
+      if (prop.energy <= s.energy || uni(rng) < std::exp(-(prop.energy - s.energy) / T)) {
+        s = prop;
+        ++out.accepted;
+        if (s.energy < chain_best.energy) chain_best = s;
+      }
+      if (it >= burn) samples.push_back(s);
+    }
+    if (chain_best.energy < best.energy) {
+      best = chain_best;
+      out.best_chain = ch;
+      final_samples = std::move(samples);
+    }
+  }
+  if (o.refine) {
+    // First on everything within the clamp, then only on points near the fit (4 x the median
+    // residual, at least 12 px): systematic outliers such as left/right swaps, tens of pixels
+    // off, still sit inside the 100 px clamp and would bias a single pass.
+    State refined = refine_lm(best, intrinsics, corr, o.clamp_px, o.estimate_focal);
+    std::vector<double> d;
+    const CameraCalibration cam = to_camera(refined, intrinsics);
+    for (const Correspondence& k : corr) {
+      Eigen::Vector2d px;
+      d.push_back(project(cam, k.point_in_world, &px) ? (px - k.pixel).norm() : o.clamp_px);
+    }
+    std::nth_element(d.begin(), d.begin() + static_cast<long>(d.size() / 2), d.end());
+    refined = refine_lm(refined, intrinsics, corr, std::clamp(4 * d[d.size() / 2], 12.0, o.clamp_px), o.estimate_focal);
+    refined.energy = energy(refined, intrinsics, corr, o.clamp_px);
+    if (refined.energy <= best.energy) best = refined;
+  }
+  // Posterior spread of the winning chain around the estimate.
+  if (!final_samples.empty()) {
+    double rot2 = 0, pos2 = 0;
+    const Eigen::Quaterniond qb(best.R);
+    for (const State& s : final_samples) {
+      rot2 += std::pow(rotation_error_deg(Eigen::Quaterniond(s.R), qb), 2);
+      pos2 += (s.c - best.c).squaredNorm() / 3.0;
+    }
+    out.rotation_sd_deg = std::sqrt(rot2 / static_cast<double>(final_samples.size()));
+    out.position_sd_m = std::sqrt(pos2 / static_cast<double>(final_samples.size()));
+  }
+  out.camera = to_camera(best, intrinsics);
+  out.mean_distance_px = mean_clamped_distance(out.camera, corr, o.clamp_px);
+  int inliers = 0;
+  for (const Correspondence& k : corr) {
+    Eigen::Vector2d px;
+    inliers += project(out.camera, k.point_in_world, &px) && (px - k.pixel).norm() < o.clamp_px / 4;
+  }
+  out.inlier_fraction = static_cast<double>(inliers) / static_cast<double>(corr.size());
+  return out;
+}
+
+Result<CameraCalibration> estimate_camera_pnp(const std::vector<Correspondence>& corr, const Intrinsics& intr, PnpMethod method) {
+  if (corr.size() < 6) return Status(ErrorCode::kFailedPrecondition, "PnP needs at least 6 correspondences");
+  std::vector<cv::Point3d> obj;
+  std::vector<cv::Point2d> img;
+  for (const Correspondence& k : corr) {
+    obj.emplace_back(k.point_in_world.x(), k.point_in_world.y(), k.point_in_world.z());
+    img.emplace_back(k.pixel.x(), k.pixel.y());
+  }
+  cv::Mat K, D(1, 5, CV_64F);
+  cv::eigen2cv(intr.K(), K);
+  for (int i = 0; i < 5; ++i) D.at<double>(0, i) = intr.distortion[static_cast<std::size_t>(i)];
+  cv::Mat rvec, tvec;
+  bool ok = false;
+  try {
+    if (method == PnpMethod::kRansac)
+      ok = cv::solvePnPRansac(obj, img, K, D, rvec, tvec, false, 1000, 8.0, 0.99, cv::noArray(), cv::SOLVEPNP_EPNP);
+    else
+      ok = cv::solvePnP(obj, img, K, D, rvec, tvec, false, method == PnpMethod::kEpnp ? cv::SOLVEPNP_EPNP : cv::SOLVEPNP_SQPNP);
+  } catch (const cv::Exception& e) {
+    return Status(ErrorCode::kFailedPrecondition, std::string("OpenCV PnP failed: ") + e.what());
+  }
+  if (!ok) return Status(ErrorCode::kFailedPrecondition, "OpenCV PnP found no pose");
+  cv::Mat Rcv;
+  cv::Rodrigues(rvec, Rcv);
+  Eigen::Matrix3d R;
+  Eigen::Vector3d t;
+  cv::cv2eigen(Rcv, R);
+  cv::cv2eigen(tvec, t);
+  CameraCalibration cam;
+  cam.intrinsics = intr;
+  cam.cam_from_world = Rigid3::from_matrix(R, t);
+  cam.has_pose = true;
+  return cam;
+}
+
+double rotation_error_deg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
+  return a.angularDistance(b) / kDeg;
+}
+
+}  // namespace mvalign
