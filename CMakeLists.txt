@@ -35,6 +35,7 @@ enable_testing()
 
 add_subdirectory(proto)
 add_subdirectory(daemon)
+add_subdirectory(sim)
 if(MVALIGN_TESTS)
   add_subdirectory(tests)
 endif()

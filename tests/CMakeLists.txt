@@ -16,6 +16,8 @@ add_executable(mvalign_unit_tests
   unit/joints_test.cpp
   unit/keypoint_cleaner_test.cpp
   unit/keypoints_test.cpp
+  unit/offline_aligner_test.cpp
+  unit/performer_test.cpp
   unit/plugin_gait_test.cpp
   unit/point_table_test.cpp
   unit/robustness_test.cpp
@@ -24,7 +26,7 @@ add_executable(mvalign_unit_tests
 target_include_directories(mvalign_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(mvalign_unit_tests PRIVATE
   MVALIGN_TEST_DATA="${MVALIGN_TEST_DATA}" MVALIGN_SHARED_DATA="${MVALIGN_SHARED_DATA}")
-target_link_libraries(mvalign_unit_tests PRIVATE mvalign_app mvalign_io GTest::gtest_main mvalign_warnings)
+target_link_libraries(mvalign_unit_tests PRIVATE mvalign_app mvalign_io mvalign_sim GTest::gtest_main mvalign_warnings)
 gtest_discover_tests(mvalign_unit_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(mvalign_real_data_tests integration/real_data_test.cpp)

@@ -52,8 +52,8 @@ MocapSequence sample_performance(double duration_s, double rate_hz) {
       s.joint_in_world_m[MocapSequence::at(f, j)] = p;
       s.valid[MocapSequence::at(f, j)] = 1;
     };
-    for (int side : {-1, 1}) {  // -1 right (x < 0), +1 left
-      const bool left = side > 0;
+    for (int side : {1, -1}) {  // facing +y with z up, the performer's right is +x
+      const bool left = side < 0;
       const Vector3d hip(0.09 * side, 0, 0.93 - sink);
       const Vector3d ankle(0.12 * side, 0, 0.08);
       put(left ? Joint::kLHip : Joint::kRHip, hip);

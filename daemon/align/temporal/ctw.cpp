@@ -9,6 +9,7 @@ Status CtwOptions::check() const {
   if (max_iterations < 1) return invalid_argument("CTW max_iterations must be >= 1");
   if (!(converged_change >= 0)) return invalid_argument("CTW converged_change must be >= 0");
   if (band_radius < 0) return invalid_argument("CTW band_radius must be >= 0");
+  if (!(step_penalty >= 0)) return invalid_argument("CTW step_penalty must be >= 0");
   return Status::ok();
 }
 
@@ -45,7 +46,13 @@ Result<CtwResult> ctw(const RowMatrixXd& X, const RowMatrixXd& Y, const CtwOptio
     if (!c) return c.status();
     const RowMatrixXd Xc = c->project_x(X), Yc = c->project_y(Y);
     const DtwBand band = o.band_radius > 0 ? DtwBand::around(warp_centre(out.path, n), o.band_radius, m) : DtwBand::full(n, m);
-    Result<DtwResult> d = dtw(Xc, Yc, band);
+    double penalty = 0;
+    if (o.step_penalty > 0) {
+      double along = 0;
+      for (const auto& [i, j] : out.path) along += (Xc.row(i) - Yc.row(j)).squaredNorm();
+      penalty = o.step_penalty * along / static_cast<double>(out.path.size());
+    }
+    Result<DtwResult> d = dtw(Xc, Yc, band, penalty);
     if (!d) return d.status();
     const double change = warp_difference(out.path, d->path, n);
     out.path = std::move(d->path);

@@ -16,6 +16,9 @@ struct CtwOptions {
   // hundredths of a frame and then dither (toy test: 0.02-0.05), so the default sits above that.
   double converged_change = 0.05;
   int band_radius = 0;              // > 0: DTW within this many Y frames of the previous warp
+  // Penalty on non-diagonal DTW steps, as a multiple of the mean canonical-space cost per cell
+  // along the previous warp (0: Zhou's plain DTW). For sequences sampled at one rate.
+  double step_penalty = 0;
   Status check() const;
 };
 

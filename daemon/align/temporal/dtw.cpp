@@ -51,13 +51,14 @@ Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y) {
   return dtw(X, Y, DtwBand::full(static_cast<int>(X.rows()), static_cast<int>(Y.rows())));
 }
 
-Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand& band) {
+Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand& band, double step_penalty) {
   const int n = static_cast<int>(X.rows()), m = static_cast<int>(Y.rows());
   if (n == 0 || m == 0) return invalid_argument("DTW needs two non-empty sequences");
   if (X.cols() != Y.cols())
     return invalid_argument("DTW needs frames of one dimension: " + std::to_string(X.cols()) + " vs " + std::to_string(Y.cols()));
   if (static_cast<int>(band.lo.size()) != n || static_cast<int>(band.hi.size()) != n)
     return invalid_argument("DTW band has " + std::to_string(band.lo.size()) + " rows for " + std::to_string(n) + " frames");
+  if (!(step_penalty >= 0)) return invalid_argument("DTW step penalty must be >= 0");
   if (band.lo[0] != 0 || band.hi[static_cast<std::size_t>(n - 1)] != m - 1)
     return invalid_argument("DTW band must contain (0, 0) and (n-1, m-1)");
   for (int i = 0; i < n; ++i) {
@@ -97,11 +98,11 @@ Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand&
         from = kDiag;
       } else {
         const double diag = (i > 0 && j > 0 && j - 1 >= plo && j - 1 <= phi) ? prev[static_cast<std::size_t>(j - 1)] : kInf;
-        const double up = (i > 0 && j >= plo && j <= phi) ? prev[static_cast<std::size_t>(j)] : kInf;
+        const double up = (i > 0 && j >= plo && j <= phi) ? prev[static_cast<std::size_t>(j)] + step_penalty : kInf;
         best = diag;
         from = kDiag;
         if (up < best) { best = up; from = kUp; }
-        if (left < best) { best = left; from = kLeft; }
+        if (left + step_penalty < best) { best = left + step_penalty; from = kLeft; }
       }
       const double acc = best + c;
       cur[static_cast<std::size_t>(j)] = acc;
@@ -112,7 +113,7 @@ Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand&
     std::swap(prev, cur);
   }
   DtwResult out;
-  out.distance = prev[static_cast<std::size_t>(m - 1)];
+  out.distance = prev[static_cast<std::size_t>(m - 1)];  // includes the step penalties
   out.cells = offset.back();
   if (!std::isfinite(out.distance)) return Status(ErrorCode::kFailedPrecondition, "no warp path fits in the DTW band");
   int i = n - 1, j = m - 1;

@@ -36,8 +36,10 @@ struct DtwResult {
   std::int64_t cells = 0; // band cells evaluated
 };
 
-// X (n x d) and Y (m x d), one frame per row.
-Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand& band);
+// X (n x d) and Y (m x d), one frame per row. `step_penalty` is added to the cost of every
+// (1,0) and (0,1) step: a prior that the warp runs diagonally unless the data insist, which
+// steadies it where motion is slow and the cost valley is flat (0: plain DTW).
+Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand& band, double step_penalty = 0);
 Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y);  // full band
 
 // The warp as a function: mean Y frame matched to each X row.

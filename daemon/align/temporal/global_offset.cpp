@@ -103,6 +103,22 @@ std::vector<double> correlate(const std::vector<double>& a, const std::vector<do
   return out;
 }
 
+// Pearson correlation of a and b over the samples where both masks are set, per lag:
+// sum(a b) / sqrt(sum(a^2) sum(b^2)) with each sum taken over that lag's overlap.
+std::vector<double> normalised_correlation(const std::vector<double>& a, const std::vector<double>& b,
+                                           const std::vector<double>& a_mask, const std::vector<double>& b_mask) {
+  std::vector<double> a2(a.size()), b2(b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) a2[i] = a[i] * a[i];
+  for (std::size_t i = 0; i < b.size(); ++i) b2[i] = b[i] * b[i];
+  std::vector<double> ab = correlate(a, b);
+  const std::vector<double> aa = correlate(a2, b_mask), bb = correlate(a_mask, b2);
+  for (std::size_t i = 0; i < ab.size(); ++i) {
+    const double den = std::sqrt(std::max(aa[i], 0.0) * std::max(bb[i], 0.0));
+    ab[i] = den > 1e-9 ? ab[i] / den : 0;
+  }
+  return ab;
+}
+
 struct Peak { double lag = 0; double value = 0; double ratio = 0; };
 
 // Best peak (sub-sample by a parabola) among lags with enough overlap, and its ratio to the best
@@ -171,6 +187,32 @@ SampledSignal video_head_height(const KeypointSequence& k, double rate_hz) {
   const auto n = static_cast<std::size_t>(k.frame_index.back() - first + 1);
   s.value.assign(n, 0);
   s.valid.assign(n, 0);
+  // Torso length (neck to mid-hip) [px] per frame: it does not change when the performer sinks,
+  // only when they come nearer or go further, so dividing by its running median removes the
+  // change of scale with distance that would otherwise swamp a few cm of sinking.
+  std::vector<double> torso(n, std::nan(""));
+  auto px = [&](int r, Joint j) {
+    const Keypoint2& p = k.keypoints[KeypointSequence::at(r, j)];
+    return Eigen::Vector2d(p.x_px, p.y_px);
+  };
+  for (int r = 0; r < k.frame_count(); ++r) {
+    if (!k.has(r, Joint::kNeck) || !k.has(r, Joint::kLHip) || !k.has(r, Joint::kRHip)) continue;
+    torso[static_cast<std::size_t>(k.frame_index[static_cast<std::size_t>(r)] - first)] =
+        (px(r, Joint::kNeck) - 0.5 * (px(r, Joint::kLHip) + px(r, Joint::kRHip))).norm();
+  }
+  const int half = std::max(1, static_cast<int>(1.5 * rate_hz));
+  std::vector<double> scale(n, std::nan(""));
+  std::vector<double> window;
+  for (std::size_t i = 0; i < n; i += 1) {
+    window.clear();
+    const std::size_t lo = i >= static_cast<std::size_t>(half) ? i - static_cast<std::size_t>(half) : 0;
+    const std::size_t hi = std::min(n, i + static_cast<std::size_t>(half) + 1);
+    for (std::size_t q = lo; q < hi; q += 3)
+      if (std::isfinite(torso[q])) window.push_back(torso[q]);
+    if (window.size() < 3) continue;
+    std::nth_element(window.begin(), window.begin() + static_cast<long>(window.size() / 2), window.end());
+    scale[i] = window[window.size() / 2];
+  }
   for (int r = 0; r < k.frame_count(); ++r) {
     if (!k.has(r, Joint::kHead)) continue;
     const double head_y = k.keypoints[KeypointSequence::at(r, Joint::kHead)].y_px;
@@ -179,7 +221,7 @@ SampledSignal video_head_height(const KeypointSequence& k, double rate_hz) {
       if (k.has(r, a)) h = std::max(h, k.keypoints[KeypointSequence::at(r, a)].y_px - head_y);  // image y points down
     if (h <= -1e299) continue;
     const auto i = static_cast<std::size_t>(k.frame_index[static_cast<std::size_t>(r)] - first);
-    s.value[i] = h;
+    s.value[i] = std::isfinite(scale[i]) && scale[i] > 1 ? h / scale[i] : h;
     s.valid[i] = 1;
   }
   return s;
@@ -220,15 +262,14 @@ Result<LinearTimeMap> estimate_global_offset(const SampledSignal& mocap_in, cons
     return out;
   };
   const std::vector<double> mv = mask(dv), mm = mask(dm);
-  // Correlation per overlapping sample, at lags whose overlap covers enough of the shorter signal.
-  std::vector<double> c = correlate(dv, dm);
+  // Normalised cross-correlation (Pearson over each lag's overlap), at lags whose overlap covers
+  // enough of the shorter signal. Normalising per lag, not globally, keeps a short overlap with
+  // a burst of motion from outscoring the true lag.
+  std::vector<double> c = normalised_correlation(dv, dm, mv, mm);
   const std::vector<double> overlap = correlate(mv, mm);
   const double shorter = std::min(std::accumulate(mv.begin(), mv.end(), 0.0), std::accumulate(mm.begin(), mm.end(), 0.0));
   std::vector<double> overlap_ok(c.size(), 0);
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    overlap_ok[i] = overlap[i] >= o.min_overlap_fraction * shorter ? 1 : 0;
-    c[i] = overlap[i] > 0.5 ? c[i] / overlap[i] : 0;
-  }
+  for (std::size_t i = 0; i < c.size(); ++i) overlap_ok[i] = overlap[i] >= o.min_overlap_fraction * shorter ? 1 : 0;
   const int nv = static_cast<int>(dv.size()), nm = static_cast<int>(dm.size());
   // Lag k (samples): video sample t matches mocap sample t + k, i.e. mocap time =
   // video time + (m.start + k / rate) - video.start.
@@ -262,14 +303,13 @@ Result<LinearTimeMap> estimate_global_offset(const SampledSignal& mocap_in, cons
         pmask[static_cast<std::size_t>(t)] = mv[static_cast<std::size_t>(t)];
       }
       if (std::accumulate(pmask.begin(), pmask.end(), 0.0) < 0.5 * wlen) continue;
-      std::vector<double> cw = correlate(part, dm);
+      const std::vector<double> cw = normalised_correlation(part, dm, pmask, mm);
       const std::vector<double> ow = correlate(pmask, mm);
       std::vector<double> ok(cw.size(), 0);
-      for (std::size_t i = 0; i < cw.size(); ++i) cw[i] = ow[i] > 0.5 * wlen ? cw[i] / ow[i] : 0;
       const int centre = static_cast<int>(std::lround(peak.lag));
       for (int k = centre - search; k <= centre + search; ++k) {
         const auto i = static_cast<std::size_t>(k + nv - 1);
-        if (k + nv - 1 >= 0 && i < cw.size()) ok[i] = 1;
+        if (k + nv - 1 >= 0 && i < cw.size() && ow[i] > 0.5 * wlen) ok[i] = 1;
       }
       const Peak local = find_peak(cw, ok, nv, exclusion, centre - search, centre + search);
       if (local.value <= 0.3 || local.ratio < 1.2) continue;

@@ -22,8 +22,10 @@ struct SampledSignal {
 
 // Mocap: height of the neck above the floor [m]; the floor is the 2nd percentile of ankle height.
 SampledSignal mocap_head_height(const MocapSequence& mocap);
-// Video: the larger vertical distance from the head to either ankle [px] (one foot is always on
-// the ground in Taiji). Rows at frame_index / rate_hz; skipped frames are invalid samples.
+// Video: the larger vertical distance from the head to either ankle (one foot is always on the
+// ground in Taiji), divided by the running median torso length (neck to mid-hip) where the frame
+// has one, so that walking towards or away from the camera does not read as rising or sinking
+// (beyond the paper, which uses pixels). Rows at frame_index / rate_hz; skipped frames invalid.
 SampledSignal video_head_height(const KeypointSequence& keypoints, double rate_hz);
 
 struct GlobalTemporalOptions {

@@ -1,0 +1,316 @@
+#include "align/pipeline/offline_aligner.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace mvalign {
+namespace {
+
+// Linear interpolation over runs of missing samples up to `max_gap` frames, per joint.
+MocapSequence fill_mocap_gaps(const MocapSequence& in, int max_gap) {
+  MocapSequence m = in;
+  for (int j = 0; j < kJointCount; ++j) {
+    const Joint joint = joint_at(j);
+    int last = -1;
+    for (int f = 0; f < m.frame_count; ++f) {
+      if (!m.has(f, joint)) continue;
+      if (last >= 0 && f - last > 1 && f - last - 1 <= max_gap)
+        for (int k = last + 1; k < f; ++k) {
+          const double a = static_cast<double>(k - last) / (f - last);
+          m.joint_in_world_m[MocapSequence::at(k, joint)] = (1 - a) * m.pos(last, joint) + a * m.pos(f, joint);
+          m.valid[MocapSequence::at(k, joint)] = 1;
+        }
+      last = f;
+    }
+  }
+  return m;
+}
+
+struct Projected {
+  std::array<Eigen::Vector2d, kJointCount> px{};
+  std::array<bool, kJointCount> ok{};
+};
+
+Projected project_at(const MocapSequence& m, const CameraCalibration& cam, double frame) {
+  Projected p;
+  std::array<Eigen::Vector3d, kJointCount> joints;
+  std::array<bool, kJointCount> valid;
+  mocap_joints_at(m, frame, &joints, &valid);
+  for (int j = 0; j < kJointCount; ++j) {
+    const auto k = static_cast<std::size_t>(j);
+    p.ok[k] = valid[k] && project(cam, joints[k], &p.px[k]);
+  }
+  return p;
+}
+
+// A DTW-legal path through the cells nearest a warp given as a fractional Y index per X row.
+WarpPath path_from_warp(const std::vector<double>& w, int m) {
+  WarpPath p;
+  int jp = 0;
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    const int j = std::clamp(static_cast<int>(std::lround(w[i])), jp, m - 1);
+    const int first = i == 0 ? 0 : (j > jp ? jp + 1 : jp);  // diagonal step if the warp advances
+    for (int k = first; k <= j; ++k) p.emplace_back(static_cast<int>(i), k);
+    jp = j;
+  }
+  for (int k = jp + 1; k < m; ++k) p.emplace_back(static_cast<int>(w.size()) - 1, k);
+  return p;
+}
+
+// Local linear fit over +-half rows: sub-frame precision from the integer DTW path. A cliff
+// (a repeated or skipped movement) longer than the window survives; its corners round off.
+std::vector<double> smooth_warp(const std::vector<double>& w, int half) {
+  const int n = static_cast<int>(w.size());
+  if (half <= 0 || n < 3) return w;
+  std::vector<double> out(w.size());
+  for (int i = 0; i < n; ++i) {
+    const int lo = std::max(0, i - half), hi = std::min(n - 1, i + half);
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    const double cnt = hi - lo + 1;
+    for (int k = lo; k <= hi; ++k) {
+      const double x = k - i, y = w[static_cast<std::size_t>(k)];
+      sx += x; sy += y; sxx += x * x; sxy += x * y;
+    }
+    const double den = cnt * sxx - sx * sx;
+    const double slope = den > 0 ? (cnt * sxy - sx * sy) / den : 0;
+    out[static_cast<std::size_t>(i)] = (sy - slope * sx) / cnt;  // the fit at x = 0
+  }
+  for (int i = 1; i < n; ++i) out[static_cast<std::size_t>(i)] = std::max(out[static_cast<std::size_t>(i)], out[static_cast<std::size_t>(i - 1)]);
+  return out;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  const auto mid = v.begin() + static_cast<long>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+}  // namespace
+
+bool mocap_joints_at(const MocapSequence& m, double frame, std::array<Eigen::Vector3d, kJointCount>* joints,
+                     std::array<bool, kJointCount>* valid) {
+  const double f = std::clamp(frame, 0.0, static_cast<double>(m.frame_count - 1));
+  const int a = static_cast<int>(std::floor(f));
+  const int b = std::min(a + 1, m.frame_count - 1);
+  const double t = f - a;
+  bool all = true;
+  for (int j = 0; j < kJointCount; ++j) {
+    const Joint joint = joint_at(j);
+    const auto k = static_cast<std::size_t>(j);
+    (*valid)[k] = m.has(a, joint) && m.has(b, joint);
+    all = all && (*valid)[k];
+    if ((*valid)[k]) (*joints)[k] = (1 - t) * m.pos(a, joint) + t * m.pos(b, joint);
+  }
+  return all;
+}
+
+Status OfflineAlignOptions::check() const {
+  MVALIGN_RETURN_IF_ERROR(clean.check());
+  MVALIGN_RETURN_IF_ERROR(temporal.check());
+  MVALIGN_RETURN_IF_ERROR(camera.check());
+  MVALIGN_RETURN_IF_ERROR(ctw.check());
+  if (max_iterations < 1) return invalid_argument("max_iterations must be >= 1");
+  if (camera_frames < 2) return invalid_argument("camera_frames must be >= 2");
+  if (!(band_s > 0)) return invalid_argument("band_s must be > 0");
+  return Status::ok();
+}
+
+Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOptions& o) {
+  MVALIGN_RETURN_IF_ERROR(o.check());
+  if (!in.mocap || !in.keypoints) return invalid_argument("align needs both mocap and keypoints");
+  const MocapSequence& raw_mocap = *in.mocap;
+  const KeypointSequence& raw_kp = *in.keypoints;
+  if (!(in.video_rate_hz > 0)) return invalid_argument("the video frame rate is unknown: give it (OpenPose JSON does not carry it)");
+  if (!(raw_mocap.rate_hz > 0) || raw_mocap.frame_count < 10) return Status(ErrorCode::kFailedPrecondition, "the mocap sequence is too short");
+  if (raw_kp.frame_count() < 10) return Status(ErrorCode::kFailedPrecondition, "the keypoint sequence has fewer than 10 frames");
+  if (in.intrinsics.width_px <= 0 || in.intrinsics.height_px <= 0)
+    return invalid_argument("the image size is unknown: give a camera file or the keypoints' image size");
+  for (Joint j : {Joint::kNeck, Joint::kHead}) {
+    int have = 0;
+    for (int f = 0; f < raw_mocap.frame_count; ++f) have += raw_mocap.has(f, j);
+    if (have < raw_mocap.frame_count / 2)
+      return Status(ErrorCode::kFailedPrecondition, "the mocap has no " + std::string(joint_name(j)) + " in most frames: head height cannot be measured");
+  }
+
+  AlignmentRecord rec;
+  const MocapSequence mocap = fill_mocap_gaps(raw_mocap, static_cast<int>(o.mocap_max_gap_s * raw_mocap.rate_hz));
+  Result<CleanedKeypoints> cleaned = clean_keypoints(raw_kp, o.clean);
+  if (!cleaned) return cleaned.status();
+  rec.cleaned = std::move(*cleaned);
+  const KeypointSequence& kp = rec.cleaned.keypoints;
+  const int rows = kp.frame_count();
+  auto video_time = [&](int r) { return static_cast<double>(kp.frame_index[static_cast<std::size_t>(r)]) / in.video_rate_hz; };
+  auto usable = [&](int r, Joint j) {
+    const std::size_t k = KeypointSequence::at(r, j);
+    return kp.keypoints[k].confidence >= o.min_detection_confidence && (rec.cleaned.flags[k] & kMeasured);
+  };
+
+  // 2. Global temporal alignment.
+  const SampledSignal hm = mocap_head_height(mocap);
+  const SampledSignal hv = video_head_height(kp, in.video_rate_hz);
+  Result<LinearTimeMap> global = estimate_global_offset(hm, hv, o.temporal);
+  if (!global) return global.status().with_context("global temporal alignment");
+  rec.global = *global;
+  if (rec.global.confidence < o.min_temporal_confidence)
+    rec.warnings.push_back("global temporal alignment is ambiguous (confidence " + std::to_string(rec.global.confidence) + ")");
+  std::vector<double> warp_frame(static_cast<std::size_t>(rows));  // mocap frame per keypoint row
+  for (int r = 0; r < rows; ++r) warp_frame[static_cast<std::size_t>(r)] = (rec.global.mocap_time_s(video_time(r)) - mocap.start_time_s) * mocap.rate_hz;
+  int outside = 0;
+  for (double w : warp_frame) outside += w < 0 || w > mocap.frame_count - 1;
+  if (outside > rows / 2)
+    return Status(ErrorCode::kFailedPrecondition, "most video frames fall outside the mocap in time (" + std::to_string(outside) + " of " +
+                                                      std::to_string(rows) + "): no overlap to align");
+
+  Intrinsics intr = in.intrinsics;
+  McmcCameraOptions cam_opts = o.camera;
+  if (!(intr.fx_px > 0)) {
+    // Unknown camera: start from a normal lens (horizontal field of view about 55 degrees).
+    intr.fx_px = intr.fy_px = 0.96 * std::max(intr.width_px, intr.height_px);
+    intr.cx_px = intr.width_px / 2.0;
+    intr.cy_px = intr.height_px / 2.0;
+    cam_opts.estimate_focal = true;
+    rec.warnings.push_back("focal length estimated (no camera intrinsics given)");
+  }
+
+  auto correspondences = [&]() {
+    std::vector<Correspondence> corr;
+    const int step = std::max(1, rows / o.camera_frames);
+    for (int r = 0; r < rows; r += step) {
+      std::array<Eigen::Vector3d, kJointCount> joints;
+      std::array<bool, kJointCount> valid;
+      mocap_joints_at(mocap, warp_frame[static_cast<std::size_t>(r)], &joints, &valid);
+      for (int j = 0; j < kJointCount; ++j) {
+        if (!valid[static_cast<std::size_t>(j)] || !usable(r, joint_at(j))) continue;
+        const Keypoint2& k = kp.keypoints[KeypointSequence::at(r, joint_at(j))];
+        corr.push_back({joints[static_cast<std::size_t>(j)], {k.x_px, k.y_px}, 1.0});
+      }
+    }
+    return corr;
+  };
+  double head_height = 0;
+  for (int f = 0; f < mocap.frame_count; ++f) head_height += mocap.has(f, Joint::kHead) ? mocap.pos(f, Joint::kHead).z() : 0;
+  head_height /= mocap.frame_count;
+
+  // 3-5. Camera and warp, alternately.
+  std::optional<Rigid3> pose = in.initial_cam_from_world;
+  for (int it = 0; it < o.max_iterations; ++it) {
+    IterationLog log;
+    const std::vector<Correspondence> corr = correspondences();
+    std::vector<Rigid3> starts;
+    McmcCameraOptions co = cam_opts;
+    if (pose) {
+      starts.push_back(*pose);
+      if (it > 0) {
+        // Warm start: a short local chain.
+        co.chains = 2;
+        co.iterations = std::max(600, cam_opts.iterations / 3);
+        co.start_temperature_px = 2 * co.temperature_px;
+        co.location_sd_m = cam_opts.location_sd_m / 5;
+      }
+    } else {
+      starts = poses_around(corr, {2.5, 4.0, 6.0, 9.0}, 8, 0.8 * head_height);
+    }
+    co.seed = cam_opts.seed + static_cast<std::uint32_t>(it);
+    Result<CameraPoseEstimate> est = estimate_camera_mcmc(corr, intr, starts, co);
+    if (!est) return est.status().with_context("camera pose");
+    rec.camera = *est;
+    intr = est->camera.intrinsics;
+    pose = est->camera.cam_from_world;
+    log.camera_distance_px = est->mean_distance_px;
+
+    // Features: x, y of every joint. The mocap is sampled at the video rate so that the warp
+    // runs diagonally at rate 1 and the step penalty can hold it steady. Video rows take the
+    // cleaned detections; joints without one take the projection at the current warp, so that
+    // they pull neither way.
+    const CameraCalibration& cam = est->camera;
+    const double mocap_per_video = mocap.rate_hz / in.video_rate_hz;  // mocap frames per Y row
+    const int ycount = std::max(2, static_cast<int>(std::floor((mocap.frame_count - 1) / mocap_per_video)) + 1);
+    RowMatrixXd Y(ycount, 2 * kJointCount), X(rows, 2 * kJointCount);
+    for (int y = 0; y < ycount; ++y) {
+      const Projected p = project_at(mocap, cam, y * mocap_per_video);
+      for (int j = 0; j < kJointCount; ++j) {
+        const Eigen::Vector2d v = p.ok[static_cast<std::size_t>(j)] ? p.px[static_cast<std::size_t>(j)] : Eigen::Vector2d(intr.cx_px, intr.cy_px);
+        Y(y, 2 * j) = v.x();
+        Y(y, 2 * j + 1) = v.y();
+      }
+    }
+    for (int r = 0; r < rows; ++r) {
+      const Projected p = project_at(mocap, cam, warp_frame[static_cast<std::size_t>(r)]);
+      for (int j = 0; j < kJointCount; ++j) {
+        const Keypoint2& k = kp.keypoints[KeypointSequence::at(r, joint_at(j))];
+        Eigen::Vector2d v = k.confidence > 0 ? Eigen::Vector2d(k.x_px, k.y_px) : p.px[static_cast<std::size_t>(j)];
+        if (!std::isfinite(v.x()) || !std::isfinite(v.y())) v = Eigen::Vector2d(intr.cx_px, intr.cy_px);
+        X(r, 2 * j) = v.x();
+        X(r, 2 * j + 1) = v.y();
+      }
+    }
+    std::vector<double> warp_y(static_cast<std::size_t>(rows));
+    for (int r = 0; r < rows; ++r) warp_y[static_cast<std::size_t>(r)] = warp_frame[static_cast<std::size_t>(r)] / mocap_per_video;
+    CtwOptions ctw_opts = o.ctw;
+    ctw_opts.band_radius = std::max(2, static_cast<int>(o.band_s * in.video_rate_hz));
+    const WarpPath initial = path_from_warp(warp_y, ycount);
+    Result<CtwResult> warp = ctw(X, Y, ctw_opts, &initial);
+    if (!warp) return warp.status().with_context("canonical time warping");
+    log.ctw_iterations = warp->iterations;
+    const std::vector<double> next = smooth_warp(warp_centre(warp->path, rows), o.warp_smoothing_frames);
+    double change = 0;
+    for (int r = 0; r < rows; ++r) {
+      const double f = next[static_cast<std::size_t>(r)] * mocap_per_video;
+      change += std::abs(f - warp_frame[static_cast<std::size_t>(r)]);
+      warp_frame[static_cast<std::size_t>(r)] = f;
+    }
+    log.warp_change_frames = change / rows / mocap_per_video;
+    rec.history.push_back(log);
+    if (log.warp_change_frames < o.converged_warp_frames) {
+      rec.converged = true;
+      break;
+    }
+  }
+  // Final camera on the final warp (local refinement of the last pose).
+  {
+    McmcCameraOptions co = cam_opts;
+    co.chains = 1;
+    co.iterations = std::max(600, cam_opts.iterations / 3);
+    co.start_temperature_px = 2 * co.temperature_px;
+    co.location_sd_m = cam_opts.location_sd_m / 5;
+    co.estimate_focal = cam_opts.estimate_focal;
+    Result<CameraPoseEstimate> est = estimate_camera_mcmc(correspondences(), intr, {*pose}, co);
+    if (est && est->mean_distance_px <= rec.camera.mean_distance_px) rec.camera = *est;
+  }
+  if (!rec.converged) rec.warnings.push_back("the warp had not settled after " + std::to_string(o.max_iterations) + " rounds");
+
+  // 6. Per-frame offset and the record.
+  const CameraCalibration& cam = rec.camera.camera;
+  rec.frames.resize(static_cast<std::size_t>(rows));
+  for (int r = 0; r < rows; ++r) {
+    FrameAlignment& fa = rec.frames[static_cast<std::size_t>(r)];
+    fa.video_frame = kp.frame_index[static_cast<std::size_t>(r)];
+    fa.mocap_time_s = mocap.start_time_s + warp_frame[static_cast<std::size_t>(r)] / mocap.rate_hz;
+    const Projected p = project_at(mocap, cam, warp_frame[static_cast<std::size_t>(r)]);
+    std::vector<double> dx, dy;
+    for (int j = 0; j < kJointCount; ++j) {
+      const auto k = static_cast<std::size_t>(j);
+      fa.projected_ok = fa.projected_ok && p.ok[k];
+      if (p.ok[k] && usable(r, joint_at(j))) {
+        const Keypoint2& d = kp.keypoints[KeypointSequence::at(r, joint_at(j))];
+        dx.push_back(d.x_px - p.px[k].x());
+        dy.push_back(d.y_px - p.px[k].y());
+      }
+    }
+    if (dx.size() >= 3) fa.offset_px = {median(dx), median(dy)};
+    for (int j = 0; j < kJointCount; ++j) {
+      const auto k = static_cast<std::size_t>(j);
+      const std::size_t idx = KeypointSequence::at(r, joint_at(j));
+      fa.projected_px[k] = p.ok[k] ? Eigen::Vector2d(p.px[k] + fa.offset_px) : Eigen::Vector2d(std::nan(""), std::nan(""));
+      fa.flags[k] = rec.cleaned.flags[idx];
+      fa.confidence[k] = kp.keypoints[idx].confidence;
+      fa.residual_px[k] = (p.ok[k] && kp.keypoints[idx].confidence > 0)
+                              ? static_cast<float>((Eigen::Vector2d(kp.keypoints[idx].x_px, kp.keypoints[idx].y_px) - fa.projected_px[k]).norm())
+                              : -1.0f;
+    }
+  }
+  return rec;
+}
+
+}  // namespace mvalign

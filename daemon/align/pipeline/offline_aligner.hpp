@@ -1,0 +1,86 @@
+// The paper's whole method on recorded sequences (section 3, DESIGN.md section 5):
+//   1. clean the detected 2D joints (Kalman + RTS), fill short mocap gaps;
+//   2. global temporal alignment from head height;
+//   3. camera pose by MCMC on correspondences spread over the sequence;
+//   4. canonical time warping between projected mocap joints and detected joints, banded around
+//      the current warp;
+//   5. re-estimate the camera with the new warp; repeat 4-5 until the warp stops changing;
+//   6. a per-frame 2D offset: the median residual.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "align/clean/keypoint_cleaner.hpp"
+#include "align/spatial/camera_pose.hpp"
+#include "align/temporal/ctw.hpp"
+#include "align/temporal/global_offset.hpp"
+#include "core/camera.hpp"
+#include "core/sequence.hpp"
+
+namespace mvalign {
+
+struct OfflineAlignOptions {
+  KeypointCleanerOptions clean;
+  GlobalTemporalOptions temporal;
+  McmcCameraOptions camera;
+  CtwOptions ctw = [] {
+    CtwOptions c;
+    c.step_penalty = 1.0;             // see CtwOptions: holds the warp where motion is slow
+    return c;
+  }();
+  int max_iterations = 5;             // camera + warp rounds (paper: 2-5 to a steady state)
+  double converged_warp_frames = 0.25; // stop when the warp moves less than this [video frames]
+  int camera_frames = 60;             // video frames, spread over the sequence, for the pose
+  double min_detection_confidence = 0.3;
+  double band_s = 3.0;                // DTW band half-width around the current warp [s]
+  int warp_smoothing_frames = 7;      // local linear fit of the warp over +- this [video frames]
+  double mocap_max_gap_s = 0.5;       // mocap gaps up to this are interpolated
+  double min_temporal_confidence = 0.05;  // below: the result says it cannot be trusted
+  Status check() const;
+};
+
+struct AlignInput {
+  const MocapSequence* mocap = nullptr;       // reference performance, joints [m], Z up
+  const KeypointSequence* keypoints = nullptr; // detections in the video
+  double video_rate_hz = 0;
+  Intrinsics intrinsics;                       // width/height required; fx_px <= 0: focal unknown
+  std::optional<Rigid3> initial_cam_from_world;
+};
+
+struct FrameAlignment {
+  std::int64_t video_frame = 0;
+  double mocap_time_s = 0;
+  Eigen::Vector2d offset_px = Eigen::Vector2d::Zero();
+  std::array<Eigen::Vector2d, kJointCount> projected_px{};  // with the offset applied
+  std::array<float, kJointCount> residual_px{};             // |detected - projected|, -1 without detection
+  std::array<std::uint8_t, kJointCount> flags{};            // JointFlags of the cleaned detection
+  std::array<float, kJointCount> confidence{};              // cleaned detection confidence
+  bool projected_ok = true;                                 // false: the body fell behind the camera
+};
+
+struct IterationLog {
+  double warp_change_frames = 0;   // mean change of the warp [video frames]
+  double camera_distance_px = 0;   // mean clamped reprojection distance after the camera step
+  int ctw_iterations = 0;
+};
+
+struct AlignmentRecord {
+  std::vector<FrameAlignment> frames;
+  CameraPoseEstimate camera;
+  LinearTimeMap global;
+  CleanedKeypoints cleaned;
+  std::vector<IterationLog> history;
+  bool converged = false;
+  std::vector<std::string> warnings;  // anything that lowers trust in the result
+};
+
+Result<AlignmentRecord> align_offline(const AlignInput& input, const OfflineAlignOptions& options = {});
+
+// Linear interpolation of mocap joints at a fractional frame; false where a needed sample is missing.
+bool mocap_joints_at(const MocapSequence& m, double frame, std::array<Eigen::Vector3d, kJointCount>* joints,
+                     std::array<bool, kJointCount>* valid);
+
+}  // namespace mvalign
