@@ -241,20 +241,28 @@ Result<CameraPoseEstimate> estimate_camera_mcmc(const std::vector<Correspondence
     }
   }
   if (o.refine) {
-    // First on everything within the clamp, then only on points near the fit (4 x the median
-    // residual, at least 12 px): systematic outliers such as left/right swaps, tens of pixels
-    // off, still sit inside the 100 px clamp and would bias a single pass.
+    // First on everything within the clamp, then on ever fewer points near the fit (3 x the
+    // median residual of the points kept last time, at least 8 px): systematic outliers such as
+    // left/right swaps, tens of pixels off, sit inside the 100 px clamp and would bias one pass.
     State refined = refine_lm(best, intrinsics, corr, o.clamp_px, o.estimate_focal);
-    std::vector<double> d;
-    const CameraCalibration cam = to_camera(refined, intrinsics);
-    for (const Correspondence& k : corr) {
-      Eigen::Vector2d px;
-      d.push_back(project(cam, k.point_in_world, &px) ? (px - k.pixel).norm() : o.clamp_px);
+    double cut = o.clamp_px;
+    for (int round = 0; round < 3; ++round) {
+      std::vector<double> d;
+      const CameraCalibration cam = to_camera(refined, intrinsics);
+      for (const Correspondence& k : corr) {
+        Eigen::Vector2d px;
+        const double e = project(cam, k.point_in_world, &px) ? (px - k.pixel).norm() : o.clamp_px;
+        if (e < cut) d.push_back(e);
+      }
+      if (d.size() < 6) break;
+      std::nth_element(d.begin(), d.begin() + static_cast<long>(d.size() / 2), d.end());
+      cut = std::clamp(3 * d[d.size() / 2], 8.0, o.clamp_px);
+      refined = refine_lm(refined, intrinsics, corr, cut, o.estimate_focal);
     }
-    std::nth_element(d.begin(), d.begin() + static_cast<long>(d.size() / 2), d.end());
-    refined = refine_lm(refined, intrinsics, corr, std::clamp(4 * d[d.size() / 2], 12.0, o.clamp_px), o.estimate_focal);
-    refined.energy = energy(refined, intrinsics, corr, o.clamp_px);
-    if (refined.energy <= best.energy) best = refined;
+    // Judge on the cost clamped at the final cut: the refinement exists to stop points beyond it
+    // (swaps) from pulling, so the wider clamp would prefer the biased sample.
+    if (energy(refined, intrinsics, corr, cut) <= energy(best, intrinsics, corr, cut)) best = refined;
+    best.energy = energy(best, intrinsics, corr, o.clamp_px);
   }
   // Posterior spread of the winning chain around the estimate.
   if (!final_samples.empty()) {
