@@ -1,7 +1,13 @@
 #!/usr/bin/env bash
-# The main job on the built-in default session: set up, build, then run mvalign on it.
+# The main job on the built-in default session: set up, build, write the session, align the
+# mocap to the video joints, and evaluate the result against the session's ground truth.
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 source "$top/.ci/setup.sh"
+cli="$top/build/daemon/app/mvalign"
 out=${MVALIGN_OUT:-$top/build/sample-session}
-"$top/build/daemon/app/mvalign" inspect --sample "$out"
+"$cli" sample "$out/session"
+"$cli" align --mocap "$out/session/sample_mocap.c3d" --keypoints "$out/session/sample_keypoints.csv" \
+  --camera "$out/session/sample_camera.yml" --out "$out/aligned"
+"$cli" eval --truth "$out/session/sample_truth.csv" "$out/aligned"
+echo "report: $out/aligned/report.md"

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "app/align_command.hpp"
 #include "app/inspect.hpp"
 
 namespace {
@@ -18,6 +19,10 @@ void usage(std::FILE* out) {
       "                         folder, keypoints CSV, calibrations, .mva wire messages);\n"
       "                         'mvalign inspect' alone lists its options\n"
       "  inspect --sample [DIR] write the built-in sample session and inspect it\n"
+      "  align --mocap FILE --keypoints PATH --out DIR [...]\n"
+      "                         align mocap to video joints ('mvalign align' alone lists options)\n"
+      "  eval --truth FILE DIR  errors of an alignment against ground truth (paper Table 1 layout)\n"
+      "  sample DIR             write the built-in sample session (with ground truth)\n"
       "  help                   this text\n",
       out);
 }
@@ -36,6 +41,9 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (cmd == "inspect") return mvalign::app::run_inspect(args);
+  if (cmd == "align") return mvalign::app::run_align(args);
+  if (cmd == "eval") return mvalign::app::run_eval(args);
+  if (cmd == "sample") return mvalign::app::run_sample(args);
   std::fprintf(stderr, "mvalign: unknown command '%s'\n\n", cmd.c_str());
   usage(stderr);
   return 2;

@@ -1,12 +1,15 @@
 #include "app/sample_session.hpp"
 
 #include <cmath>
+#include <cstdio>
+#include <random>
 
 #include "formats/c3d.hpp"
 #include "formats/calibration.hpp"
 #include "formats/file_bytes.hpp"
 #include "formats/keypoints_csv.hpp"
 #include "formats/trc.hpp"
+#include "sim/performer/procedural_performer.hpp"
 
 namespace mvalign::app {
 namespace {
@@ -91,30 +94,52 @@ Result<std::vector<std::filesystem::path>> write_sample_session(const std::files
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) return Status(ErrorCode::kIo, dir.string() + ": cannot create: " + ec.message());
-  const MocapSequence mocap = sample_performance();
+  sim::PerformerOptions po;
+  po.duration_s = 60;
+  po.seed = 2024;
+  Result<MocapSequence> perf = sim::synthesize_performance(po);
+  if (!perf) return perf.status();
+  const MocapSequence& mocap = *perf;
   const MarkerSequence markers = as_markers(mocap);
   const CameraCalibration cam = sample_camera();
 
   KeypointSequence kp;
   kp.rate_hz = 30.0;
   kp.layout = "canonical";
-  const int video_frames = static_cast<int>(mocap.duration_s() * kp.rate_hz);
-  std::uint32_t noise_state = 12345;
-  auto noise_px = [&] {  // small deterministic detector noise, about +-2 px
-    noise_state = noise_state * 1664525u + 1013904223u;
-    return 4.0 * ((noise_state >> 8) / 16777216.0 - 0.5);
-  };
+  constexpr double kVideoStartS = 5.0;
+  const int video_frames = static_cast<int>((mocap.duration_s() - kVideoStartS - 1) * kp.rate_hz);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0, 4.0);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::string truth = "video_frame,mocap_time_s";
+  for (int j = 0; j < kJointCount; ++j) truth += "," + std::string(joint_name(joint_at(j))) + "_x," + std::string(joint_name(joint_at(j))) + "_y";
+  truth += "\n";
+  char buf[64];
   for (int v = 0; v < video_frames; ++v) {
-    const int f = std::min(static_cast<int>(std::lround(v / kp.rate_hz * mocap.rate_hz)), mocap.frame_count - 1);
+    const double t = kVideoStartS + v / kp.rate_hz;
+    const double frame = t * mocap.rate_hz;
+    const int f0 = std::min(static_cast<int>(frame), mocap.frame_count - 2);
+    const double a = frame - f0;
     kp.frame_index.push_back(v);
     kp.person_count.push_back(1);
+    std::snprintf(buf, sizeof buf, "%d,%.6f", v, t);
+    truth += buf;
     for (int j = 0; j < kJointCount; ++j) {
+      const Vector3d p = (1 - a) * mocap.pos(f0, joint_at(j)) + a * mocap.pos(f0 + 1, joint_at(j));
       Eigen::Vector2d px;
       Keypoint2 k;
-      if (project(cam, mocap.pos(f, joint_at(j)), &px))
-        k = {static_cast<float>(px.x() + noise_px()), static_cast<float>(px.y() + noise_px()), 0.9f};
+      if (project(cam, p, &px)) {
+        std::snprintf(buf, sizeof buf, ",%.3f,%.3f", px.x(), px.y());
+        truth += buf;
+        k = {static_cast<float>(px.x() + noise(rng)), static_cast<float>(px.y() + noise(rng)), 0.8f};
+        if (u(rng) < 0.03) k = {};
+        else if (u(rng) < 0.01) k = {static_cast<float>(cam.intrinsics.width_px * u(rng)), static_cast<float>(cam.intrinsics.height_px * u(rng)), 0.4f};
+      } else {
+        truth += ",,";
+      }
       kp.keypoints.push_back(k);
     }
+    truth += "\n";
   }
 
   const std::vector<std::pair<std::filesystem::path, std::string>> files = {
@@ -122,6 +147,7 @@ Result<std::vector<std::filesystem::path>> write_sample_session(const std::files
       {dir / "sample_mocap.trc", write_trc(markers, "sample_mocap.trc")},
       {dir / "sample_keypoints.csv", write_keypoints_csv(kp)},
       {dir / "sample_camera.yml", write_opencv_calibration(cam)},
+      {dir / "sample_truth.csv", truth},
   };
   std::vector<std::filesystem::path> out;
   for (const auto& [path, bytes] : files) {

@@ -1,7 +1,8 @@
-// A small built-in session so that a first run needs no data: 10 s of a standing performer doing
-// the Taiji commencement (arms rise to shoulder height and sink, knees bend), as canonical joint
-// centres in C3D and TRC (100 Hz), seen by one camera as a keypoints CSV (30 fps) with its
-// OpenCV calibration. mvalign-sim (tests/.. sim/) makes the full-length sessions.
+// The built-in session, so that a first run needs no data: 60 s of the procedural performer
+// (sim/performer) as canonical joint centres in C3D and TRC (100 Hz), seen by one camera at
+// 30 fps as detected keypoints (4 px noise, 3% misses, 1% outliers), with the camera's OpenCV
+// calibration and the ground truth (true 2D joints and mocap time of every video frame).
+// sample_performance() is a 10 s standing Taiji opening for small tests.
 #pragma once
 
 #include <filesystem>
@@ -16,7 +17,8 @@ namespace mvalign::app {
 MocapSequence sample_performance(double duration_s = 10.0, double rate_hz = 100.0);
 CameraCalibration sample_camera();
 
-// Writes sample_mocap.c3d, sample_mocap.trc, sample_keypoints.csv and sample_camera.yml.
+// Writes sample_mocap.c3d, sample_mocap.trc, sample_keypoints.csv, sample_camera.yml and
+// sample_truth.csv (the alignment.csv layout). The video starts 5 s into the mocap.
 Result<std::vector<std::filesystem::path>> write_sample_session(const std::filesystem::path& dir);
 
 }  // namespace mvalign::app

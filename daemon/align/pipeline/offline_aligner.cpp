@@ -133,6 +133,10 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
       return Status(ErrorCode::kFailedPrecondition, "the mocap has no " + std::string(joint_name(j)) + " in most frames: head height cannot be measured");
   }
 
+  auto progress = [&](const std::string& stage, double done) {
+    if (o.progress) o.progress(stage, done);
+  };
+  progress("cleaning", 0.0);
   AlignmentRecord rec;
   const MocapSequence mocap = fill_mocap_gaps(raw_mocap, static_cast<int>(o.mocap_max_gap_s * raw_mocap.rate_hz));
   Result<CleanedKeypoints> cleaned = clean_keypoints(raw_kp, o.clean);
@@ -147,6 +151,7 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
   };
 
   // 2. Global temporal alignment.
+  progress("global temporal alignment", 0.05);
   const SampledSignal hm = mocap_head_height(mocap);
   const SampledSignal hv = video_head_height(kp, in.video_rate_hz);
   Result<LinearTimeMap> global = estimate_global_offset(hm, hv, o.temporal);
@@ -155,7 +160,11 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
   if (rec.global.confidence < o.min_temporal_confidence)
     rec.warnings.push_back("global temporal alignment is ambiguous (confidence " + std::to_string(rec.global.confidence) + ")");
   std::vector<double> warp_frame(static_cast<std::size_t>(rows));  // mocap frame per keypoint row
-  for (int r = 0; r < rows; ++r) warp_frame[static_cast<std::size_t>(r)] = (rec.global.mocap_time_s(video_time(r)) - mocap.start_time_s) * mocap.rate_hz;
+  auto set_linear_warp = [&](double scale, double offset_s) {
+    for (int r = 0; r < rows; ++r)
+      warp_frame[static_cast<std::size_t>(r)] = (scale * video_time(r) + offset_s - mocap.start_time_s) * mocap.rate_hz;
+  };
+  set_linear_warp(rec.global.scale, rec.global.offset_s);
   int outside = 0;
   for (double w : warp_frame) outside += w < 0 || w > mocap.frame_count - 1;
   if (outside > rows / 2)
@@ -192,16 +201,48 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
   for (int f = 0; f < mocap.frame_count; ++f) head_height += mocap.has(f, Joint::kHead) ? mocap.pos(f, Joint::kHead).z() : 0;
   head_height /= mocap.frame_count;
 
+  // An ambiguous head-height correlation: let the body decide between the candidate offsets,
+  // by which gives the camera that fits the detections best (a short search each).
+  if (rec.global.confidence < o.ambiguous_confidence && !rec.global.alternatives.empty()) {
+    progress("choosing between " + std::to_string(1 + rec.global.alternatives.size()) + " candidate offsets", 0.07);
+    std::vector<std::pair<double, double>> candidates = {{rec.global.offset_s, rec.global.peak_correlation}};
+    candidates.insert(candidates.end(), rec.global.alternatives.begin(), rec.global.alternatives.end());
+    McmcCameraOptions quick = cam_opts;
+    quick.iterations = std::max(400, cam_opts.iterations / 4);
+    double best_distance = std::numeric_limits<double>::infinity(), best_offset = rec.global.offset_s;
+    for (const auto& [offset, corr_value] : candidates) {
+      (void)corr_value;
+      set_linear_warp(1.0, offset);
+      const std::vector<Correspondence> corr = correspondences();
+      if (corr.size() < 6) continue;
+      std::vector<Rigid3> starts = poses_around(corr, {2.5, 4.0, 6.0, 9.0}, 8, 0.8 * head_height);
+      if (in.initial_cam_from_world) starts.insert(starts.begin(), *in.initial_cam_from_world);
+      Result<CameraPoseEstimate> est = estimate_camera_mcmc(corr, intr, starts, quick);
+      if (est && est->mean_distance_px < best_distance) {
+        best_distance = est->mean_distance_px;
+        best_offset = offset;
+      }
+    }
+    if (best_offset != rec.global.offset_s) {
+      rec.warnings.push_back("head height was ambiguous; the camera fit chose offset " + std::to_string(best_offset) + " s over " +
+                             std::to_string(rec.global.offset_s) + " s");
+      rec.global.offset_s = best_offset;
+      rec.global.scale = 1.0;
+    }
+    set_linear_warp(rec.global.scale, rec.global.offset_s);
+  }
+
   // 3-5. Camera and warp, alternately.
   std::optional<Rigid3> pose = in.initial_cam_from_world;
   for (int it = 0; it < o.max_iterations; ++it) {
+    progress("round " + std::to_string(it + 1) + ": camera pose", 0.1 + 0.8 * it / o.max_iterations);
     IterationLog log;
     const std::vector<Correspondence> corr = correspondences();
     std::vector<Rigid3> starts;
     McmcCameraOptions co = cam_opts;
-    if (pose) {
+    if (pose && it > 0) {
       starts.push_back(*pose);
-      if (it > 0) {
+      {
         // Warm start: a short local chain.
         co.chains = 2;
         co.iterations = std::max(600, cam_opts.iterations / 3);
@@ -209,7 +250,9 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
         co.location_sd_m = cam_opts.location_sd_m / 5;
       }
     } else {
+      // A given pose may come from another world frame: it joins the search, it does not replace it.
       starts = poses_around(corr, {2.5, 4.0, 6.0, 9.0}, 8, 0.8 * head_height);
+      if (pose) starts.insert(starts.begin(), *pose);
     }
     co.seed = cam_opts.seed + static_cast<std::uint32_t>(it);
     Result<CameraPoseEstimate> est = estimate_camera_mcmc(corr, intr, starts, co);
@@ -245,6 +288,7 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
         X(r, 2 * j + 1) = v.y();
       }
     }
+    progress("round " + std::to_string(it + 1) + ": time warp", 0.1 + 0.8 * (it + 0.5) / o.max_iterations);
     std::vector<double> warp_y(static_cast<std::size_t>(rows));
     for (int r = 0; r < rows; ++r) warp_y[static_cast<std::size_t>(r)] = warp_frame[static_cast<std::size_t>(r)] / mocap_per_video;
     CtwOptions ctw_opts = o.ctw;
@@ -268,6 +312,7 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
     }
   }
   // Final camera on the final warp (local refinement of the last pose).
+  progress("final camera", 0.9);
   {
     McmcCameraOptions co = cam_opts;
     co.chains = 1;
@@ -310,6 +355,7 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
                               : -1.0f;
     }
   }
+  progress("done", 1.0);
   return rec;
 }
 

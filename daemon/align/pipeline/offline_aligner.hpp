@@ -9,6 +9,7 @@
 #pragma once
 
 #include <array>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -29,6 +30,7 @@ struct OfflineAlignOptions {
   CtwOptions ctw = [] {
     CtwOptions c;
     c.step_penalty = 1.0;             // see CtwOptions: holds the warp where motion is slow
+    c.ends = {true, true};            // the video may start and end anywhere in the mocap
     return c;
   }();
   int max_iterations = 5;             // camera + warp rounds (paper: 2-5 to a steady state)
@@ -39,6 +41,9 @@ struct OfflineAlignOptions {
   int warp_smoothing_frames = 7;      // local linear fit of the warp over +- this [video frames]
   double mocap_max_gap_s = 0.5;       // mocap gaps up to this are interpolated
   double min_temporal_confidence = 0.05;  // below: the result says it cannot be trusted
+  double ambiguous_confidence = 0.5;      // below: candidate offsets are tested by camera fit
+  // Called at the start of each stage with a short name and the share of the work done (0..1).
+  std::function<void(const std::string& stage, double done)> progress;
   Status check() const;
 };
 

@@ -45,14 +45,15 @@ Result<CtwResult> ctw(const RowMatrixXd& X, const RowMatrixXd& Y, const CtwOptio
     Result<CcaResult> c = cca(Xp, Yp, o.cca);
     if (!c) return c.status();
     const RowMatrixXd Xc = c->project_x(X), Yc = c->project_y(Y);
-    const DtwBand band = o.band_radius > 0 ? DtwBand::around(warp_centre(out.path, n), o.band_radius, m) : DtwBand::full(n, m);
+    const bool anchored = !o.ends.open_begin && !o.ends.open_end;
+    const DtwBand band = o.band_radius > 0 ? DtwBand::around(warp_centre(out.path, n), o.band_radius, m, anchored) : DtwBand::full(n, m);
     double penalty = 0;
     if (o.step_penalty > 0) {
       double along = 0;
       for (const auto& [i, j] : out.path) along += (Xc.row(i) - Yc.row(j)).squaredNorm();
       penalty = o.step_penalty * along / static_cast<double>(out.path.size());
     }
-    Result<DtwResult> d = dtw(Xc, Yc, band, penalty);
+    Result<DtwResult> d = dtw(Xc, Yc, band, penalty, o.ends);
     if (!d) return d.status();
     const double change = warp_difference(out.path, d->path, n);
     out.path = std::move(d->path);

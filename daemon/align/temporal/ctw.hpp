@@ -19,6 +19,7 @@ struct CtwOptions {
   // Penalty on non-diagonal DTW steps, as a multiple of the mean canonical-space cost per cell
   // along the previous warp (0: Zhou's plain DTW). For sequences sampled at one rate.
   double step_penalty = 0;
+  DtwEnds ends;                     // open ends: X aligns to a part of Y
   Status check() const;
 };
 

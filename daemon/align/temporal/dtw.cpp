@@ -13,7 +13,7 @@ DtwBand DtwBand::full(int n, int m) {
   return b;
 }
 
-DtwBand DtwBand::around(const std::vector<double>& centre, int radius, int m) {
+DtwBand DtwBand::around(const std::vector<double>& centre, int radius, int m, bool anchored) {
   DtwBand b;
   const std::size_t n = centre.size();
   b.lo.resize(n);
@@ -22,15 +22,17 @@ DtwBand DtwBand::around(const std::vector<double>& centre, int radius, int m) {
     b.lo[i] = std::clamp(static_cast<int>(std::floor(centre[i])) - radius, 0, m - 1);
     b.hi[i] = std::clamp(static_cast<int>(std::ceil(centre[i])) + radius, 0, m - 1);
   }
-  b.make_feasible(m);
+  b.make_feasible(m, anchored);
   return b;
 }
 
-void DtwBand::make_feasible(int m) {
+void DtwBand::make_feasible(int m, bool anchored) {
   const std::size_t n = lo.size();
   if (n == 0) return;
-  lo[0] = 0;
-  hi[n - 1] = m - 1;
+  if (anchored) {
+    lo[0] = 0;
+    hi[n - 1] = m - 1;
+  }
   // lo must not decrease and hi must not decrease; each row must touch the previous one.
   for (std::size_t i = 1; i < n; ++i) lo[i] = std::max(lo[i], lo[i - 1]);
   for (std::size_t i = n - 1; i-- > 0;) hi[i] = std::min(hi[i], hi[i + 1]);
@@ -51,7 +53,7 @@ Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y) {
   return dtw(X, Y, DtwBand::full(static_cast<int>(X.rows()), static_cast<int>(Y.rows())));
 }
 
-Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand& band, double step_penalty) {
+Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand& band, double step_penalty, DtwEnds ends) {
   const int n = static_cast<int>(X.rows()), m = static_cast<int>(Y.rows());
   if (n == 0 || m == 0) return invalid_argument("DTW needs two non-empty sequences");
   if (X.cols() != Y.cols())
@@ -59,8 +61,8 @@ Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand&
   if (static_cast<int>(band.lo.size()) != n || static_cast<int>(band.hi.size()) != n)
     return invalid_argument("DTW band has " + std::to_string(band.lo.size()) + " rows for " + std::to_string(n) + " frames");
   if (!(step_penalty >= 0)) return invalid_argument("DTW step penalty must be >= 0");
-  if (band.lo[0] != 0 || band.hi[static_cast<std::size_t>(n - 1)] != m - 1)
-    return invalid_argument("DTW band must contain (0, 0) and (n-1, m-1)");
+  if ((!ends.open_begin && band.lo[0] != 0) || (!ends.open_end && band.hi[static_cast<std::size_t>(n - 1)] != m - 1))
+    return invalid_argument("DTW band must contain (0, 0) and (n-1, m-1) unless the ends are open");
   for (int i = 0; i < n; ++i) {
     const auto k = static_cast<std::size_t>(i);
     if (band.lo[k] < 0 || band.hi[k] >= m || band.lo[k] > band.hi[k] ||
@@ -68,7 +70,7 @@ Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand&
       return invalid_argument("DTW band is not monotone and connected at row " + std::to_string(i));
   }
   constexpr double kInf = std::numeric_limits<double>::infinity();
-  constexpr std::uint8_t kDiag = 0, kUp = 1, kLeft = 2;  // predecessor (i-1,j-1), (i-1,j), (i,j-1)
+  constexpr std::uint8_t kDiag = 0, kUp = 1, kLeft = 2, kStart = 3;  // predecessor (i-1,j-1), (i-1,j), (i,j-1); none
   const int d = static_cast<int>(X.cols());
   // Per-row offsets into the direction store.
   std::vector<std::int64_t> offset(static_cast<std::size_t>(n) + 1, 0);
@@ -93,9 +95,9 @@ Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand&
       }
       double best;
       std::uint8_t from;
-      if (i == 0 && j == 0) {
+      if (i == 0 && (j == 0 || ends.open_begin)) {
         best = 0;
-        from = kDiag;
+        from = kStart;
       } else {
         const double diag = (i > 0 && j > 0 && j - 1 >= plo && j - 1 <= phi) ? prev[static_cast<std::size_t>(j - 1)] : kInf;
         const double up = (i > 0 && j >= plo && j <= phi) ? prev[static_cast<std::size_t>(j)] + step_penalty : kInf;
@@ -113,15 +115,21 @@ Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand&
     std::swap(prev, cur);
   }
   DtwResult out;
-  out.distance = prev[static_cast<std::size_t>(m - 1)];  // includes the step penalties
+  int end_j = m - 1;
+  if (ends.open_end) {
+    const auto last = static_cast<std::size_t>(n - 1);
+    for (int j = band.lo[last]; j <= band.hi[last]; ++j)
+      if (prev[static_cast<std::size_t>(j)] < prev[static_cast<std::size_t>(end_j)] || end_j > band.hi[last]) end_j = j;
+  }
+  out.distance = prev[static_cast<std::size_t>(end_j)];  // includes the step penalties
   out.cells = offset.back();
   if (!std::isfinite(out.distance)) return Status(ErrorCode::kFailedPrecondition, "no warp path fits in the DTW band");
-  int i = n - 1, j = m - 1;
+  int i = n - 1, j = end_j;
   out.path.reserve(static_cast<std::size_t>(n + m));
   while (true) {
     out.path.emplace_back(i, j);
-    if (i == 0 && j == 0) break;
     const std::uint8_t from = dir[static_cast<std::size_t>(offset[static_cast<std::size_t>(i)] + j - band.lo[static_cast<std::size_t>(i)])];
+    if (from == kStart) break;
     if (from == kDiag) { --i; --j; }
     else if (from == kUp) { --i; }
     else { --j; }

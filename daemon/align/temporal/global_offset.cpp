@@ -286,6 +286,20 @@ Result<LinearTimeMap> estimate_global_offset(const SampledSignal& mocap_in, cons
 
   LinearTimeMap map;
   map.offset_s = m.start_s + peak.lag / rate - video.start_s;
+  {
+    // Up to four further peaks, each the best lag outside the exclusion zones of those found.
+    std::vector<double> masked;
+    masked.assign(overlap_ok.begin(), overlap_ok.end());
+    double taken_lag = peak.lag;
+    for (int n_alt = 0; n_alt < 4; ++n_alt) {
+      for (int k = static_cast<int>(std::lround(taken_lag)) - exclusion; k <= static_cast<int>(std::lround(taken_lag)) + exclusion; ++k)
+        if (k + nv - 1 >= 0 && static_cast<std::size_t>(k + nv - 1) < masked.size()) masked[static_cast<std::size_t>(k + nv - 1)] = 0;
+      const Peak next = find_peak(c, masked, nv, exclusion, lo, hi);
+      if (next.value <= 0.2 * peak.value) break;
+      map.alternatives.emplace_back(m.start_s + next.lag / rate - video.start_s, next.value);
+      taken_lag = next.lag;
+    }
+  }
   map.peak_correlation = peak.value;
   map.peak_ratio = peak.ratio;
   map.confidence = std::clamp(1.0 - 1.0 / std::max(peak.ratio, 1e-9), 0.0, 1.0);

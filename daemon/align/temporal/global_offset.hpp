@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "core/sequence.hpp"
@@ -47,6 +48,9 @@ struct LinearTimeMap {
   double peak_correlation = 0;       // normalised correlation at the peak, in [-1, 1]
   double drift_ppm = 0;              // (scale - 1) * 1e6
   int drift_windows_used = 0;
+  // The next-best correlation peaks, as offsets [s] with their correlation, best first: where the
+  // head-height signal is ambiguous (low confidence) a caller can test them on other evidence.
+  std::vector<std::pair<double, double>> alternatives;
 
   double mocap_time_s(double video_time_s) const { return scale * video_time_s + offset_s; }
 };

@@ -1,0 +1,224 @@
+#include "app/align_command.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+
+#include "app/alignment_output.hpp"
+#include "app/sample_session.hpp"
+#include "formats/calibration.hpp"
+#include "formats/file_bytes.hpp"
+#include "formats/keypoints_csv.hpp"
+#include "formats/load.hpp"
+#include "formats/text/json.hpp"
+
+namespace mvalign::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+// --name value pairs (repeatable ones collected in order) and bare arguments.
+struct Args {
+  std::map<std::string, std::vector<std::string>> options;
+  std::vector<std::string> positional;
+  std::string error;
+  const std::string* get(const std::string& k) const {
+    auto it = options.find(k);
+    return it == options.end() || it->second.empty() ? nullptr : &it->second.back();
+  }
+};
+
+Args parse_args(const std::vector<std::string>& argv, const std::vector<std::string>& known) {
+  Args a;
+  for (std::size_t i = 0; i < argv.size(); ++i) {
+    const std::string& s = argv[i];
+    if (!s.starts_with("--")) { a.positional.push_back(s); continue; }
+    const std::string k = s.substr(2);
+    if (std::find(known.begin(), known.end(), k) == known.end()) { a.error = "unknown option " + s; return a; }
+    if (i + 1 >= argv.size()) { a.error = s + " needs a value"; return a; }
+    a.options[k].push_back(argv[++i]);
+  }
+  return a;
+}
+
+int fail(const std::string& what) {
+  std::fprintf(stderr, "mvalign: %s\n", what.c_str());
+  return 1;
+}
+
+bool parse_positive(const std::string& s, double* out) {
+  char* end = nullptr;
+  *out = std::strtod(s.c_str(), &end);
+  return end && *end == '\0' && std::isfinite(*out) && *out > 0;
+}
+
+constexpr const char* kAlignUsage =
+    "usage: mvalign align --mocap FILE --keypoints DIR|FILE --out DIR [options]\n"
+    "  --mocap FILE          reference performance: C3D, BVH, TRC or CSV\n"
+    "  --keypoints PATH      video joints: OpenPose JSON folder/file or keypoints CSV\n"
+    "  --camera FILE         intrinsics (and a starting pose): .yml, .toml, .qca.txt, Panoptic .json;\n"
+    "                        without it the focal length is estimated too\n"
+    "  --camera-name NAME    which camera of a multi-camera calibration (default: the first)\n"
+    "  --rate HZ             video frame rate (default: from the keypoints file)\n"
+    "  --image-size WxH      image size when there is no camera file\n"
+    "  --layout NAME         keypoint layout (default: from the data)\n"
+    "  --units U, --up AXIS, --joint NAME=SOURCE   as for mvalign inspect\n"
+    "  --out DIR             writes alignment.csv, alignment.json, report.md, detected.csv\n";
+
+}  // namespace
+
+int run_align(const std::vector<std::string>& argv) {
+  const Args a = parse_args(argv, {"mocap", "keypoints", "camera", "camera-name", "rate", "image-size", "layout", "units", "up", "joint", "out"});
+  if (!a.error.empty() || !a.positional.empty() || !a.get("mocap") || !a.get("keypoints") || !a.get("out")) {
+    if (!a.error.empty()) std::fprintf(stderr, "mvalign align: %s\n", a.error.c_str());
+    std::fputs(kAlignUsage, stderr);
+    return 2;
+  }
+  MocapLoadOptions mo;
+  if (const auto* u = a.get("units")) mo.bvh.units = mo.points.units = *u;
+  if (const auto* u = a.get("up")) mo.bvh.up_axis = mo.points.up_axis = *u;
+  if (a.options.count("joint"))
+    for (const std::string& j : a.options.at("joint")) {
+      const auto eq = j.find('=');
+      if (eq == std::string::npos) return fail("--joint wants NAME=SOURCE, got '" + j + "'");
+      mo.bvh.joint_names[j.substr(0, eq)] = j.substr(eq + 1);
+    }
+  std::fprintf(stderr, "reading %s\n", a.get("mocap")->c_str());
+  Result<MocapSequence> mocap = load_mocap(*a.get("mocap"), mo);
+  if (!mocap) return fail(mocap.status().message());
+  KeypointReadOptions ko;
+  if (const auto* l = a.get("layout")) ko.layout = *l;
+  if (const auto* r = a.get("rate")) {
+    if (!parse_positive(*r, &ko.rate_hz)) return fail("--rate " + *r + " is not a positive number");
+  }
+  std::fprintf(stderr, "reading %s\n", a.get("keypoints")->c_str());
+  Result<KeypointSequence> kp = load_keypoints(*a.get("keypoints"), ko);
+  if (!kp) return fail(kp.status().message());
+
+  AlignInput in;
+  in.mocap = &*mocap;
+  in.keypoints = &*kp;
+  in.video_rate_hz = kp->rate_hz;
+  if (!(in.video_rate_hz > 0)) return fail(*a.get("keypoints") + " does not state the video frame rate: give --rate");
+  in.intrinsics.width_px = kp->image_width_px;
+  in.intrinsics.height_px = kp->image_height_px;
+  if (const auto* c = a.get("camera")) {
+    Result<CalibrationSet> set = read_calibration(*c);
+    if (!set) return fail(set.status().message());
+    const CameraCalibration* cam = &set->cameras.front();
+    if (const auto* name = a.get("camera-name")) {
+      cam = set->find(*name);
+      if (!cam) return fail(*c + ": no camera named '" + *name + "'");
+    }
+    in.intrinsics = cam->intrinsics;
+    // A pose from another world frame would mislead; the mocap world is only shared when the
+    // calibration came with the mocap, so the pose is a starting point, not a constraint.
+    if (cam->has_pose) in.initial_cam_from_world = cam->cam_from_world;
+  }
+  if (const auto* s = a.get("image-size")) {
+    int w = 0, h = 0;
+    if (std::sscanf(s->c_str(), "%dx%d", &w, &h) != 2 || w <= 0 || h <= 0) return fail("--image-size wants WxH, got '" + *s + "'");
+    in.intrinsics.width_px = w;
+    in.intrinsics.height_px = h;
+  }
+  if (in.intrinsics.width_px <= 0) return fail("the image size is unknown: give --camera or --image-size WxH");
+
+  OfflineAlignOptions options;
+  options.progress = [](const std::string& stage, double done) { std::fprintf(stderr, "[%3.0f%%] %s\n", 100 * done, stage.c_str()); };
+  Result<AlignmentRecord> rec = align_offline(in, options);
+  if (!rec) return fail(rec.status().message());
+
+  const fs::path out = *a.get("out");
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  if (ec) return fail(out.string() + ": cannot create: " + ec.message());
+  std::string inputs = "{\"mocap\": ";
+  json::append_quoted(&inputs, *a.get("mocap"));
+  inputs += ", \"keypoints\": ";
+  json::append_quoted(&inputs, *a.get("keypoints"));
+  inputs += ", \"camera\": ";
+  json::append_quoted(&inputs, a.get("camera") ? *a.get("camera") : "");
+  inputs += ", \"video_rate_hz\": " + std::to_string(in.video_rate_hz) + ", \"layout\": ";
+  json::append_quoted(&inputs, kp->layout);
+  inputs += "}";
+  for (const auto& [name, bytes] : std::vector<std::pair<std::string, std::string>>{
+           {"alignment.csv", alignment_csv(*rec)},
+           {"alignment.json", alignment_json(*rec, inputs)},
+           {"report.md", alignment_report(*rec, "mvalign alignment of " + fs::path(*a.get("keypoints")).filename().string() + " to " +
+                                                   fs::path(*a.get("mocap")).filename().string())},
+           {"detected.csv", write_keypoints_csv(*kp)}}) {
+    if (Status st = write_file_atomic(out / name, bytes); !st) return fail(st.message());
+  }
+  std::printf("aligned %zu video frames: mocap time = %.6f x video time + %.3f s (confidence %.2f), %zu rounds%s\n",
+              rec->frames.size(), rec->global.scale, rec->global.offset_s, rec->global.confidence, rec->history.size(),
+              rec->converged ? "" : " (not converged)");
+  for (const auto& w : rec->warnings) std::printf("warning: %s\n", w.c_str());
+  std::printf("wrote %s/{alignment.csv, alignment.json, report.md, detected.csv}\n", out.string().c_str());
+  return 0;
+}
+
+int run_eval(const std::vector<std::string>& argv) {
+  const Args a = parse_args(argv, {"truth"});
+  if (!a.error.empty() || a.positional.size() != 1 || !a.get("truth")) {
+    if (!a.error.empty()) std::fprintf(stderr, "mvalign eval: %s\n", a.error.c_str());
+    std::fputs("usage: mvalign eval --truth TRUTH.csv DIR   (DIR written by mvalign align)\n", stderr);
+    return 2;
+  }
+  const fs::path dir = a.positional[0];
+  Result<JointTable> truth = read_joint_table(*a.get("truth"));
+  if (!truth) return fail(truth.status().message());
+  Result<JointTable> ours = read_joint_table(dir / "alignment.csv");
+  if (!ours) return fail(ours.status().message());
+  // The raw detections, for the side-by-side column.
+  std::optional<ErrorTable> raw;
+  if (Result<KeypointSequence> det = read_keypoints_csv(dir / "detected.csv")) {
+    JointTable t;
+    for (int r = 0; r < det->frame_count(); ++r) {
+      t.video_frame.push_back(det->frame_index[static_cast<std::size_t>(r)]);
+      t.mocap_time_s.push_back(std::nan(""));
+      std::array<Eigen::Vector2d, kJointCount> j;
+      for (int k = 0; k < kJointCount; ++k) {
+        const Keypoint2& p = det->keypoints[KeypointSequence::at(r, joint_at(k))];
+        j[static_cast<std::size_t>(k)] = p.confidence > 0 ? Eigen::Vector2d(p.x_px, p.y_px) : Eigen::Vector2d(std::nan(""), std::nan(""));
+      }
+      t.joints.push_back(j);
+    }
+    raw = error_table(*truth, t);
+  }
+  const ErrorTable table = error_table(*truth, *ours);
+  std::printf("Spatial error against ground truth [px]\n\n%s\n", format_error_tables(table, raw ? &*raw : nullptr).c_str());
+  // Temporal error of the warp [ms].
+  std::map<std::int64_t, double> truth_time;
+  for (std::size_t i = 0; i < truth->video_frame.size(); ++i) truth_time[truth->video_frame[i]] = truth->mocap_time_s[i];
+  std::vector<double> dt;
+  for (std::size_t i = 0; i < ours->video_frame.size(); ++i) {
+    auto it = truth_time.find(ours->video_frame[i]);
+    if (it != truth_time.end() && std::isfinite(it->second)) dt.push_back((ours->mocap_time_s[i] - it->second) * 1e3);
+  }
+  if (dt.empty()) return fail("no video frame of " + (dir / "alignment.csv").string() + " is in " + *a.get("truth"));
+  double mean = 0, sd = 0, mx = 0;
+  for (double d : dt) { mean += d; mx = std::max(mx, std::abs(d)); }
+  mean /= static_cast<double>(dt.size());
+  for (double d : dt) sd += (d - mean) * (d - mean);
+  sd = std::sqrt(sd / static_cast<double>(dt.size()));
+  std::vector<double> absdt;
+  for (double d : dt) absdt.push_back(std::abs(d));
+  std::nth_element(absdt.begin(), absdt.begin() + static_cast<long>(absdt.size() / 2), absdt.end());
+  std::printf("Temporal error over %zu frames [ms]: mean %.1f, sd %.1f, median |error| %.1f, max |error| %.1f\n", dt.size(), mean, sd,
+              absdt[absdt.size() / 2], mx);
+  return 0;
+}
+
+int run_sample(const std::vector<std::string>& argv) {
+  if (argv.size() != 1) {
+    std::fputs("usage: mvalign sample DIR   (writes the built-in sample session)\n", stderr);
+    return 2;
+  }
+  Result<std::vector<fs::path>> files = write_sample_session(argv[0]);
+  if (!files) return fail(files.status().message());
+  for (const auto& f : *files) std::printf("wrote %s\n", f.string().c_str());
+  return 0;
+}
+
+}  // namespace mvalign::app

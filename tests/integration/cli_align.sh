@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# The CLI end to end on the built-in session: sample -> align -> eval, with checks on the outputs.
+set -euo pipefail
+cli=$1
+work=$2
+rm -rf "$work" && mkdir -p "$work"
+"$cli" sample "$work/session" >/dev/null
+"$cli" align --mocap "$work/session/sample_mocap.c3d" --keypoints "$work/session/sample_keypoints.csv" \
+  --camera "$work/session/sample_camera.yml" --out "$work/aligned" > "$work/align.log" 2> "$work/progress.log"
+for f in alignment.csv alignment.json report.md detected.csv; do test -s "$work/aligned/$f" || { echo "missing $f"; exit 1; }; done
+head -1 "$work/aligned/alignment.csv" | grep -q '^video_frame,mocap_time_s,r_shoulder_x,r_shoulder_y,r_elbow_x' || { echo "bad csv header"; exit 1; }
+rows=$(($(wc -l < "$work/aligned/alignment.csv") - 1))
+[ "$rows" -eq 1620 ] || { echo "expected 1620 rows, got $rows"; exit 1; }
+grep -q '"format": "mvalign-alignment"' "$work/aligned/alignment.json"
+"$cli" eval --truth "$work/session/sample_truth.csv" "$work/aligned" > "$work/eval.txt"
+cat "$work/eval.txt"
+# The aligned joints must beat the raw detections and locate every joint; the warp must be
+# within a video frame at the median.
+python3 - "$work/eval.txt" <<'PY'
+import re, sys
+text = open(sys.argv[1]).read()
+row = [l for l in text.splitlines() if l.startswith("| all joints")][0].split("|")
+raw_mean, ours_mean, ours_located = float(row[2].split("+-")[0]), float(row[5].split("+-")[0]), float(row[7])
+median_ms = float(re.search(r"median \|error\| ([0-9.]+)", text).group(1))
+assert ours_mean < raw_mean, (ours_mean, raw_mean)
+assert ours_mean < 8.5, ours_mean
+assert ours_located == 100.0, ours_located
+assert median_ms < 33.4, median_ms
+print("cli_align: ok")
+PY
+# Bad input: a clear message and a non-zero exit.
+if "$cli" align --mocap "$work/session/sample_mocap.c3d" --keypoints "$work/nothing" --out "$work/x" 2> "$work/err.txt"; then
+  echo "align accepted a missing keypoints path"; exit 1
+fi
+grep -q "no such file or folder" "$work/err.txt"
