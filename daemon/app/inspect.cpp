@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <string>
 
+#include "app/alignment_output.hpp"
 #include "app/sample_session.hpp"
 #include "formats/c3d.hpp"
 #include "formats/calibration.hpp"
@@ -154,6 +155,17 @@ int inspect_message(const std::filesystem::path& path) {
   return 0;
 }
 
+int inspect_joint_table(const std::filesystem::path& path) {
+  Result<JointTable> t = read_joint_table(path);
+  if (!t) { std::fprintf(stderr, "mvalign inspect: %s\n", t.status().message().c_str()); return 1; }
+  std::printf("  frames      %zu video frames", t->video_frame.size());
+  if (!t->video_frame.empty())
+    std::printf(" (%lld to %lld), mocap time %.3f to %.3f s", static_cast<long long>(t->video_frame.front()),
+                static_cast<long long>(t->video_frame.back()), t->mocap_time_s.front(), t->mocap_time_s.back());
+  std::printf("\n  joints      %d canonical joints [px]\n", kJointCount);
+  return 0;
+}
+
 }  // namespace
 
 int inspect_path(const std::filesystem::path& path, const InspectOptions& options) {
@@ -168,6 +180,7 @@ int inspect_path(const std::filesystem::path& path, const InspectOptions& option
     case FileKind::kOpenPoseJson: return inspect_keypoints(path, options.keypoints);
     case FileKind::kCalibration: return inspect_calibration(path);
     case FileKind::kMessage: return inspect_message(path);
+    case FileKind::kJointTable: return inspect_joint_table(path);
     default:
       std::fprintf(stderr, "mvalign inspect: %s: unknown kind of file (expected C3D, BVH, TRC, CSV, OpenPose JSON or a calibration)\n",
                    path.string().c_str());

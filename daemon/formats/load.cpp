@@ -30,6 +30,7 @@ FileKind guess_file_kind(const std::filesystem::path& path) {
     std::size_t b = 0;
     while (b < text->size() && (*text)[b] == '#') b = text->find('\n', b) + 1;
     const std::string header = text->substr(b, text->find('\n', b) - b);
+    if (header.starts_with("video_frame,mocap_time_s")) return FileKind::kJointTable;
     return header.find("_c") != std::string::npos ? FileKind::kKeypointsCsv : FileKind::kPointCsv;
   }
   return FileKind::kUnknown;
@@ -45,11 +46,21 @@ const char* file_kind_name(FileKind kind) {
     case FileKind::kOpenPoseJson: return "OpenPose JSON";
     case FileKind::kCalibration: return "calibration";
     case FileKind::kMessage: return "wire message (Envelope)";
+    case FileKind::kJointTable: return "2D joint table (alignment.csv or ground truth)";
     default: return "unknown";
   }
 }
 
+namespace {
+Status require_exists(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return Status(ErrorCode::kNotFound, path.string() + ": no such file or folder");
+  return Status::ok();
+}
+}  // namespace
+
 Result<MarkerSequence> load_markers(const std::filesystem::path& path, const MocapLoadOptions& options) {
+  MVALIGN_RETURN_IF_ERROR(require_exists(path));
   switch (guess_file_kind(path)) {
     case FileKind::kC3d: {
       Result<C3dFile> c3d = read_c3d(path, {.allow_truncated = options.allow_truncated});
@@ -64,6 +75,7 @@ Result<MarkerSequence> load_markers(const std::filesystem::path& path, const Moc
 }
 
 Result<MocapSequence> load_mocap(const std::filesystem::path& path, const MocapLoadOptions& options) {
+  MVALIGN_RETURN_IF_ERROR(require_exists(path));
   if (guess_file_kind(path) == FileKind::kBvh) return read_bvh(path, options.bvh);
   Result<MarkerSequence> markers = load_markers(path, options);
   if (!markers) {
@@ -75,6 +87,7 @@ Result<MocapSequence> load_mocap(const std::filesystem::path& path, const MocapL
 }
 
 Result<KeypointSequence> load_keypoints(const std::filesystem::path& path, const KeypointReadOptions& options) {
+  MVALIGN_RETURN_IF_ERROR(require_exists(path));
   const FileKind kind = guess_file_kind(path);
   if (kind == FileKind::kOpenPoseJson) return read_openpose(path, options);
   if (kind == FileKind::kKeypointsCsv) {
