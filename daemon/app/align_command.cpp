@@ -172,20 +172,7 @@ int run_eval(const std::vector<std::string>& argv) {
   if (!ours) return fail(ours.status().message());
   // The raw detections, for the side-by-side column.
   std::optional<ErrorTable> raw;
-  if (Result<KeypointSequence> det = read_keypoints_csv(dir / "detected.csv")) {
-    JointTable t;
-    for (int r = 0; r < det->frame_count(); ++r) {
-      t.video_frame.push_back(det->frame_index[static_cast<std::size_t>(r)]);
-      t.mocap_time_s.push_back(std::nan(""));
-      std::array<Eigen::Vector2d, kJointCount> j;
-      for (int k = 0; k < kJointCount; ++k) {
-        const Keypoint2& p = det->keypoints[KeypointSequence::at(r, joint_at(k))];
-        j[static_cast<std::size_t>(k)] = p.confidence > 0 ? Eigen::Vector2d(p.x_px, p.y_px) : Eigen::Vector2d(std::nan(""), std::nan(""));
-      }
-      t.joints.push_back(j);
-    }
-    raw = error_table(*truth, t);
-  }
+  if (Result<KeypointSequence> det = read_keypoints_csv(dir / "detected.csv")) raw = error_table(*truth, joint_table(*det, {}));
   const ErrorTable table = error_table(*truth, *ours);
   std::printf("Spatial error against ground truth [px]\n\n%s\n", format_error_tables(table, raw ? &*raw : nullptr).c_str());
   // Temporal error of the warp [ms].

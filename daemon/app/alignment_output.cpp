@@ -22,7 +22,7 @@ std::string num(double v) { return std::isfinite(v) ? fmt("%.6g", v) : "null"; }
 
 }  // namespace
 
-std::string alignment_csv(const AlignmentRecord& rec) {
+std::string joint_table_csv(const JointTable& t) {
   std::string out = "video_frame,mocap_time_s";
   for (int j = 0; j < kJointCount; ++j) {
     const std::string n(joint_name(joint_at(j)));
@@ -30,10 +30,10 @@ std::string alignment_csv(const AlignmentRecord& rec) {
   }
   out += "\n";
   char b[64];
-  for (const FrameAlignment& f : rec.frames) {
-    std::snprintf(b, sizeof b, "%lld,%.6f", static_cast<long long>(f.video_frame), f.mocap_time_s);
+  for (std::size_t i = 0; i < t.video_frame.size(); ++i) {
+    std::snprintf(b, sizeof b, "%lld,%.6f", static_cast<long long>(t.video_frame[i]), t.mocap_time_s[i]);
     out += b;
-    for (const Eigen::Vector2d& p : f.projected_px) {
+    for (const Eigen::Vector2d& p : t.joints[i]) {
       if (!p.allFinite()) { out += ",,"; continue; }
       std::snprintf(b, sizeof b, ",%.2f,%.2f", p.x(), p.y());
       out += b;
@@ -41,6 +41,31 @@ std::string alignment_csv(const AlignmentRecord& rec) {
     out += "\n";
   }
   return out;
+}
+
+JointTable joint_table(const KeypointSequence& k, const std::vector<double>& mocap_time_s) {
+  JointTable t;
+  for (int r = 0; r < k.frame_count(); ++r) {
+    t.video_frame.push_back(k.frame_index[static_cast<std::size_t>(r)]);
+    t.mocap_time_s.push_back(static_cast<std::size_t>(r) < mocap_time_s.size() ? mocap_time_s[static_cast<std::size_t>(r)] : std::nan(""));
+    std::array<Eigen::Vector2d, kJointCount> j;
+    for (int q = 0; q < kJointCount; ++q) {
+      const Keypoint2& p = k.keypoints[KeypointSequence::at(r, joint_at(q))];
+      j[static_cast<std::size_t>(q)] = p.confidence > 0 ? Eigen::Vector2d(p.x_px, p.y_px) : Eigen::Vector2d(std::nan(""), std::nan(""));
+    }
+    t.joints.push_back(j);
+  }
+  return t;
+}
+
+std::string alignment_csv(const AlignmentRecord& rec) {
+  JointTable t;
+  for (const FrameAlignment& f : rec.frames) {
+    t.video_frame.push_back(f.video_frame);
+    t.mocap_time_s.push_back(f.mocap_time_s);
+    t.joints.push_back(f.projected_px);
+  }
+  return joint_table_csv(t);
 }
 
 std::string alignment_json(const AlignmentRecord& rec, const std::string& inputs_json) {

@@ -24,6 +24,9 @@ struct JointTable {
   std::vector<std::array<Eigen::Vector2d, kJointCount>> joints;
 };
 Result<JointTable> parse_joint_table(std::string_view text, std::string_view name);
+std::string joint_table_csv(const JointTable& table);
+// The table of a keypoint sequence (missing joints as NaN), with the mocap time of each row.
+JointTable joint_table(const KeypointSequence& keypoints, const std::vector<double>& mocap_time_s);
 Result<JointTable> read_joint_table(const std::filesystem::path& path);
 
 // Per-joint error statistics in the layout of the paper's Table 1.

@@ -1,14 +1,14 @@
 #include "app/sample_session.hpp"
 
 #include <cmath>
-#include <cstdio>
-#include <random>
 
 #include "formats/c3d.hpp"
 #include "formats/calibration.hpp"
 #include "formats/file_bytes.hpp"
 #include "formats/keypoints_csv.hpp"
 #include "formats/trc.hpp"
+#include "app/alignment_output.hpp"
+#include "sim/camera/observe.hpp"
 #include "sim/performer/procedural_performer.hpp"
 
 namespace mvalign::app {
@@ -103,44 +103,14 @@ Result<std::vector<std::filesystem::path>> write_sample_session(const std::files
   const MarkerSequence markers = as_markers(mocap);
   const CameraCalibration cam = sample_camera();
 
-  KeypointSequence kp;
-  kp.rate_hz = 30.0;
-  kp.layout = "canonical";
-  constexpr double kVideoStartS = 5.0;
-  const int video_frames = static_cast<int>((mocap.duration_s() - kVideoStartS - 1) * kp.rate_hz);
-  std::mt19937 rng(7);
-  std::normal_distribution<double> noise(0, 4.0);
-  std::uniform_real_distribution<double> u(0, 1);
-  std::string truth = "video_frame,mocap_time_s";
-  for (int j = 0; j < kJointCount; ++j) truth += "," + std::string(joint_name(joint_at(j))) + "_x," + std::string(joint_name(joint_at(j))) + "_y";
-  truth += "\n";
-  char buf[64];
-  for (int v = 0; v < video_frames; ++v) {
-    const double t = kVideoStartS + v / kp.rate_hz;
-    const double frame = t * mocap.rate_hz;
-    const int f0 = std::min(static_cast<int>(frame), mocap.frame_count - 2);
-    const double a = frame - f0;
-    kp.frame_index.push_back(v);
-    kp.person_count.push_back(1);
-    std::snprintf(buf, sizeof buf, "%d,%.6f", v, t);
-    truth += buf;
-    for (int j = 0; j < kJointCount; ++j) {
-      const Vector3d p = (1 - a) * mocap.pos(f0, joint_at(j)) + a * mocap.pos(f0 + 1, joint_at(j));
-      Eigen::Vector2d px;
-      Keypoint2 k;
-      if (project(cam, p, &px)) {
-        std::snprintf(buf, sizeof buf, ",%.3f,%.3f", px.x(), px.y());
-        truth += buf;
-        k = {static_cast<float>(px.x() + noise(rng)), static_cast<float>(px.y() + noise(rng)), 0.8f};
-        if (u(rng) < 0.03) k = {};
-        else if (u(rng) < 0.01) k = {static_cast<float>(cam.intrinsics.width_px * u(rng)), static_cast<float>(cam.intrinsics.height_px * u(rng)), 0.4f};
-      } else {
-        truth += ",,";
-      }
-      kp.keypoints.push_back(k);
-    }
-    truth += "\n";
-  }
+  // The video starts 5 s into the mocap and runs 54 s at 30 fps.
+  constexpr double kVideoStartS = 5.0, kVideoRate = 30.0;
+  std::vector<double> mocap_time;
+  for (int v = 0; v < static_cast<int>((mocap.duration_s() - kVideoStartS - 1) * kVideoRate); ++v)
+    mocap_time.push_back(kVideoStartS + v / kVideoRate);
+  const sim::Observation seen = sim::observe(mocap, cam, mocap_time, kVideoRate, sim::DetectorNoise{}, 7);
+  const KeypointSequence& kp = seen.detected;
+  const std::string truth = joint_table_csv(joint_table(seen.truth, mocap_time));
 
   const std::vector<std::pair<std::filesystem::path, std::string>> files = {
       {dir / "sample_mocap.c3d", write_c3d(markers)},
