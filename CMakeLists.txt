@@ -1,8 +1,8 @@
 cmake_minimum_required(VERSION 3.25)
 project(mvalign VERSION 0.1.0 LANGUAGES C CXX)
 
-# Options (DESIGN.md section 2). MVALIGN_WITH_{GST,ARAVIS,USB} and MVALIGN_BENCH join with the
-# code that uses them.
+# Options (DESIGN.md section 2). MVALIGN_WITH_{GST,ARAVIS,USB} join with the code that uses them.
+option(MVALIGN_BENCH "Build the benchmarks in tests/bench" ON)
 option(MVALIGN_TESTS "Build the tests" ON)
 option(MVALIGN_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 option(MVALIGN_WERROR "Treat warnings as errors (CI turns this on)" OFF)
@@ -41,6 +41,9 @@ add_subdirectory(daemon)
 add_subdirectory(sim)
 if(MVALIGN_TESTS)
   add_subdirectory(tests)
+endif()
+if(MVALIGN_BENCH)
+  add_subdirectory(tests/bench)
 endif()
 if(MVALIGN_FUZZ)
   add_subdirectory(tests/fuzz)

@@ -1,0 +1,2 @@
+add_executable(mvalign_bench pipeline_bench.cpp)
+target_link_libraries(mvalign_bench PRIVATE mvalign_align mvalign_sim mvalign_warnings)

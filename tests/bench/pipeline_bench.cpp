@@ -1,0 +1,111 @@
+// Benchmarks of the alignment engine (figures go to the README's performance table):
+//   pipeline  the whole offline method on a 5-minute session: 30,000 mocap frames at 100 Hz,
+//             9,000 video frames at 30 fps (issue: <= 5 s on one core, <= 500 MB peak)
+//   dtw       the banded DTW kernel on 24-dimensional frames [cells/s]
+//   clean     Kalman + RTS cleaning of 9,000 frames x 14 joints
+// Usage: mvalign_bench [pipeline|dtw|clean|all]. Single-threaded by construction.
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <random>
+#include <string>
+
+#include "align/clean/keypoint_cleaner.hpp"
+#include "align/pipeline/offline_aligner.hpp"
+#include "align/temporal/dtw.hpp"
+#include "sim/camera/observe.hpp"
+#include "sim/performer/procedural_performer.hpp"
+
+using namespace mvalign;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+double peak_rss_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;  // Linux reports kB
+}
+
+struct Session {
+  MocapSequence mocap;
+  sim::Observation seen;
+  CameraCalibration camera;
+};
+
+Session five_minutes() {
+  Session s;
+  sim::PerformerOptions po;
+  po.duration_s = 300;
+  po.seed = 11;
+  s.mocap = *sim::synthesize_performance(po);
+  s.camera = sim::look_at({1280, 720, 1000, 1000, 640, 360, {-0.05, 0.01, 0, 0, 0}}, {1.0, -5.5, 1.3}, {0, 0, 0.9});
+  std::vector<double> t;
+  for (int v = 0; v < 9000; ++v) t.push_back(v / 30.0 + 0.05 * std::sin(v / 300.0));
+  s.seen = sim::observe(s.mocap, s.camera, t, 30.0, sim::DetectorNoise{}, 12);
+  return s;
+}
+
+void bench_pipeline() {
+  const Session s = five_minutes();
+  const double rss_before = peak_rss_mb();
+  AlignInput in{&s.mocap, &s.seen.detected, 30.0, s.camera.intrinsics, std::nullopt};
+  const auto t0 = Clock::now();
+  Result<AlignmentRecord> rec = align_offline(in);
+  const double dt = seconds_since(t0);
+  if (!rec) {
+    std::printf("pipeline: FAILED: %s\n", rec.status().message().c_str());
+    return;
+  }
+  std::printf("pipeline  5-min session (%d mocap frames, %d video frames): %.2f s, peak RSS %.0f MB (%.0f MB before the run), %zu rounds\n",
+              s.mocap.frame_count, s.seen.detected.frame_count(), dt, peak_rss_mb(), rss_before, rec->history.size());
+}
+
+void bench_dtw() {
+  std::mt19937 rng(1);
+  std::normal_distribution<double> g(0, 1);
+  const int n = 2000, m = 2000, d = 24;
+  RowMatrixXd X(n, d), Y(m, d);
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < d; ++k) X(i, k) = g(rng);
+  for (int i = 0; i < m; ++i)
+    for (int k = 0; k < d; ++k) Y(i, k) = g(rng);
+  const auto t0 = Clock::now();
+  int reps = 0;
+  std::int64_t cells = 0;
+  double sink = 0;
+  while (seconds_since(t0) < 2.0) {
+    Result<DtwResult> r = dtw(X, Y);
+    cells += r->cells;
+    sink += r->distance;
+    ++reps;
+  }
+  const double dt = seconds_since(t0);
+  std::printf("dtw       full %dx%d, %d dims, with path: %.3g cells/s (%d runs, checksum %.6g)\n", n, m, d, cells / dt, reps, sink / reps);
+}
+
+void bench_clean() {
+  const Session s = five_minutes();
+  const auto t0 = Clock::now();
+  int reps = 0;
+  while (seconds_since(t0) < 1.0) {
+    Result<CleanedKeypoints> c = clean_keypoints(s.seen.detected);
+    if (!c) return;
+    ++reps;
+  }
+  std::printf("clean     Kalman + RTS, 9000 frames x 14 joints: %.2f ms\n", 1e3 * seconds_since(t0) / reps);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string what = argc > 1 ? argv[1] : "all";
+  if (what == "pipeline" || what == "all") bench_pipeline();
+  if (what == "dtw" || what == "all") bench_dtw();
+  if (what == "clean" || what == "all") bench_clean();
+  return 0;
+}
