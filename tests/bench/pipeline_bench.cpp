@@ -6,7 +6,9 @@
 // Usage: mvalign_bench [pipeline|dtw|clean|all]. Single-threaded by construction.
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <random>
@@ -35,6 +37,7 @@ struct Session {
   MocapSequence mocap;
   sim::Observation seen;
   CameraCalibration camera;
+  std::vector<double> true_mocap_time;
 };
 
 Session five_minutes() {
@@ -47,6 +50,7 @@ Session five_minutes() {
   std::vector<double> t;
   for (int v = 0; v < 9000; ++v) t.push_back(v / 30.0 + 0.05 * std::sin(v / 300.0));
   s.seen = sim::observe(s.mocap, s.camera, t, 30.0, sim::DetectorNoise{}, 12);
+  s.true_mocap_time = t;
   return s;
 }
 
@@ -55,7 +59,19 @@ void bench_pipeline() {
   const double rss_before = peak_rss_mb();
   AlignInput in{&s.mocap, &s.seen.detected, 30.0, s.camera.intrinsics, std::nullopt};
   const auto t0 = Clock::now();
-  Result<AlignmentRecord> rec = align_offline(in);
+  OfflineAlignOptions options;
+  std::string last_stage = "start";
+  double last_t = 0;
+  std::string stages;
+  options.progress = [&](const std::string& stage, double) {
+    const double now = seconds_since(t0);
+    char b[128];
+    std::snprintf(b, sizeof b, "%s %.2f s; ", last_stage.c_str(), now - last_t);
+    stages += b;
+    last_stage = stage;
+    last_t = now;
+  };
+  Result<AlignmentRecord> rec = align_offline(in, options);
   const double dt = seconds_since(t0);
   if (!rec) {
     std::printf("pipeline: FAILED: %s\n", rec.status().message().c_str());
@@ -63,6 +79,19 @@ void bench_pipeline() {
   }
   std::printf("pipeline  5-min session (%d mocap frames, %d video frames): %.2f s, peak RSS %.0f MB (%.0f MB before the run), %zu rounds\n",
               s.mocap.frame_count, s.seen.detected.frame_count(), dt, peak_rss_mb(), rss_before, rec->history.size());
+  std::printf("          stages: %s\n", stages.c_str());
+  std::vector<double> dt_ms, dx;
+  for (std::size_t r = 0; r < rec->frames.size(); ++r) {
+    dt_ms.push_back(std::abs(rec->frames[r].mocap_time_s - s.true_mocap_time[r]) * 1e3);
+    for (int j = 0; j < kJointCount; ++j) {
+      const Keypoint2& k = s.seen.truth.keypoints[KeypointSequence::at(static_cast<int>(r), joint_at(j))];
+      if (k.confidence > 0) dx.push_back((rec->frames[r].projected_px[static_cast<std::size_t>(j)] - Eigen::Vector2d(k.x_px, k.y_px)).norm());
+    }
+  }
+  std::nth_element(dt_ms.begin(), dt_ms.begin() + static_cast<long>(dt_ms.size() / 2), dt_ms.end());
+  double mean_px = 0;
+  for (double d : dx) mean_px += d;
+  std::printf("          accuracy: temporal median %.1f ms, spatial mean %.2f px\n", dt_ms[dt_ms.size() / 2], mean_px / static_cast<double>(dx.size()));
 }
 
 void bench_dtw() {

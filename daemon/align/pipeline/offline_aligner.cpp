@@ -203,12 +203,15 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
 
   // An ambiguous head-height correlation: let the body decide between the candidate offsets,
   // by which gives the camera that fits the detections best (a short search each).
+  std::optional<Rigid3> chosen_pose;  // the camera that decided between candidate offsets
   if (rec.global.confidence < o.ambiguous_confidence && !rec.global.alternatives.empty()) {
     progress("choosing between " + std::to_string(1 + rec.global.alternatives.size()) + " candidate offsets", 0.07);
     std::vector<std::pair<double, double>> candidates = {{rec.global.offset_s, rec.global.peak_correlation}};
     candidates.insert(candidates.end(), rec.global.alternatives.begin(), rec.global.alternatives.end());
     McmcCameraOptions quick = cam_opts;
-    quick.iterations = std::max(400, cam_opts.iterations / 4);
+    quick.chains = 2;
+    quick.iterations = std::max(400, cam_opts.iterations / 5);
+    quick.screening_iterations = std::max(50, cam_opts.screening_iterations / 2);
     double best_distance = std::numeric_limits<double>::infinity(), best_offset = rec.global.offset_s;
     for (const auto& [offset, corr_value] : candidates) {
       (void)corr_value;
@@ -221,6 +224,7 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
       if (est && est->mean_distance_px < best_distance) {
         best_distance = est->mean_distance_px;
         best_offset = offset;
+        chosen_pose = est->camera.cam_from_world;
       }
     }
     if (best_offset != rec.global.offset_s) {
@@ -233,7 +237,7 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
   }
 
   // 3-5. Camera and warp, alternately.
-  std::optional<Rigid3> pose = in.initial_cam_from_world;
+  std::optional<Rigid3> pose = chosen_pose ? chosen_pose : in.initial_cam_from_world;
   for (int it = 0; it < o.max_iterations; ++it) {
     progress("round " + std::to_string(it + 1) + ": camera pose", 0.1 + 0.8 * it / o.max_iterations);
     IterationLog log;

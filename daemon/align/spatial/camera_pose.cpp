@@ -139,6 +139,7 @@ Status McmcCameraOptions::check() const {
   if (!(location_sd_m > 0) || !(rotation_sd_deg > 0)) return invalid_argument("diffusion sizes must be > 0");
   if (!(location_move_probability >= 0 && location_move_probability <= 1)) return invalid_argument("location_move_probability must be in [0, 1]");
   if (chains < 1 || iterations < 10) return invalid_argument("MCMC needs at least 1 chain of 10 iterations");
+  if (screening_iterations < 1) return invalid_argument("screening_iterations must be >= 1");
   return Status::ok();
 }
 
@@ -190,24 +191,16 @@ Result<CameraPoseEstimate> estimate_camera_mcmc(const std::vector<Correspondence
   std::mt19937_64 rng(o.seed);
   std::normal_distribution<double> gauss(0, 1);
   std::uniform_real_distribution<double> uni(0, 1);
-  const int chains = std::max<int>(o.chains, static_cast<int>(std::min<std::size_t>(starts.size(), 64)));
-  const int burn = o.iterations / 2;
 
   CameraPoseEstimate out;
-  State best;
-  best.energy = std::numeric_limits<double>::infinity();
-  std::vector<State> final_samples;
-  for (int ch = 0; ch < chains; ++ch) {
-    const Rigid3& start = starts[static_cast<std::size_t>(ch) % starts.size()];
-    State s;
-    s.R = start.rotation.toRotationMatrix();
-    s.c = start.inverse().translation;
-    s.energy = energy(s, intrinsics, corr, o.clamp_px);
+  // One annealed Metropolis-Hastings run from `s` for `iterations`, from temperature t0 down to
+  // the final one over its first half; returns the best state seen and, optionally, the samples
+  // of its second half.
+  auto run_chain = [&](State s, int iterations, std::vector<State>* samples) {
+    const int burn = iterations / 2;
     const double t0 = o.start_temperature_px > 0 ? o.start_temperature_px : std::max(3.0 * s.energy / total_weight, o.temperature_px);
     State chain_best = s;
-    std::vector<State> samples;
-    for (int it = 0; it < o.iterations; ++it) {
-      // Anneal geometrically from t0 to the final temperature over the first half.
+    for (int it = 0; it < iterations; ++it) {
       const double frac = std::min(1.0, static_cast<double>(it) / std::max(burn, 1));
       const double T = t0 * std::pow(o.temperature_px / t0, frac);
       State prop = s;
@@ -215,7 +208,7 @@ Result<CameraPoseEstimate> estimate_camera_mcmc(const std::vector<Correspondence
       if (o.estimate_focal && u < 0.2) {
         prop.focal_scale = s.focal_scale * std::exp(o.focal_sd_fraction * gauss(rng));
       } else if (u < (o.estimate_focal ? 0.2 : 0.0) + o.location_move_probability * (o.estimate_focal ? 0.8 : 1.0)) {
-        // Location diffusion; anneal its size with the temperature so late moves stay local.
+        // Location diffusion; its size anneals with the temperature so late moves stay local.
         const double scale = o.location_sd_m * std::sqrt(T / t0) + 0.01 * o.location_sd_m;
         prop.c = s.c + scale * Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng));
       } else {
@@ -232,8 +225,26 @@ Result<CameraPoseEstimate> estimate_camera_mcmc(const std::vector<Correspondence
         ++out.accepted;
         if (s.energy < chain_best.energy) chain_best = s;
       }
-      if (it >= burn) samples.push_back(s);
+      if (samples && it >= burn) samples->push_back(s);
     }
+    return chain_best;
+  };
+  // Screen every start briefly; run the most promising ones in full.
+  std::vector<State> candidates;
+  for (const Rigid3& start : starts) {
+    State s;
+    s.R = start.rotation.toRotationMatrix();
+    s.c = start.inverse().translation;
+    s.energy = energy(s, intrinsics, corr, o.clamp_px);
+    candidates.push_back(static_cast<int>(starts.size()) > o.chains ? run_chain(s, o.screening_iterations, nullptr) : s);
+  }
+  std::sort(candidates.begin(), candidates.end(), [](const State& x, const State& y) { return x.energy < y.energy; });
+  State best;
+  best.energy = std::numeric_limits<double>::infinity();
+  std::vector<State> final_samples;
+  for (int ch = 0; ch < o.chains; ++ch) {
+    std::vector<State> samples;
+    const State chain_best = run_chain(candidates[static_cast<std::size_t>(ch) % candidates.size()], o.iterations, &samples);
     if (chain_best.energy < best.energy) {
       best = chain_best;
       out.best_chain = ch;

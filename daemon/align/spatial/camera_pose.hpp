@@ -30,8 +30,9 @@ struct McmcCameraOptions {
   double location_sd_m = 0.5;       // location diffusion (paper: 500 mm)
   double rotation_sd_deg = 1.0;     // azimuth/elevation/roll diffusion (paper: 1 degree)
   double location_move_probability = 0.5;
-  int chains = 4;
+  int chains = 4;                   // chains run in full, from the best-screened starts
   int iterations = 3000;            // per chain; the first half anneals
+  int screening_iterations = 250;   // every start first runs this long; the best `chains` go on
   bool estimate_focal = false;      // focal length as an unknown (unknown cameras)
   double focal_sd_fraction = 0.02;  // multiplicative focal diffusion
   bool refine = true;               // robust LM refinement of the best sample
