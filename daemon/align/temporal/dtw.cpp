@@ -71,7 +71,6 @@ Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand&
   }
   constexpr double kInf = std::numeric_limits<double>::infinity();
   constexpr std::uint8_t kDiag = 0, kUp = 1, kLeft = 2, kStart = 3;  // predecessor (i-1,j-1), (i-1,j), (i,j-1); none
-  const int d = static_cast<int>(X.cols());
   // Per-row offsets into the direction store.
   std::vector<std::int64_t> offset(static_cast<std::size_t>(n) + 1, 0);
   for (int i = 0; i < n; ++i)
@@ -80,38 +79,51 @@ Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand&
   // Accumulated cost of the previous and current rows, indexed by column (full width keeps
   // indexing simple; only [lo, hi] of each row is written).
   std::vector<double> prev(static_cast<std::size_t>(m), kInf), cur(static_cast<std::size_t>(m), kInf);
+  // Costs of a row as |x|^2 + |y|^2 - 2 x.y: one matrix-vector product over the band instead of
+  // a scalar loop per cell.
+  const Eigen::VectorXd yy = Y.rowwise().squaredNorm();
+  Eigen::VectorXd row_cost(m);
   for (int i = 0; i < n; ++i) {
     const int lo = band.lo[static_cast<std::size_t>(i)], hi = band.hi[static_cast<std::size_t>(i)];
-    const double* x = X.row(i).data();
+    const int width = hi - lo + 1;
+    row_cost.head(width).noalias() = Y.middleRows(lo, width) * X.row(i).transpose();
+    row_cost.head(width) = (yy.segment(lo, width).array() - 2 * row_cost.head(width).array() + X.row(i).squaredNorm()).max(0.0);
     std::uint8_t* row_dir = dir.data() + offset[static_cast<std::size_t>(i)];
-    const int plo = i > 0 ? band.lo[static_cast<std::size_t>(i - 1)] : 0, phi = i > 0 ? band.hi[static_cast<std::size_t>(i - 1)] : -1;
-    double left = kInf;  // cur[j-1]
-    for (int j = lo; j <= hi; ++j) {
-      const double* y = Y.row(j).data();
-      double c = 0;
-      for (int k = 0; k < d; ++k) {
-        const double e = x[k] - y[k];
-        c += e * e;
+    double* P = prev.data();
+    double* C = cur.data();
+    const double* cost = row_cost.data() - lo;  // cost[j] for j in [lo, hi]
+    if (i == 0) {
+      // First row: the start cell (or every cell, open-begin), else reached from the left.
+      double left = kInf;
+      for (int j = lo; j <= hi; ++j) {
+        double best = left + step_penalty;
+        std::uint8_t from = kLeft;
+        if (j == 0 || ends.open_begin) { best = 0; from = kStart; }
+        C[j] = best + cost[j];
+        row_dir[j - lo] = from;
+        left = C[j];
       }
-      double best;
-      std::uint8_t from;
-      if (i == 0 && (j == 0 || ends.open_begin)) {
-        best = 0;
-        from = kStart;
-      } else {
-        const double diag = (i > 0 && j > 0 && j - 1 >= plo && j - 1 <= phi) ? prev[static_cast<std::size_t>(j - 1)] : kInf;
-        const double up = (i > 0 && j >= plo && j <= phi) ? prev[static_cast<std::size_t>(j)] + step_penalty : kInf;
-        best = diag;
-        from = kDiag;
+    } else {
+      const int plo = band.lo[static_cast<std::size_t>(i - 1)], phi = band.hi[static_cast<std::size_t>(i - 1)];
+      // Columns of prev outside the previous row's band hold stale rows: make them unreachable
+      // so that the inner loop needs no bounds tests.
+      for (int j = std::max(lo - 1, 0); j < plo; ++j) P[j] = kInf;
+      for (int j = phi + 1; j <= hi; ++j) P[j] = kInf;
+      double left = kInf;
+      for (int j = lo; j <= hi; ++j) {
+        const double diag = j > 0 ? P[j - 1] : kInf;
+        const double up = P[j] + step_penalty;
+        const double lft = left + step_penalty;
+        double best = diag;
+        std::uint8_t from = kDiag;
         if (up < best) { best = up; from = kUp; }
-        if (left + step_penalty < best) { best = left + step_penalty; from = kLeft; }
+        if (lft < best) { best = lft; from = kLeft; }
+        C[j] = best + cost[j];
+        row_dir[j - lo] = from;
+        left = C[j];
       }
-      const double acc = best + c;
-      cur[static_cast<std::size_t>(j)] = acc;
-      row_dir[j - lo] = from;
-      left = acc;
     }
-    // Reads of prev are limited to the previous row's band, so stale columns never matter.
+    // prev now holds row i-1 only where written; the next row marks the rest unreachable.
     std::swap(prev, cur);
   }
   DtwResult out;
