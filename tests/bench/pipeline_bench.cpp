@@ -3,7 +3,8 @@
 //             9,000 video frames at 30 fps (issue: <= 5 s on one core, <= 500 MB peak)
 //   dtw       the banded DTW kernel on 24-dimensional frames [cells/s]
 //   clean     Kalman + RTS cleaning of 9,000 frames x 14 joints
-// Usage: mvalign_bench [pipeline|dtw|clean|all]. Single-threaded by construction.
+//   ctw       one CCA + DTW iteration at 9,000 frames (peer: tslearn.metrics.ctw_path)
+// Usage: mvalign_bench [pipeline|dtw|clean|ctw|all] | dtw-file PATH. Single-threaded by construction.
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -117,6 +118,56 @@ void bench_dtw() {
   std::printf("dtw       full %dx%d, %d dims, with path: %.3g cells/s (%d runs, checksum %.6g)\n", n, m, d, cells / dt, reps, sink / reps);
 }
 
+// Same data as the peer (tests/bench/peers.py writes it): int64 n, m, d, then X and Y as float64.
+void bench_dtw_file(const char* path) {
+  std::FILE* f = std::fopen(path, "rb");
+  if (!f) { std::printf("dtw-file: cannot open %s\n", path); return; }
+  std::int64_t dims[3];
+  if (std::fread(dims, sizeof dims, 1, f) != 1 || dims[0] <= 0 || dims[1] <= 0 || dims[2] <= 0 || dims[0] > 100000 ||
+      dims[1] > 100000 || dims[2] > 1000) {
+    std::printf("dtw-file: bad header\n");
+    std::fclose(f);
+    return;
+  }
+  RowMatrixXd X(dims[0], dims[2]), Y(dims[1], dims[2]);
+  const bool ok = std::fread(X.data(), sizeof(double), static_cast<std::size_t>(X.size()), f) == static_cast<std::size_t>(X.size()) &&
+                  std::fread(Y.data(), sizeof(double), static_cast<std::size_t>(Y.size()), f) == static_cast<std::size_t>(Y.size());
+  std::fclose(f);
+  if (!ok) { std::printf("dtw-file: truncated\n"); return; }
+  const auto t0 = Clock::now();
+  int reps = 0;
+  Result<DtwResult> r = dtw(X, Y);
+  for (reps = 1; seconds_since(t0) < 2.0; ++reps) r = dtw(X, Y);
+  const double dt = seconds_since(t0) / reps;
+  std::printf("dtw-file  %lldx%lld, %lld dims, with path: %.4f s -> %.3g cells/s, distance (sum of squares) %.6f, sqrt %.6f\n",
+              static_cast<long long>(dims[0]), static_cast<long long>(dims[1]), static_cast<long long>(dims[2]), dt,
+              static_cast<double>(X.rows() * Y.rows()) / dt, r->distance, std::sqrt(r->distance));
+}
+
+// One CCA + DTW iteration of CTW at 9,000 frames on both sides, full band (as tslearn's ctw_path).
+void bench_ctw() {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> g(0, 1);
+  const int n = 9000, d = 28;
+  RowMatrixXd X(n, d), Y(n, d);
+  double b0 = 0, b1 = 0;
+  for (int i = 0; i < n; ++i) {
+    b0 += g(rng);
+    b1 += g(rng);
+    X(i, 0) = b0; X(i, 1) = b1;
+    Y(i, 0) = 0.5 * b0 - b1; Y(i, 1) = b0 + 0.3 * b1;
+    for (int k = 2; k < d; ++k) { X(i, k) = g(rng); Y(i, k) = g(rng); }
+  }
+  CtwOptions o;
+  o.max_iterations = 1;
+  const double rss0 = peak_rss_mb();
+  const auto t0 = Clock::now();
+  Result<CtwResult> r = ctw(X, Y, o);
+  const double dt = seconds_since(t0);
+  std::printf("ctw       one CCA + DTW iteration, 9000 x 9000 frames, %d dims, full band: %.2f s, peak RSS %.0f MB (%.0f MB before)%s\n", d, dt,
+              peak_rss_mb(), rss0, r ? "" : " FAILED");
+}
+
 void bench_clean() {
   const Session s = five_minutes();
   const auto t0 = Clock::now();
@@ -136,5 +187,7 @@ int main(int argc, char** argv) {
   if (what == "pipeline" || what == "all") bench_pipeline();
   if (what == "dtw" || what == "all") bench_dtw();
   if (what == "clean" || what == "all") bench_clean();
+  if (what == "ctw" || what == "all") bench_ctw();
+  if (what == "dtw-file" && argc > 2) bench_dtw_file(argv[2]);
   return 0;
 }
