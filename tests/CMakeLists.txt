@@ -29,10 +29,10 @@ target_compile_definitions(mvalign_unit_tests PRIVATE
 target_link_libraries(mvalign_unit_tests PRIVATE mvalign_app mvalign_io mvalign_sim GTest::gtest_main mvalign_warnings)
 gtest_discover_tests(mvalign_unit_tests DISCOVERY_TIMEOUT 60)
 
-add_executable(mvalign_real_data_tests integration/real_data_test.cpp)
+add_executable(mvalign_real_data_tests integration/bandai_chain_test.cpp integration/real_data_test.cpp)
 target_include_directories(mvalign_real_data_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(mvalign_real_data_tests PRIVATE MVALIGN_SHARED_DATA="${MVALIGN_SHARED_DATA}")
-target_link_libraries(mvalign_real_data_tests PRIVATE mvalign_app GTest::gtest_main mvalign_warnings)
+target_link_libraries(mvalign_real_data_tests PRIVATE mvalign_app mvalign_sim GTest::gtest_main mvalign_warnings)
 gtest_discover_tests(mvalign_real_data_tests DISCOVERY_TIMEOUT 60)
 
 # Wire format evolution: every change must conform to the kept baseline (append-only).

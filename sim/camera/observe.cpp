@@ -33,7 +33,8 @@ Observation observe(const MocapSequence& mocap, const CameraCalibration& camera,
       const Joint joint = joint_at(j);
       Eigen::Vector2d px;
       const bool seen = mocap.has(f0, joint) && mocap.has(f1, joint) &&
-                        project(camera, (1 - a) * mocap.pos(f0, joint) + a * mocap.pos(f1, joint), &px);
+                        project(camera, (1 - a) * mocap.pos(f0, joint) + a * mocap.pos(f1, joint), &px) && px.x() >= 0 &&
+                        px.y() >= 0 && px.x() < camera.intrinsics.width_px && px.y() < camera.intrinsics.height_px;
       if (!seen) {
         o.truth.keypoints.push_back({});
         o.detected.keypoints.push_back({});

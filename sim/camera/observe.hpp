@@ -21,7 +21,7 @@ struct DetectorNoise {
 
 struct Observation {
   KeypointSequence detected;     // what a detector reports
-  KeypointSequence truth;        // true projections (confidence 1; 0 behind the camera)
+  KeypointSequence truth;        // true projections (confidence 1; 0 behind the camera or outside the image)
 };
 
 // One video frame per entry of mocap_time_s [s on the mocap clock], numbered 0, 1, ...

@@ -79,6 +79,56 @@ std::vector<double> smooth_warp(const std::vector<double>& w, int half) {
   return out;
 }
 
+// A camera-free first warp: CTW between body-centred mocap joints (3D, pelvis at the origin) and
+// torso-normalised detected joints (2D, neck at the origin) at `rate_hz`, where CCA relates the
+// two modalities. Unlike the head-height map it follows a different tempo (another performer).
+// Returns the mocap frame of every keypoint row, or nothing when the data do not allow it.
+std::optional<std::vector<double>> coarse_warp(const MocapSequence& mocap, const KeypointSequence& kp, double video_rate_hz,
+                                               double rate_hz, const CtwOptions& base) {
+  const int stride = std::max(1, static_cast<int>(std::lround(video_rate_hz / rate_hz)));
+  const int rows = kp.frame_count();
+  std::vector<int> sample_rows;
+  for (int r = 0; r < rows; r += stride) sample_rows.push_back(r);
+  const int nm = static_cast<int>(mocap.duration_s() * rate_hz);
+  if (sample_rows.size() < 10 || nm < 10) return std::nullopt;
+  RowMatrixXd X(static_cast<Eigen::Index>(sample_rows.size()), 2 * kJointCount), Y(nm, 3 * kJointCount);
+  X.setZero();
+  Y.setZero();
+  for (std::size_t i = 0; i < sample_rows.size(); ++i) {
+    const int r = sample_rows[i];
+    auto at = [&](Joint j) { const Keypoint2& k = kp.keypoints[KeypointSequence::at(r, j)]; return Eigen::Vector2d(k.x_px, k.y_px); };
+    if (!kp.has(r, Joint::kNeck) || !kp.has(r, Joint::kLHip) || !kp.has(r, Joint::kRHip)) continue;
+    const Eigen::Vector2d neck = at(Joint::kNeck);
+    const double torso = (neck - 0.5 * (at(Joint::kLHip) + at(Joint::kRHip))).norm();
+    if (!(torso > 1)) continue;
+    for (int j = 0; j < kJointCount; ++j)
+      if (kp.has(r, joint_at(j))) X.row(static_cast<Eigen::Index>(i)).segment<2>(2 * j) = (at(joint_at(j)) - neck) / torso;
+  }
+  for (int k = 0; k < nm; ++k) {
+    std::array<Eigen::Vector3d, kJointCount> joints;
+    std::array<bool, kJointCount> valid;
+    mocap_joints_at(mocap, k * mocap.rate_hz / rate_hz, &joints, &valid);
+    if (!valid[static_cast<std::size_t>(index(Joint::kLHip))] || !valid[static_cast<std::size_t>(index(Joint::kRHip))]) continue;
+    const Eigen::Vector3d pelvis = 0.5 * (joints[static_cast<std::size_t>(index(Joint::kLHip))] + joints[static_cast<std::size_t>(index(Joint::kRHip))]);
+    for (int j = 0; j < kJointCount; ++j)
+      if (valid[static_cast<std::size_t>(j)]) Y.row(k).segment<3>(3 * j) = joints[static_cast<std::size_t>(j)] - pelvis;
+  }
+  CtwOptions o = base;
+  o.band_radius = 0;  // the whole plane: nothing is known yet
+  Result<CtwResult> w = ctw(X, Y, o);
+  if (!w) return std::nullopt;
+  const std::vector<double> centre = warp_centre(w->path, static_cast<int>(sample_rows.size()));
+  std::vector<double> out(static_cast<std::size_t>(rows));
+  for (int r = 0; r < rows; ++r) {
+    const double pos = static_cast<double>(r) / stride;
+    const auto a = std::min(static_cast<std::size_t>(pos), centre.size() - 1);
+    const auto b = std::min(a + 1, centre.size() - 1);
+    const double f = std::clamp(pos - static_cast<double>(a), 0.0, 1.0);
+    out[static_cast<std::size_t>(r)] = ((1 - f) * centre[a] + f * centre[b]) * mocap.rate_hz / rate_hz;
+  }
+  return out;
+}
+
 double median(std::vector<double> v) {
   if (v.empty()) return 0;
   const auto mid = v.begin() + static_cast<long>(v.size() / 2);
@@ -165,11 +215,6 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
       warp_frame[static_cast<std::size_t>(r)] = (scale * video_time(r) + offset_s - mocap.start_time_s) * mocap.rate_hz;
   };
   set_linear_warp(rec.global.scale, rec.global.offset_s);
-  int outside = 0;
-  for (double w : warp_frame) outside += w < 0 || w > mocap.frame_count - 1;
-  if (outside > rows / 2)
-    return Status(ErrorCode::kFailedPrecondition, "most video frames fall outside the mocap in time (" + std::to_string(outside) + " of " +
-                                                      std::to_string(rows) + "): no overlap to align");
 
   Intrinsics intr = in.intrinsics;
   McmcCameraOptions cam_opts = o.camera;
@@ -186,9 +231,11 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
     std::vector<Correspondence> corr;
     const int step = std::max(1, rows / o.camera_frames);
     for (int r = 0; r < rows; r += step) {
+      const double wf = warp_frame[static_cast<std::size_t>(r)];
+      if (wf < 0 || wf > mocap.frame_count - 1) continue;  // no mocap at that time
       std::array<Eigen::Vector3d, kJointCount> joints;
       std::array<bool, kJointCount> valid;
-      mocap_joints_at(mocap, warp_frame[static_cast<std::size_t>(r)], &joints, &valid);
+      mocap_joints_at(mocap, wf, &joints, &valid);
       for (int j = 0; j < kJointCount; ++j) {
         if (!valid[static_cast<std::size_t>(j)] || !usable(r, joint_at(j))) continue;
         const Keypoint2& k = kp.keypoints[KeypointSequence::at(r, joint_at(j))];
@@ -203,37 +250,56 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
 
   // An ambiguous head-height correlation: let the body decide between the candidate offsets,
   // by which gives the camera that fits the detections best (a short search each).
-  std::optional<Rigid3> chosen_pose;  // the camera that decided between candidate offsets
-  if (rec.global.confidence < o.ambiguous_confidence && !rec.global.alternatives.empty()) {
-    progress("choosing between " + std::to_string(1 + rec.global.alternatives.size()) + " candidate offsets", 0.07);
-    std::vector<std::pair<double, double>> candidates = {{rec.global.offset_s, rec.global.peak_correlation}};
-    candidates.insert(candidates.end(), rec.global.alternatives.begin(), rec.global.alternatives.end());
+  std::optional<Rigid3> chosen_pose;  // the camera that decided between candidate starts
+  {
+    // Candidate first warps: the head-height map, its next-best peaks when it is ambiguous, and
+    // the camera-free coarse CTW warp (which follows another performer's tempo). The camera fit
+    // of a short search decides between them.
+    std::vector<std::pair<std::string, std::vector<double>>> candidates;
+    candidates.emplace_back("head-height offset " + std::to_string(rec.global.offset_s) + " s", warp_frame);
+    if (rec.global.confidence < o.ambiguous_confidence)
+      for (const auto& [offset, corr_value] : rec.global.alternatives) {
+        (void)corr_value;
+        set_linear_warp(1.0, offset);
+        candidates.emplace_back("head-height offset " + std::to_string(offset) + " s", warp_frame);
+      }
+    if (o.coarse_rate_hz > 0)
+      if (auto coarse = coarse_warp(mocap, kp, in.video_rate_hz, o.coarse_rate_hz, o.ctw)) candidates.emplace_back("coarse CTW", *coarse);
+    progress("choosing between " + std::to_string(candidates.size()) + " starting warps", 0.07);
     McmcCameraOptions quick = cam_opts;
     quick.chains = 2;
     quick.iterations = std::max(400, cam_opts.iterations / 5);
     quick.screening_iterations = std::max(50, cam_opts.screening_iterations / 2);
-    double best_distance = std::numeric_limits<double>::infinity(), best_offset = rec.global.offset_s;
-    for (const auto& [offset, corr_value] : candidates) {
-      (void)corr_value;
-      set_linear_warp(1.0, offset);
+    double best_distance = std::numeric_limits<double>::infinity();
+    std::size_t best = 0;
+    for (std::size_t c = 0; c < candidates.size() && candidates.size() > 1; ++c) {
+      warp_frame = candidates[c].second;
       const std::vector<Correspondence> corr = correspondences();
       if (corr.size() < 6) continue;
       std::vector<Rigid3> starts = poses_around(corr, {2.5, 4.0, 6.0, 9.0}, 8, 0.8 * head_height);
       if (in.initial_cam_from_world) starts.insert(starts.begin(), *in.initial_cam_from_world);
       Result<CameraPoseEstimate> est = estimate_camera_mcmc(corr, intr, starts, quick);
-      if (est && est->mean_distance_px < best_distance) {
-        best_distance = est->mean_distance_px;
-        best_offset = offset;
+      if (!est) continue;
+      // Video frames the warp sends outside the mocap count as misses at the clamp, so that a
+      // start cannot win by fitting a few frames well.
+      int misses = 0;
+      for (double w : warp_frame) misses += w < 0 || w > mocap.frame_count - 1;
+      const double inside = 1.0 - static_cast<double>(misses) / rows;
+      const double score = inside * est->mean_distance_px + (1 - inside) * quick.clamp_px;
+      if (score < best_distance) {
+        best_distance = score;
+        best = c;
         chosen_pose = est->camera.cam_from_world;
       }
     }
-    if (best_offset != rec.global.offset_s) {
-      rec.warnings.push_back("head height was ambiguous; the camera fit chose offset " + std::to_string(best_offset) + " s over " +
-                             std::to_string(rec.global.offset_s) + " s");
-      rec.global.offset_s = best_offset;
-      rec.global.scale = 1.0;
-    }
-    set_linear_warp(rec.global.scale, rec.global.offset_s);
+    warp_frame = candidates[best].second;
+    rec.start = candidates[best].first;
+    int outside = 0;
+    for (double w : warp_frame) outside += w < 0 || w > mocap.frame_count - 1;
+    if (outside > rows / 2)
+      return Status(ErrorCode::kFailedPrecondition, "most video frames fall outside the mocap in time (" + std::to_string(outside) +
+                                                        " of " + std::to_string(rows) + "): no overlap to align");
+    if (best != 0) rec.warnings.push_back("the head-height map was not the best start; used " + candidates[best].first);
   }
 
   // 3-5. Camera and warp, alternately.

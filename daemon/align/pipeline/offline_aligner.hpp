@@ -41,7 +41,8 @@ struct OfflineAlignOptions {
   int warp_smoothing_frames = 7;      // local linear fit of the warp over +- this [video frames]
   double mocap_max_gap_s = 0.5;       // mocap gaps up to this are interpolated
   double min_temporal_confidence = 0.05;  // below: the result says it cannot be trusted
-  double ambiguous_confidence = 0.5;      // below: candidate offsets are tested by camera fit
+  double ambiguous_confidence = 0.5;      // below: the next-best head-height offsets are candidates too
+  double coarse_rate_hz = 10;             // camera-free coarse CTW as a candidate start; 0: off
   // Called at the start of each stage with a short name and the share of the work done (0..1).
   std::function<void(const std::string& stage, double done)> progress;
   Status check() const;
@@ -79,6 +80,7 @@ struct AlignmentRecord {
   CleanedKeypoints cleaned;
   std::vector<IterationLog> history;
   bool converged = false;
+  std::string start;                  // which first warp won (head-height offset or coarse CTW)
   std::vector<std::string> warnings;  // anything that lowers trust in the result
 };
 
