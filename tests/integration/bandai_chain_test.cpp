@@ -4,6 +4,8 @@
 // movement starts in both) and for every 2D joint of the video performer.
 #include <gtest/gtest.h>
 
+#include "integration/real_data.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -19,10 +21,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path data_dir() {
-  if (const char* env = std::getenv("MVALIGN_DATA_DIR")) return env;
-  return MVALIGN_SHARED_DATA;
-}
+using testing::data_dir;
 
 // The movements done in place, once each (the walks leave the small lab's field of view; a
 // repeated movement would make the routine ambiguous to any aligner).

@@ -2,6 +2,8 @@
 // when the folder is absent, as in a user's fresh clone.
 #include <gtest/gtest.h>
 
+#include "integration/real_data.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -20,10 +22,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path data_dir() {
-  if (const char* env = std::getenv("MVALIGN_DATA_DIR")) return env;
-  return MVALIGN_SHARED_DATA;
-}
+using testing::data_dir;
 
 #define REQUIRE_DATA(rel)                                                                          \
   const fs::path path = data_dir() / (rel);                                                        \
