@@ -129,6 +129,16 @@ std::optional<std::vector<double>> coarse_warp(const MocapSequence& mocap, const
   return out;
 }
 
+// Options for a short local chain from a known pose: cool start, small location steps.
+McmcCameraOptions warm_start(const McmcCameraOptions& base, int chains) {
+  McmcCameraOptions o = base;
+  o.chains = chains;
+  o.iterations = std::max(600, base.iterations / 3);
+  o.start_temperature_px = 2 * base.temperature_px;
+  o.location_sd_m = base.location_sd_m / 5;
+  return o;
+}
+
 double median(std::vector<double> v) {
   if (v.empty()) return 0;
   const auto mid = v.begin() + static_cast<long>(v.size() / 2);
@@ -248,8 +258,11 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
   for (int f = 0; f < mocap.frame_count; ++f) head_height += mocap.has(f, Joint::kHead) ? mocap.pos(f, Joint::kHead).z() : 0;
   head_height /= mocap.frame_count;
 
-  // An ambiguous head-height correlation: let the body decide between the candidate offsets,
-  // by which gives the camera that fits the detections best (a short search each).
+  auto frames_outside = [&]() {
+    int n = 0;
+    for (double w : warp_frame) n += w < 0 || w > mocap.frame_count - 1;
+    return n;
+  };
   std::optional<Rigid3> chosen_pose;  // the camera that decided between candidate starts
   {
     // Candidate first warps: the head-height map, its next-best peaks when it is ambiguous, and
@@ -258,10 +271,9 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
     std::vector<std::pair<std::string, std::vector<double>>> candidates;
     candidates.emplace_back("head-height offset " + std::to_string(rec.global.offset_s) + " s", warp_frame);
     if (rec.global.confidence < o.ambiguous_confidence)
-      for (const auto& [offset, corr_value] : rec.global.alternatives) {
-        (void)corr_value;
-        set_linear_warp(1.0, offset);
-        candidates.emplace_back("head-height offset " + std::to_string(offset) + " s", warp_frame);
+      for (const auto& alternative : rec.global.alternatives) {
+        set_linear_warp(1.0, alternative.first);
+        candidates.emplace_back("head-height offset " + std::to_string(alternative.first) + " s", warp_frame);
       }
     if (o.coarse_rate_hz > 0)
       if (auto coarse = coarse_warp(mocap, kp, in.video_rate_hz, o.coarse_rate_hz, o.ctw)) candidates.emplace_back("coarse CTW", *coarse);
@@ -282,9 +294,7 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
       if (!est) continue;
       // Video frames the warp sends outside the mocap count as misses at the clamp, so that a
       // start cannot win by fitting a few frames well.
-      int misses = 0;
-      for (double w : warp_frame) misses += w < 0 || w > mocap.frame_count - 1;
-      const double inside = 1.0 - static_cast<double>(misses) / rows;
+      const double inside = 1.0 - static_cast<double>(frames_outside()) / rows;
       const double score = inside * est->mean_distance_px + (1 - inside) * quick.clamp_px;
       if (score < best_distance) {
         best_distance = score;
@@ -294,9 +304,7 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
     }
     warp_frame = candidates[best].second;
     rec.start = candidates[best].first;
-    int outside = 0;
-    for (double w : warp_frame) outside += w < 0 || w > mocap.frame_count - 1;
-    if (outside > rows / 2)
+    if (const int outside = frames_outside(); outside > rows / 2)
       return Status(ErrorCode::kFailedPrecondition, "most video frames fall outside the mocap in time (" + std::to_string(outside) +
                                                         " of " + std::to_string(rows) + "): no overlap to align");
     if (best != 0) rec.warnings.push_back("the head-height map was not the best start; used " + candidates[best].first);
@@ -312,13 +320,7 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
     McmcCameraOptions co = cam_opts;
     if (pose && it > 0) {
       starts.push_back(*pose);
-      {
-        // Warm start: a short local chain.
-        co.chains = 2;
-        co.iterations = std::max(600, cam_opts.iterations / 3);
-        co.start_temperature_px = 2 * co.temperature_px;
-        co.location_sd_m = cam_opts.location_sd_m / 5;
-      }
+      co = warm_start(cam_opts, 2);
     } else {
       // A given pose may come from another world frame: it joins the search, it does not replace it.
       starts = poses_around(corr, {2.5, 4.0, 6.0, 9.0}, 8, 0.8 * head_height);
@@ -384,13 +386,7 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
   // Final camera on the final warp (local refinement of the last pose).
   progress("final camera", 0.9);
   {
-    McmcCameraOptions co = cam_opts;
-    co.chains = 1;
-    co.iterations = std::max(600, cam_opts.iterations / 3);
-    co.start_temperature_px = 2 * co.temperature_px;
-    co.location_sd_m = cam_opts.location_sd_m / 5;
-    co.estimate_focal = cam_opts.estimate_focal;
-    Result<CameraPoseEstimate> est = estimate_camera_mcmc(correspondences(), intr, {*pose}, co);
+    Result<CameraPoseEstimate> est = estimate_camera_mcmc(correspondences(), intr, {*pose}, warm_start(cam_opts, 1));
     if (est && est->mean_distance_px <= rec.camera.mean_distance_px) rec.camera = *est;
   }
   if (!rec.converged) rec.warnings.push_back("the warp had not settled after " + std::to_string(o.max_iterations) + " rounds");
