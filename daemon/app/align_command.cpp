@@ -6,6 +6,7 @@
 #include <map>
 
 #include "app/alignment_output.hpp"
+#include "app/plots.hpp"
 #include "app/sample_session.hpp"
 #include "formats/calibration.hpp"
 #include "formats/file_bytes.hpp"
@@ -64,7 +65,7 @@ constexpr const char* kAlignUsage =
     "  --image-size WxH      image size when there is no camera file\n"
     "  --layout NAME         keypoint layout (default: from the data)\n"
     "  --units U, --up AXIS, --joint NAME=SOURCE   as for mvalign inspect\n"
-    "  --out DIR             writes alignment.csv, alignment.json, report.md, detected.csv\n";
+    "  --out DIR             writes alignment.csv, alignment.json, report.md (with PNG plots), detected.csv\n";
 
 }  // namespace
 
@@ -150,11 +151,22 @@ int run_align(const std::vector<std::string>& argv) {
            {"detected.csv", write_keypoints_csv(*kp)}}) {
     if (Status st = write_file_atomic(out / name, bytes); !st) return fail(st.message());
   }
+  Result<std::vector<std::string>> plots = write_alignment_plots(out, *rec, in.video_rate_hz);
+  if (!plots) return fail(plots.status().message());
+  // The report shows them.
+  std::string figures = "\n## Figures\n\n";
+  for (const std::string& p : *plots) figures += "![" + p + "](" + p + ")\n\n";
+  {
+    Result<std::string> report = read_file_bytes(out / "report.md");
+    if (!report) return fail(report.status().message());
+    if (Status st = write_file_atomic(out / "report.md", *report + figures); !st) return fail(st.message());
+  }
   std::printf("aligned %zu video frames: mocap time = %.6f x video time + %.3f s (confidence %.2f), %zu rounds%s\n",
               rec->frames.size(), rec->global.scale, rec->global.offset_s, rec->global.confidence, rec->history.size(),
               rec->converged ? "" : " (not converged)");
   for (const auto& w : rec->warnings) std::printf("warning: %s\n", w.c_str());
-  std::printf("wrote %s/{alignment.csv, alignment.json, report.md, detected.csv}\n", out.string().c_str());
+  std::printf("wrote %s/{alignment.csv, alignment.json, report.md, detected.csv, warp.png, residual_over_time.png, within_d.png, per_joint.png}\n",
+              out.string().c_str());
   return 0;
 }
 

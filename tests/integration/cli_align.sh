@@ -7,7 +7,7 @@ rm -rf "$work" && mkdir -p "$work"
 "$cli" sample "$work/session" >/dev/null
 "$cli" align --mocap "$work/session/sample_mocap.c3d" --keypoints "$work/session/sample_keypoints.csv" \
   --camera "$work/session/sample_camera.yml" --out "$work/aligned" > "$work/align.log" 2> "$work/progress.log"
-for f in alignment.csv alignment.json report.md detected.csv; do test -s "$work/aligned/$f" || { echo "missing $f"; exit 1; }; done
+for f in alignment.csv alignment.json report.md detected.csv warp.png residual_over_time.png within_d.png per_joint.png; do test -s "$work/aligned/$f" || { echo "missing $f"; exit 1; }; done
 head -1 "$work/aligned/alignment.csv" | grep -q '^video_frame,mocap_time_s,r_shoulder_x,r_shoulder_y,r_elbow_x' || { echo "bad csv header"; exit 1; }
 rows=$(($(wc -l < "$work/aligned/alignment.csv") - 1))
 [ "$rows" -eq 1620 ] || { echo "expected 1620 rows, got $rows"; exit 1; }
