@@ -1,6 +1,6 @@
 # Shared by the CLI, the daemon and the tests: the built-in sample session.
-add_library(mvalign_app STATIC align_command.cpp alignment_output.cpp inspect.cpp plots.cpp sample_session.cpp)
-target_link_libraries(mvalign_app PUBLIC mvalign_formats mvalign_align mvalign_io mvalign_sim PRIVATE opencv_imgproc opencv_imgcodecs mvalign_warnings)
+add_library(mvalign_app STATIC align_command.cpp alignment_output.cpp inspect.cpp overlay_video.cpp plots.cpp sample_session.cpp)
+target_link_libraries(mvalign_app PUBLIC mvalign_formats mvalign_align mvalign_io mvalign_sim PRIVATE opencv_imgproc opencv_imgcodecs opencv_videoio mvalign_warnings)
 
 add_executable(mvalign mvalign_main.cpp)
 target_link_libraries(mvalign PRIVATE mvalign_app mvalign_warnings)

@@ -6,6 +6,7 @@
 #include <map>
 
 #include "app/alignment_output.hpp"
+#include "app/overlay_video.hpp"
 #include "app/plots.hpp"
 #include "app/sample_session.hpp"
 #include "formats/calibration.hpp"
@@ -65,12 +66,13 @@ constexpr const char* kAlignUsage =
     "  --image-size WxH      image size when there is no camera file\n"
     "  --layout NAME         keypoint layout (default: from the data)\n"
     "  --units U, --up AXIS, --joint NAME=SOURCE   as for mvalign inspect\n"
+    "  --video FILE          the video itself: writes DIR/overlay.avi (projected skeleton and detections)\n"
     "  --out DIR             writes alignment.csv, alignment.json, report.md (with PNG plots), detected.csv\n";
 
 }  // namespace
 
 int run_align(const std::vector<std::string>& argv) {
-  const Args a = parse_args(argv, {"mocap", "keypoints", "camera", "camera-name", "rate", "image-size", "layout", "units", "up", "joint", "out"});
+  const Args a = parse_args(argv, {"mocap", "keypoints", "camera", "camera-name", "rate", "image-size", "layout", "units", "up", "joint", "out", "video"});
   if (!a.error.empty() || !a.positional.empty() || !a.get("mocap") || !a.get("keypoints") || !a.get("out")) {
     if (!a.error.empty()) std::fprintf(stderr, "mvalign align: %s\n", a.error.c_str());
     std::fputs(kAlignUsage, stderr);
@@ -161,6 +163,12 @@ int run_align(const std::vector<std::string>& argv) {
     if (!report) return fail(report.status().message());
     if (Status st = write_file_atomic(out / "report.md", *report + figures); !st) return fail(st.message());
   }
+  if (const auto* v = a.get("video")) {
+    std::fprintf(stderr, "drawing the overlay on %s\n", v->c_str());
+    Result<int> frames = write_overlay_video(*v, *rec, *kp, out / "overlay.avi");
+    if (!frames) return fail(frames.status().message());
+    std::printf("wrote %s (%d frames)\n", (out / "overlay.avi").string().c_str(), *frames);
+  }
   std::printf("aligned %zu video frames: mocap time = %.6f x video time + %.3f s (confidence %.2f), %zu rounds%s\n",
               rec->frames.size(), rec->global.scale, rec->global.offset_s, rec->global.confidence, rec->history.size(),
               rec->converged ? "" : " (not converged)");
@@ -210,11 +218,12 @@ int run_eval(const std::vector<std::string>& argv) {
 }
 
 int run_sample(const std::vector<std::string>& argv) {
-  if (argv.size() != 1) {
-    std::fputs("usage: mvalign sample DIR   (writes the built-in sample session)\n", stderr);
+  const bool video = argv.size() == 2 && argv[1] == "--video";
+  if (argv.size() != 1 && !video) {
+    std::fputs("usage: mvalign sample DIR [--video]   (writes the built-in sample session; --video renders sample_video.avi too)\n", stderr);
     return 2;
   }
-  Result<std::vector<fs::path>> files = write_sample_session(argv[0]);
+  Result<std::vector<fs::path>> files = write_sample_session(argv[0], video);
   if (!files) return fail(files.status().message());
   for (const auto& f : *files) std::printf("wrote %s\n", f.string().c_str());
   return 0;

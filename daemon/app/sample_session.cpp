@@ -8,6 +8,7 @@
 #include "formats/keypoints_csv.hpp"
 #include "formats/trc.hpp"
 #include "app/alignment_output.hpp"
+#include "app/overlay_video.hpp"
 #include "sim/camera/observe.hpp"
 #include "sim/performer/procedural_performer.hpp"
 
@@ -90,7 +91,7 @@ CameraCalibration sample_camera() {
   return c;
 }
 
-Result<std::vector<std::filesystem::path>> write_sample_session(const std::filesystem::path& dir) {
+Result<std::vector<std::filesystem::path>> write_sample_session(const std::filesystem::path& dir, bool video) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) return Status(ErrorCode::kIo, dir.string() + ": cannot create: " + ec.message());
@@ -123,6 +124,11 @@ Result<std::vector<std::filesystem::path>> write_sample_session(const std::files
   for (const auto& [path, bytes] : files) {
     MVALIGN_RETURN_IF_ERROR(write_file_atomic(path, bytes));
     out.push_back(path);
+  }
+  if (video) {
+    MVALIGN_RETURN_IF_ERROR(write_skeleton_video(seen.truth, cam.intrinsics.width_px, cam.intrinsics.height_px, kVideoRate,
+                                                 dir / "sample_video.avi"));
+    out.push_back(dir / "sample_video.avi");
   }
   return out;
 }

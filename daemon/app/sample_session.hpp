@@ -18,7 +18,8 @@ MocapSequence sample_performance(double duration_s = 10.0, double rate_hz = 100.
 CameraCalibration sample_camera();
 
 // Writes sample_mocap.c3d, sample_mocap.trc, sample_keypoints.csv, sample_camera.yml and
-// sample_truth.csv (the alignment.csv layout). The video starts 5 s into the mocap.
-Result<std::vector<std::filesystem::path>> write_sample_session(const std::filesystem::path& dir);
+// sample_truth.csv (the alignment.csv layout), and with `video` a stick-figure rendering of the
+// true joints as sample_video.avi. The video starts 5 s into the mocap.
+Result<std::vector<std::filesystem::path>> write_sample_session(const std::filesystem::path& dir, bool video = false);
 
 }  // namespace mvalign::app

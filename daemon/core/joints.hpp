@@ -30,7 +30,7 @@ bool is_left(Joint j);
 bool is_right(Joint j);
 
 // Bones of the canonical skeleton, for drawing and bone-length checks.
-inline constexpr std::array<std::pair<Joint, Joint>, 13> kBones = {{
+inline constexpr std::array<std::pair<Joint, Joint>, 15> kBones = {{
     {Joint::kHead, Joint::kNeck},
     {Joint::kNeck, Joint::kRShoulder}, {Joint::kRShoulder, Joint::kRElbow},
     {Joint::kRElbow, Joint::kRWrist},
@@ -40,6 +40,7 @@ inline constexpr std::array<std::pair<Joint, Joint>, 13> kBones = {{
     {Joint::kLHip, Joint::kLKnee}, {Joint::kLKnee, Joint::kLAnkle},
     {Joint::kRHip, Joint::kLHip},
     {Joint::kRShoulder, Joint::kLShoulder},
+    {Joint::kRShoulder, Joint::kRHip}, {Joint::kLShoulder, Joint::kLHip},  // the trunk's sides
 }};
 
 }  // namespace mvalign

@@ -33,3 +33,13 @@ if "$cli" align --mocap "$work/session/sample_mocap.c3d" --keypoints "$work/noth
   echo "align accepted a missing keypoints path"; exit 1
 fi
 grep -q "no such file or folder" "$work/err.txt"
+# The overlay on the session's rendered video.
+if [ "${MVALIGN_SKIP_VIDEO:-0}" != 1 ]; then
+  "$cli" sample "$work/video_session" --video >/dev/null
+  "$cli" align --mocap "$work/video_session/sample_mocap.c3d" --keypoints "$work/video_session/sample_keypoints.csv" \
+    --camera "$work/video_session/sample_camera.yml" --video "$work/video_session/sample_video.avi" --out "$work/overlay" \
+    > "$work/overlay.log" 2>/dev/null
+  grep -q "overlay.avi (1620 frames)" "$work/overlay.log" || { echo "overlay not written"; cat "$work/overlay.log"; exit 1; }
+  test -s "$work/overlay/overlay.avi"
+  echo "cli_align overlay: ok"
+fi

@@ -1,0 +1,24 @@
+// Video files for the CLI: the overlay of an alignment on the video it came from (projected mocap
+// skeleton and detected joints on every frame), and a plain rendering of a skeleton sequence
+// (the sample session's stand-in for camera footage). Motion JPEG in AVI: OpenCV writes and
+// reads it without external codecs.
+#pragma once
+
+#include <filesystem>
+
+#include "align/pipeline/offline_aligner.hpp"
+#include "core/sequence.hpp"
+#include "core/status.hpp"
+
+namespace mvalign::app {
+
+// Reads `video`, draws each aligned frame's projected skeleton (blue) and detected joints
+// (magenta), writes `out` (.avi). Returns the number of frames written.
+Result<int> write_overlay_video(const std::filesystem::path& video, const AlignmentRecord& record,
+                                const KeypointSequence& detections, const std::filesystem::path& out);
+
+// Draws `joints` (one row per video frame) as a grey stick figure on a light background.
+Status write_skeleton_video(const KeypointSequence& joints, int width_px, int height_px, double rate_hz,
+                            const std::filesystem::path& out);
+
+}  // namespace mvalign::app
