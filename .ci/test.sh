@@ -13,8 +13,10 @@ echo "== ctest"
 echo "== pytest"
 MVALIGN_BIN="$top/build/daemon/app/mvalign" "$top/.venv/bin/python" -m pytest -q "$top/client/tests" || status=1
 
-echo "== fuzz (${FUZZ_SECONDS:-20} s per parser)"
-FUZZ_SECONDS=${FUZZ_SECONDS:-20} bash "$top/tests/fuzz/run.sh" || status=1
+# CI fuzzes each parser for 20 s; a local rerun for 5 s (set FUZZ_SECONDS to choose).
+if [ "${CI:-}" = true ]; then fuzz_seconds=${FUZZ_SECONDS:-20}; else fuzz_seconds=${FUZZ_SECONDS:-5}; fi
+echo "== fuzz ($fuzz_seconds s per parser)"
+FUZZ_SECONDS=$fuzz_seconds bash "$top/tests/fuzz/run.sh" || status=1
 
 if [ $status -eq 0 ]; then echo "== all tests passed"; else echo "== some tests FAILED"; fi
 exit $status
