@@ -114,12 +114,13 @@ Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand&
         const double diag = j > 0 ? P[j - 1] : kInf;
         const double up = P[j] + step_penalty;
         const double lft = left + step_penalty;
-        double best = diag;
-        std::uint8_t from = kDiag;
-        if (up < best) { best = up; from = kUp; }
-        if (lft < best) { best = lft; from = kLeft; }
+        // Branch-free (which predecessor wins is unpredictable): diagonal, then up on a strict
+        // win, then left on a strict win.
+        const double above = up < diag ? up : diag;
+        const std::uint8_t from_above = up < diag ? kUp : kDiag;
+        const double best = lft < above ? lft : above;
+        row_dir[j - lo] = lft < above ? kLeft : from_above;
         C[j] = best + cost[j];
-        row_dir[j - lo] = from;
         left = C[j];
       }
     }
