@@ -94,6 +94,42 @@ TEST(OfflineAligner, FollowsANonlinearWarp) {
   EXPECT_LT(e.spatial_mean_px, 11.4) << "the paper's intra-subject 11.4 px";
 }
 
+// Paper Fig. 6: the mocap performer does one movement twice (4 s of it repeated), the video
+// performer once. The warp must follow with a cliff: mocap time races ahead by the repeat.
+TEST(OfflineAligner, FollowsARepeatedMovementWithACliff) {
+  sim::PerformerOptions po;
+  po.duration_s = 70;
+  po.seed = 9;
+  const MocapSequence perf = *sim::synthesize_performance(po);
+  const int a = 3000, b = 3400;  // [30 s, 34 s) at 100 Hz, performed twice in the mocap
+  MocapSequence mocap = perf;
+  mocap.resize(perf.frame_count + (b - a));
+  for (int f = 0; f < mocap.frame_count; ++f)
+    for (int j = 0; j < kJointCount; ++j) {
+      mocap.joint_in_world_m[MocapSequence::at(f, joint_at(j))] = perf.pos(f < b ? f : f - (b - a), joint_at(j));
+      mocap.valid[MocapSequence::at(f, joint_at(j))] = 1;
+    }
+  std::vector<double> t;
+  for (int v = 0; v < 60 * 30; ++v) t.push_back(v / 30.0 + 2.0);
+  const sim::Observation seen = sim::observe(perf, scene_camera(), t, 30.0, sim::DetectorNoise{}, 3);
+  AlignInput in{&mocap, &seen.detected, 30.0, scene_camera().intrinsics, std::nullopt};
+  Result<AlignmentRecord> rec = align_offline(in);
+  ASSERT_TRUE(rec) << rec.status().message();
+  // Before the repeat the video matches mocap time t, after it t + 4 s; inside it, either copy.
+  int off = 0;
+  double steepest = 0;
+  for (std::size_t r = 0; r < rec->frames.size(); ++r) {
+    const double m = rec->frames[r].mocap_time_s, tv = t[r];
+    const double e = tv < 30 ? std::abs(m - tv) : tv >= 34 ? std::abs(m - tv - 4) : std::min(std::abs(m - tv), std::abs(m - tv - 4));
+    off += e > 0.2;
+    if (r >= 30) steepest = std::max(steepest, m - rec->frames[r - 30].mocap_time_s);  // mocap seconds per video second
+  }
+  std::printf("  repeated movement: %d of %zu frames off by more than 0.2 s; steepest: %.1f s of mocap in 1 s of video\n", off,
+              rec->frames.size(), steepest);
+  EXPECT_LT(off, static_cast<int>(rec->frames.size()) / 50);
+  EXPECT_GT(steepest, 3.0) << "the warp has a cliff";
+}
+
 TEST(OfflineAligner, BadInputStopsWithAClearMessage) {
   Scene s = make_scene(0.0, 7);
   AlignInput in{&s.mocap, &s.detections, 0.0, s.camera.intrinsics, std::nullopt};
