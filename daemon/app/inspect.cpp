@@ -85,26 +85,36 @@ void print_joints(const MocapSequence& s) {
 
 int inspect_mocap_like(const std::filesystem::path& path, FileKind kind, MocapLoadOptions options) {
   options.allow_truncated = true;  // inspect says what is there, truncation included
+  auto fail = [](const Status& st) {
+    std::fprintf(stderr, "mvalign inspect: %s\n", st.message().c_str());
+    return 1;
+  };
+  if (kind == FileKind::kBvh) {
+    Result<MocapSequence> s = load_mocap(path, options);
+    if (!s) return fail(s.status());
+    print_rate(s->rate_hz, s->frame_count);
+    print_source(s->source);
+    print_joints(*s);
+    return 0;
+  }
+  // Markers (read once), then the joints derived from them.
+  Result<MarkerSequence> m = Status(ErrorCode::kNotFound, "");
   if (kind == FileKind::kC3d) {
     Result<C3dFile> c3d = read_c3d(path, {.allow_truncated = true});
-    if (!c3d) { std::fprintf(stderr, "mvalign inspect: %s\n", c3d.status().message().c_str()); return 1; }
+    if (!c3d) return fail(c3d.status());
     std::printf("  storage     %s, %s, POINT:SCALE %g\n", c3d->processor.c_str(), c3d->float_storage ? "float" : "integer", c3d->point_scale);
     if (c3d->analog_channels > 0) std::printf("  analog      %d channels at %g Hz (skipped)\n", c3d->analog_channels, c3d->analog_rate_hz);
+    m = std::move(c3d->markers);
+  } else {
+    m = load_markers(path, options);
+    if (!m) return fail(m.status());
   }
-  if (kind != FileKind::kBvh) {
-    Result<MarkerSequence> m = load_markers(path, options);
-    if (!m) { std::fprintf(stderr, "mvalign inspect: %s\n", m.status().message().c_str()); return 1; }
-    print_markers(*m);
-    print_source(m->source);
-  }
-  Result<MocapSequence> s = load_mocap(path, options);
+  print_markers(*m);
+  print_source(m->source);
+  Result<MocapSequence> s = markers_to_mocap(*m, options.plugin_gait);
   if (!s) {
     std::printf("  joints      not derivable: %s\n", s.status().message().c_str());
     return 0;
-  }
-  if (kind == FileKind::kBvh) {
-    print_rate(s->rate_hz, s->frame_count);
-    print_source(s->source);
   }
   print_joints(*s);
   return 0;

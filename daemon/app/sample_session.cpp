@@ -13,33 +13,8 @@
 #include "sim/performer/procedural_performer.hpp"
 
 namespace mvalign::app {
-namespace {
 
 using Eigen::Vector3d;
-
-// Knee of a two-link leg in the sagittal plane, bending forward (+y).
-Vector3d knee_between(const Vector3d& hip, const Vector3d& ankle, double thigh_m, double shank_m) {
-  const Vector3d d = ankle - hip;
-  const double L = std::min(d.norm(), thigh_m + shank_m - 1e-6);
-  const double along = (thigh_m * thigh_m - shank_m * shank_m + L * L) / (2 * L);
-  const double out = std::sqrt(std::max(thigh_m * thigh_m - along * along, 0.0));
-  const Vector3d u = d.normalized();
-  const Vector3d forward = (Vector3d::UnitY() - Vector3d::UnitY().dot(u) * u).normalized();
-  return hip + along * u + out * forward;
-}
-
-MarkerSequence as_markers(const MocapSequence& s) {
-  MarkerSequence m;
-  for (int j = 0; j < kJointCount; ++j) m.names.emplace_back(joint_name(joint_at(j)));
-  m.rate_hz = s.rate_hz;
-  m.first_frame = 1;
-  m.resize(s.frame_count);
-  m.position_m = s.joint_in_world_m;
-  m.valid = s.valid;
-  return m;
-}
-
-}  // namespace
 
 MocapSequence sample_performance(double duration_s, double rate_hz) {
   MocapSequence s;
@@ -62,7 +37,7 @@ MocapSequence sample_performance(double duration_s, double rate_hz) {
       const Vector3d ankle(0.12 * side, 0, 0.08);
       put(left ? Joint::kLHip : Joint::kRHip, hip);
       put(left ? Joint::kLAnkle : Joint::kRAnkle, ankle);
-      put(left ? Joint::kLKnee : Joint::kRKnee, knee_between(hip, ankle, 0.44, 0.42));
+      put(left ? Joint::kLKnee : Joint::kRKnee, sim::two_link_knee(hip, ankle, 0.44, 0.42, Vector3d::UnitY()));
       const Vector3d shoulder(0.19 * side, 0, 1.43 - sink);
       const Vector3d elbow = shoulder + 0.29 * Vector3d(0.02 * side, std::sin(raise), -std::cos(raise));
       const Vector3d wrist = elbow + 0.25 * Vector3d(0, std::sin(raise * 1.1), -std::cos(raise * 1.1));
@@ -101,7 +76,7 @@ Result<std::vector<std::filesystem::path>> write_sample_session(const std::files
   Result<MocapSequence> perf = sim::synthesize_performance(po);
   if (!perf) return perf.status();
   const MocapSequence& mocap = *perf;
-  const MarkerSequence markers = as_markers(mocap);
+  const MarkerSequence markers = joints_as_markers(mocap);
   const CameraCalibration cam = sample_camera();
 
   // The video starts 5 s into the mocap and runs 54 s at 30 fps.

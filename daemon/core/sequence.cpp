@@ -34,4 +34,16 @@ void MocapSequence::resize(int frames) {
   valid.assign(n, 0);
 }
 
+MarkerSequence joints_as_markers(const MocapSequence& s) {
+  MarkerSequence m;
+  m.source = s.source;
+  for (int j = 0; j < kJointCount; ++j) m.names.emplace_back(joint_name(joint_at(j)));
+  m.rate_hz = s.rate_hz;
+  m.first_frame = 1;
+  m.resize(s.frame_count);
+  m.position_m = s.joint_in_world_m;
+  m.valid = s.valid;
+  return m;
+}
+
 }  // namespace mvalign

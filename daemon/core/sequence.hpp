@@ -58,6 +58,10 @@ struct MocapSequence {
   double duration_s() const { return rate_hz > 0 ? frame_count / rate_hz : 0; }
 };
 
+// The joints as a labelled point set named by canonical joint ("r_shoulder", ...): for writing
+// joint centres to C3D, TRC or CSV.
+MarkerSequence joints_as_markers(const MocapSequence& joints);
+
 struct Keypoint2 {
   float x_px = 0;
   float y_px = 0;

@@ -26,6 +26,15 @@ Result<std::string> read_file_bytes(const std::filesystem::path& path, std::uint
   return bytes;
 }
 
+Result<std::string> read_file_head(const std::filesystem::path& path, std::size_t max_bytes) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Status(ErrorCode::kIo, path.string() + ": cannot open: " + std::strerror(errno));
+  std::string bytes(max_bytes, '\0');
+  in.read(bytes.data(), static_cast<std::streamsize>(max_bytes));
+  bytes.resize(static_cast<std::size_t>(in.gcount()));
+  return bytes;
+}
+
 Status write_file_atomic(const std::filesystem::path& path, std::string_view bytes) {
   std::filesystem::path tmp = path;
   tmp += ".tmp";

@@ -12,6 +12,9 @@ namespace mvalign {
 Result<std::string> read_file_bytes(const std::filesystem::path& path,
                                     std::uintmax_t max_bytes = 4ull << 30);
 
+// At most the first `max_bytes` of a file: enough to recognise its kind without reading it all.
+Result<std::string> read_file_head(const std::filesystem::path& path, std::size_t max_bytes = 64 * 1024);
+
 // Writes atomically: to `path`.tmp, then renames, so a crash never leaves half a file.
 Status write_file_atomic(const std::filesystem::path& path, std::string_view bytes);
 

@@ -18,13 +18,13 @@ FileKind guess_file_kind(const std::filesystem::path& path) {
   if (ext == "qca.txt" || ext == "toml" || ext == "yml" || ext == "yaml" || ext == "xml") return FileKind::kCalibration;
   if (ext == "json") {
     // OpenPose frames have "people"; Panoptic calibrations have "cameras".
-    Result<std::string> head = read_file_bytes(path);
+    Result<std::string> head = read_file_head(path);
     if (head && head->find("\"cameras\"") != std::string::npos && head->find("\"people\"") == std::string::npos)
       return FileKind::kCalibration;
     return FileKind::kOpenPoseJson;
   }
   if (ext == "csv" || ext == "tsv") {
-    Result<std::string> text = read_file_bytes(path);
+    Result<std::string> text = read_file_head(path);
     if (!text) return FileKind::kUnknown;
     // The header row decides: keypoint CSVs start with "frame" and have _c columns.
     std::size_t b = 0;

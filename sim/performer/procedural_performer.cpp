@@ -36,8 +36,9 @@ class SmoothProcess {
   std::vector<Term> terms_;
 };
 
-// Knee of a two-link limb bending towards `forward`.
-Vector3d knee_between(const Vector3d& hip, const Vector3d& ankle, double thigh, double shank, const Vector3d& forward) {
+}  // namespace
+
+Vector3d two_link_knee(const Vector3d& hip, const Vector3d& ankle, double thigh, double shank, const Vector3d& forward) {
   const Vector3d d = ankle - hip;
   const double L = std::clamp(d.norm(), 1e-6, thigh + shank - 1e-6);
   const double along = (thigh * thigh - shank * shank + L * L) / (2 * L);
@@ -47,8 +48,6 @@ Vector3d knee_between(const Vector3d& hip, const Vector3d& ankle, double thigh, 
   if (f.norm() < 1e-9) f = Vector3d::UnitY();
   return hip + along * u + out * f.normalized();
 }
-
-}  // namespace
 
 Status PerformerOptions::check() const {
   if (!(duration_s > 0 && duration_s <= 7200)) return invalid_argument("duration_s must be in (0, 7200]");
@@ -105,7 +104,7 @@ Result<MocapSequence> synthesize_performance(const PerformerOptions& o) {
       if (d.norm() > 0.995 * (thigh + shank)) ankle = hip + d.normalized() * 0.995 * (thigh + shank);
       put(is_right_side ? Joint::kRHip : Joint::kLHip, hip);
       put(is_right_side ? Joint::kRAnkle : Joint::kLAnkle, ankle);
-      put(is_right_side ? Joint::kRKnee : Joint::kLKnee, knee_between(hip, ankle, thigh, shank, forward));
+      put(is_right_side ? Joint::kRKnee : Joint::kLKnee, two_link_knee(hip, ankle, thigh, shank, forward));
     }
     const Vector3d trunk_up = (Vector3d::UnitZ() + 0.08 * lean(t) * forward).normalized();
     const Vector3d neck = pelvis + neck_above_hip * trunk_up;

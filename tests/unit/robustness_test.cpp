@@ -79,13 +79,7 @@ TEST(Robustness, EveryBrokenFileGivesAClearError) {
 
 // Valid samples of every format, from the writers.
 std::map<std::string, std::string> valid_samples() {
-  const MocapSequence perf = app::sample_performance(0.3, 100);
-  MarkerSequence m;
-  for (int j = 0; j < kJointCount; ++j) m.names.emplace_back(joint_name(joint_at(j)));
-  m.rate_hz = perf.rate_hz;
-  m.resize(perf.frame_count);
-  m.position_m = perf.joint_in_world_m;
-  m.valid = perf.valid;
+  const MarkerSequence m = joints_as_markers(app::sample_performance(0.3, 100));
   KeypointSequence k;
   k.rate_hz = 30;
   for (int r = 0; r < 5; ++r) {
