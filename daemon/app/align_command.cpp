@@ -145,23 +145,18 @@ int run_align(const std::vector<std::string>& argv) {
   inputs += ", \"video_rate_hz\": " + std::to_string(in.video_rate_hz) + ", \"layout\": ";
   json::append_quoted(&inputs, kp->layout);
   inputs += "}";
-  for (const auto& [name, bytes] : std::vector<std::pair<std::string, std::string>>{
-           {"alignment.csv", alignment_csv(*rec)},
-           {"alignment.json", alignment_json(*rec, inputs)},
-           {"report.md", alignment_report(*rec, "mvalign alignment of " + fs::path(*a.get("keypoints")).filename().string() + " to " +
-                                                   fs::path(*a.get("mocap")).filename().string())},
-           {"detected.csv", write_keypoints_csv(*kp)}}) {
-    if (Status st = write_file_atomic(out / name, bytes); !st) return fail(st.message());
-  }
+  // Plots first, so that the report can show them.
   Result<std::vector<std::string>> plots = write_alignment_plots(out, *rec, in.video_rate_hz);
   if (!plots) return fail(plots.status().message());
-  // The report shows them.
-  std::string figures = "\n## Figures\n\n";
-  for (const std::string& p : *plots) figures += "![" + p + "](" + p + ")\n\n";
-  {
-    Result<std::string> report = read_file_bytes(out / "report.md");
-    if (!report) return fail(report.status().message());
-    if (Status st = write_file_atomic(out / "report.md", *report + figures); !st) return fail(st.message());
+  std::string report = alignment_report(*rec, "mvalign alignment of " + fs::path(*a.get("keypoints")).filename().string() + " to " +
+                                                  fs::path(*a.get("mocap")).filename().string());
+  report += "\n## Figures\n\n";
+  for (const std::string& p : *plots) report += "![" + p + "](" + p + ")\n\n";
+  for (const auto& [name, bytes] : std::vector<std::pair<std::string, std::string>>{{"alignment.csv", alignment_csv(*rec)},
+                                                                                    {"alignment.json", alignment_json(*rec, inputs)},
+                                                                                    {"report.md", report},
+                                                                                    {"detected.csv", write_keypoints_csv(*kp)}}) {
+    if (Status st = write_file_atomic(out / name, bytes); !st) return fail(st.message());
   }
   if (const auto* v = a.get("video")) {
     std::fprintf(stderr, "drawing the overlay on %s\n", v->c_str());
