@@ -402,7 +402,6 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
     std::vector<double> dx, dy;
     for (int j = 0; j < kJointCount; ++j) {
       const auto k = static_cast<std::size_t>(j);
-      fa.projected_ok = fa.projected_ok && p.ok[k];
       if (p.ok[k] && usable(r, joint_at(j))) {
         const Keypoint2& d = kp.keypoints[KeypointSequence::at(r, joint_at(j))];
         dx.push_back(d.x_px - p.px[k].x());

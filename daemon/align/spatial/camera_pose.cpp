@@ -247,7 +247,6 @@ Result<CameraPoseEstimate> estimate_camera_mcmc(const std::vector<Correspondence
     const State chain_best = run_chain(candidates[static_cast<std::size_t>(ch) % candidates.size()], o.iterations, &samples);
     if (chain_best.energy < best.energy) {
       best = chain_best;
-      out.best_chain = ch;
       final_samples = std::move(samples);
     }
   }

@@ -47,7 +47,6 @@ struct CameraPoseEstimate {
   double rotation_sd_deg = 0;       // posterior spread over the final chain samples
   double position_sd_m = 0;
   int accepted = 0, proposals = 0;
-  int best_chain = 0;
 };
 
 // Mean clamped distance [px] of the correspondences under a camera.
