@@ -18,6 +18,7 @@ add_executable(mvalign_unit_tests
   unit/keypoints_test.cpp
   unit/offline_aligner_test.cpp
   unit/performer_test.cpp
+  unit/taiji_performer_test.cpp
   unit/plugin_gait_test.cpp
   unit/point_table_test.cpp
   unit/robustness_test.cpp

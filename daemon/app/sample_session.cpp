@@ -84,7 +84,7 @@ Result<std::vector<std::filesystem::path>> write_sample_session(const std::files
   std::vector<double> mocap_time;
   for (int v = 0; v < static_cast<int>((mocap.duration_s() - kVideoStartS - 1) * kVideoRate); ++v)
     mocap_time.push_back(kVideoStartS + v / kVideoRate);
-  const sim::Observation seen = sim::observe(mocap, cam, mocap_time, kVideoRate, sim::DetectorNoise{}, 7);
+  const sim::Observation seen = sim::observe(mocap, cam, mocap_time, kVideoRate, sim::DetectorModel::simple(), 7);
   const KeypointSequence& kp = seen.detected;
   const std::string truth = joint_table_csv(joint_table(seen.truth, mocap_time));
 

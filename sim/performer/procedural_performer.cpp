@@ -5,49 +5,11 @@
 #include <random>
 #include <vector>
 
+#include "sim/performer/smooth_process.hpp"
+
 namespace mvalign::sim {
-namespace {
 
 using Eigen::Vector3d;
-
-// A smooth random process in [-1, 1]: a sum of random sinusoids with incommensurate periods
-// between `min_period_s` and `max_period_s`, normalised by its amplitude bound.
-class SmoothProcess {
- public:
-  SmoothProcess(std::mt19937& rng, double min_period_s, double max_period_s, int terms = 24) {
-    std::uniform_real_distribution<double> u(0, 1);
-    double total = 0;
-    for (int k = 0; k < terms; ++k) {
-      const double period = min_period_s * std::pow(max_period_s / min_period_s, u(rng));
-      const double amp = 0.3 + u(rng);
-      terms_.push_back({2 * M_PI / period, 2 * M_PI * u(rng), amp});
-      total += amp;
-    }
-    for (auto& t : terms_) t.amp /= total;
-  }
-  double operator()(double t) const {
-    double v = 0;
-    for (const auto& term : terms_) v += term.amp * std::sin(term.w * t + term.phase);
-    return v;
-  }
-
- private:
-  struct Term { double w, phase, amp; };
-  std::vector<Term> terms_;
-};
-
-}  // namespace
-
-Vector3d two_link_knee(const Vector3d& hip, const Vector3d& ankle, double thigh, double shank, const Vector3d& forward) {
-  const Vector3d d = ankle - hip;
-  const double L = std::clamp(d.norm(), 1e-6, thigh + shank - 1e-6);
-  const double along = (thigh * thigh - shank * shank + L * L) / (2 * L);
-  const double out = std::sqrt(std::max(thigh * thigh - along * along, 0.0));
-  const Vector3d u = d.normalized();
-  Vector3d f = forward - forward.dot(u) * u;
-  if (f.norm() < 1e-9) f = Vector3d::UnitY();
-  return hip + along * u + out * f.normalized();
-}
 
 Status PerformerOptions::check() const {
   if (!(duration_s > 0 && duration_s <= 7200)) return invalid_argument("duration_s must be in (0, 7200]");

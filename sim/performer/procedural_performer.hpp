@@ -9,6 +9,7 @@
 
 #include "core/sequence.hpp"
 #include "core/status.hpp"
+#include "sim/performer/body_model.hpp"
 
 namespace mvalign::sim {
 
@@ -22,10 +23,6 @@ struct PerformerOptions {
   std::uint32_t seed = 1;
   Status check() const;
 };
-
-// Knee of a two-link leg (thigh, shank [m]) from hip to ankle, bending towards `forward`.
-Eigen::Vector3d two_link_knee(const Eigen::Vector3d& hip, const Eigen::Vector3d& ankle, double thigh_m, double shank_m,
-                              const Eigen::Vector3d& forward);
 
 // Canonical joints [m], Z up, facing about +y at the start; frame 0 at time 0.
 Result<MocapSequence> synthesize_performance(const PerformerOptions& options);

@@ -50,7 +50,7 @@ Session five_minutes() {
   s.camera = sim::look_at({1280, 720, 1000, 1000, 640, 360, {-0.05, 0.01, 0, 0, 0}}, {1.0, -5.5, 1.3}, {0, 0, 0.9});
   std::vector<double> t;
   for (int v = 0; v < 9000; ++v) t.push_back(v / 30.0 + 0.05 * std::sin(v / 300.0));
-  s.seen = sim::observe(s.mocap, s.camera, t, 30.0, sim::DetectorNoise{}, 12);
+  s.seen = sim::observe(s.mocap, s.camera, t, 30.0, sim::DetectorModel::simple(), 12);
   s.true_mocap_time = t;
   return s;
 }

@@ -101,7 +101,7 @@ TEST(RealBandai, InterStyleRoutineThroughAQualisysCamera) {
   for (auto& p : video_body.joint_in_world_m) p += shift;
   std::vector<double> times;
   for (int v = 0; v < static_cast<int>(video_body.duration_s() * 30.0) - 1; ++v) times.push_back(v / 30.0);
-  const sim::Observation seen = sim::observe(video_body, cam, times, 30.0, sim::DetectorNoise{}, 5);
+  const sim::Observation seen = sim::observe(video_body, cam, times, 30.0, sim::DetectorModel::simple(), 5);
 
   AlignInput in{&reference->mocap, &seen.detected, 30.0, cam.intrinsics, std::nullopt};
   Result<AlignmentRecord> rec = align_offline(in);

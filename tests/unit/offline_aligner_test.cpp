@@ -36,9 +36,7 @@ Scene make_scene(double warp_amplitude_s, std::uint32_t seed) {
     const double tv = v / 30.0;
     s.true_mocap_time.push_back(tv + 6.0 + warp_amplitude_s * std::sin(2 * M_PI * tv / 23.0));
   }
-  sim::DetectorNoise noise;
-  noise.miss_probability = 0.05;
-  noise.outlier_probability = 0.02;
+  const sim::DetectorModel noise = sim::DetectorModel::simple(4.0, 0.05, 0.02);
   sim::Observation o = sim::observe(s.mocap, s.camera, s.true_mocap_time, 30.0, noise, seed + 100);
   s.detections = std::move(o.detected);
   s.truth = std::move(o.truth);
@@ -111,7 +109,7 @@ TEST(OfflineAligner, FollowsARepeatedMovementWithACliff) {
     }
   std::vector<double> t;
   for (int v = 0; v < 60 * 30; ++v) t.push_back(v / 30.0 + 2.0);
-  const sim::Observation seen = sim::observe(perf, scene_camera(), t, 30.0, sim::DetectorNoise{}, 3);
+  const sim::Observation seen = sim::observe(perf, scene_camera(), t, 30.0, sim::DetectorModel::simple(), 3);
   AlignInput in{&mocap, &seen.detected, 30.0, scene_camera().intrinsics, std::nullopt};
   Result<AlignmentRecord> rec = align_offline(in);
   ASSERT_TRUE(rec) << rec.status().message();
