@@ -13,6 +13,7 @@ from mvalign.messages import (
     MocapFrame,
     Status,
     SyncEvent,
+    TruthFrame,
     VideoFrame,
     decode,
     encode_control_request,
@@ -21,6 +22,6 @@ from mvalign.messages import (
 __all__ = [
     "JOINT_NAMES", "JOINT_COUNT", "BONES", "AlignmentResult", "ControlReply", "ControlRequest",
     "DecodeError", "Header", "Heartbeat", "KeypointFrame", "Message", "MocapFrame", "Status",
-    "SyncEvent", "VideoFrame", "decode", "encode_control_request",
+    "SyncEvent", "TruthFrame", "VideoFrame", "decode", "encode_control_request",
 ]
 __version__ = "0.1.0"

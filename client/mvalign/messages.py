@@ -25,6 +25,7 @@ from mvalign.proto import (
     MocapFrame as _MocapFrame,
     Status as _Status,
     SyncEvent as _SyncEvent,
+    TruthFrame as _TruthFrame,
     VideoFrame as _VideoFrame,
 )
 from mvalign.proto.Payload import Payload as _Payload
@@ -169,8 +170,23 @@ class Heartbeat:
     period_ms: int
 
 
+@dataclass
+class TruthFrame:
+    """Ground truth of one simulated video frame (mvalign-sim)."""
+    video_frame_index: int
+    video_time_s: float
+    mocap_time_s: float
+    intrinsics: dict
+    cam_from_world_q: np.ndarray   # (4,) w, x, y, z
+    cam_from_world_t_m: np.ndarray  # (3,)
+    joints_px: np.ndarray          # (14, 3) x, y, confidence (0: outside the image)
+    hidden: np.ndarray             # (14,) bool
+    dropped_before: int
+    duplicate: bool
+
+
 Payload = Union[MocapFrame, KeypointFrame, VideoFrame, SyncEvent, AlignmentResult, Status,
-                ControlRequest, ControlReply, Heartbeat]
+                ControlRequest, ControlReply, Heartbeat, TruthFrame]
 
 
 @dataclass
@@ -256,6 +272,24 @@ def _sync(t) -> SyncEvent:
     return SyncEvent(f.Channel(), f.Edge() == 0, f.Counter(), f.TNs())
 
 
+def _camera(cam):
+    """(intrinsics, q, t, rotation_sd_deg, position_sd_m, focal_estimated) of a Camera table."""
+    intr, q, tr = {}, np.array([1.0, 0, 0, 0]), np.zeros(3)
+    if cam is None:
+        return intr, q, tr, -1.0, -1.0, False
+    i = cam.Intrinsics()
+    if i is not None:
+        intr = dict(width_px=i.WidthPx(), height_px=i.HeightPx(), fx_px=i.FxPx(), fy_px=i.FyPx(),
+                    cx_px=i.CxPx(), cy_px=i.CyPx(), distortion=(i.K1(), i.K2(), i.P1(), i.P2(), i.K3()))
+    p = cam.CamFromWorld()
+    if p is not None:
+        r = p.Rotation(_Quat())
+        q = np.array([r.W(), r.X(), r.Y(), r.Z()])
+        tm = p.TranslationM(_Vec3d())
+        tr = np.array([tm.X(), tm.Y(), tm.Z()])
+    return intr, q, tr, cam.RotationSdDeg(), cam.PositionSdM(), cam.FocalEstimated()
+
+
 def _result(t) -> AlignmentResult:
     f = _AlignmentResult.AlignmentResult()
     f.Init(t.Bytes, t.Pos)
@@ -273,22 +307,7 @@ def _result(t) -> AlignmentResult:
         res[j] = x.ResidualPx()
         conf[j] = x.Confidence()
         flags[j] = x.Flags()
-    cam = f.Camera()
-    intr, q, tr = {}, np.array([1.0, 0, 0, 0]), np.zeros(3)
-    rot_sd = pos_sd = -1.0
-    focal_est = False
-    if cam is not None:
-        i = cam.Intrinsics()
-        if i is not None:
-            intr = dict(width_px=i.WidthPx(), height_px=i.HeightPx(), fx_px=i.FxPx(), fy_px=i.FyPx(),
-                        cx_px=i.CxPx(), cy_px=i.CyPx(), distortion=(i.K1(), i.K2(), i.P1(), i.P2(), i.K3()))
-        p = cam.CamFromWorld()
-        if p is not None:
-            r = p.Rotation(_Quat())
-            q = np.array([r.W(), r.X(), r.Y(), r.Z()])
-            tm = p.TranslationM(_Vec3d())
-            tr = np.array([tm.X(), tm.Y(), tm.Z()])
-        rot_sd, pos_sd, focal_est = cam.RotationSdDeg(), cam.PositionSdM(), cam.FocalEstimated()
+    intr, q, tr, rot_sd, pos_sd, focal_est = _camera(f.Camera())
     off = f.OffsetPx()
     st = f.StageTimes()
     return AlignmentResult(
@@ -334,10 +353,26 @@ def _heartbeat(t) -> Heartbeat:
     return Heartbeat(f.PeriodMs())
 
 
+def _truth(t) -> TruthFrame:
+    f = _TruthFrame.TruthFrame()
+    f.Init(t.Bytes, t.Pos)
+    _check_joints(f.JointsPxLength(), "TruthFrame.joints_px")
+    _check_joints(f.HiddenLength(), "TruthFrame.hidden")
+    kp = np.zeros((JOINT_COUNT, 3), np.float32)
+    for j in range(JOINT_COUNT):
+        k = f.JointsPx(j)
+        kp[j] = (k.XPx(), k.YPx(), k.Confidence())
+    hidden = np.array([f.Hidden(j) for j in range(JOINT_COUNT)], bool)
+    intr, q, tr, _, _, _ = _camera(f.Camera())
+    return TruthFrame(f.VideoFrameIndex(), f.VideoTimeS(), f.MocapTimeS(), intr, q, tr, kp, hidden,
+                      f.DroppedBefore(), f.Duplicate())
+
+
 _DECODERS = {
     _Payload.MocapFrame: _mocap, _Payload.KeypointFrame: _keypoints, _Payload.VideoFrame: _video,
     _Payload.SyncEvent: _sync, _Payload.AlignmentResult: _result, _Payload.Status: _status,
     _Payload.ControlRequest: _control_request, _Payload.ControlReply: _control_reply, _Payload.Heartbeat: _heartbeat,
+    _Payload.TruthFrame: _truth,
 }
 
 

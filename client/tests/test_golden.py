@@ -22,7 +22,7 @@ def load(name: str) -> mvalign.Message:
 
 def test_every_golden_file_decodes():
     files = sorted(GOLDEN.glob("*.mva"))
-    assert len(files) == 9
+    assert len(files) == 10
     for f in files:
         msg = mvalign.decode(f.read_bytes())
         assert msg.header.t_ns == 1_700_000_000_123_456_789
@@ -134,3 +134,17 @@ def test_python_encoded_request_is_read_by_cpp(tmp_path):
     out = subprocess.run([cli, "inspect", str(path)], capture_output=True, text=True, timeout=30)
     assert out.returncode == 0, out.stderr
     assert "ControlRequest" in out.stdout and "/tmp/rec.mcap" in out.stdout and "seq 5" in out.stdout
+
+
+def test_truth_frame():
+    m = load("truth_frame")
+    assert m.header.source == "mvalign-sim"
+    f = m.payload
+    assert isinstance(f, mvalign.TruthFrame)
+    assert f.video_frame_index == 1234 and f.video_time_s == 41.1 and f.mocap_time_s == 44.125
+    assert f.intrinsics["fx_px"] == 1500 and f.intrinsics["distortion"][0] == -0.08
+    np.testing.assert_allclose(f.cam_from_world_t_m, [0.1, 1.2, 5.0])
+    assert f.joints_px.shape == (14, 3) and f.joints_px[4, 2] == 0
+    np.testing.assert_allclose(f.joints_px[13, :2], [1030, 560])
+    assert f.hidden.tolist() == [j == 7 for j in range(14)]
+    assert f.dropped_before == 2 and not f.duplicate

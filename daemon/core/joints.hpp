@@ -29,6 +29,15 @@ Joint mirror(Joint j);
 bool is_left(Joint j);
 bool is_right(Joint j);
 
+// A per-joint array of fixed-size Eigen vectors set to zero (Eigen's default constructor leaves
+// them uninitialised, and `{}` does not help).
+template <class Vector>
+std::array<Vector, kJointCount> zero_per_joint() {
+  std::array<Vector, kJointCount> a;
+  a.fill(Vector::Zero());
+  return a;
+}
+
 // Bones of the canonical skeleton, for drawing and bone-length checks.
 inline constexpr std::array<std::pair<Joint, Joint>, 15> kBones = {{
     {Joint::kHead, Joint::kNeck},

@@ -43,7 +43,7 @@ struct MocapFrame {
   double latency_s = 0;
   std::int64_t hardware_frame_number = 0;
   std::string subject;
-  std::array<Eigen::Vector3f, kJointCount> joint_in_world_m{};
+  std::array<Eigen::Vector3f, kJointCount> joint_in_world_m = zero_per_joint<Eigen::Vector3f>();
   std::array<bool, kJointCount> occluded{};
   std::vector<MarkerSample> markers;
   std::vector<std::string> marker_names;
@@ -171,8 +171,19 @@ struct Heartbeat {
   std::uint32_t period_ms = 0;
 };
 
+struct TruthFrame {
+  std::int64_t video_frame_index = 0;
+  double video_time_s = 0;
+  double mocap_time_s = 0;
+  CameraCalibration camera;
+  std::array<Keypoint2, kJointCount> joints_px{};
+  std::array<bool, kJointCount> hidden{};
+  std::uint32_t dropped_before = 0;
+  bool duplicate = false;
+};
+
 using Payload = std::variant<MocapFrame, KeypointFrame, VideoFrame, SyncEvent, AlignmentResult,
-                             DaemonStatus, ControlRequest, ControlReply, Heartbeat>;
+                             DaemonStatus, ControlRequest, ControlReply, Heartbeat, TruthFrame>;
 
 struct EnvelopeHeader {
   std::uint64_t seq = 0;

@@ -19,7 +19,7 @@ namespace mvalign::sim {
 
 struct DetectorModel {
   std::array<double, kJointCount> spread_px{};  // sd per coordinate for a person `reference_height_px` tall
-  std::array<Eigen::Vector3d, kJointCount> bias_m{};  // (forward, outward, up) in the body's frame [m]
+  std::array<Eigen::Vector3d, kJointCount> bias_m = zero_per_joint<Eigen::Vector3d>();  // (forward, outward, up) in the body's frame [m]
   double reference_height_px = 0;         // 0: spreads are in pixels whatever the person's size
   double heavy_tail_probability = 0;      // a detection with `heavy_tail_scale` times the spread
   double heavy_tail_scale = 3;

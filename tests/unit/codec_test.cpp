@@ -124,7 +124,7 @@ TEST(Codec, RandomMutationsNeverCrash) {
     }
   }
   EXPECT_GT(rejected, 0);
-  EXPECT_EQ(total, 2700);
+  EXPECT_EQ(total, 300 * static_cast<int>(testing::golden_messages().size()));
 }
 
 }  // namespace

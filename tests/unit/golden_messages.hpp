@@ -105,6 +105,20 @@ inline std::vector<std::pair<std::string, Message>> golden_messages() {
   out.emplace_back("control_request", Message{header(7, "client"), ControlRequest{77, ControlCommand::kLoadReference, "/data/ref.c3d"}});
   out.emplace_back("control_reply", Message{header(8, "mvalignd"), ControlReply{77, true, "loaded", DaemonState::kAcquiring}});
   out.emplace_back("heartbeat", Message{header(9, "mvalignd"), Heartbeat{1000}});
+  TruthFrame truth;
+  truth.video_frame_index = 1234;
+  truth.video_time_s = 41.1;
+  truth.mocap_time_s = 44.125;
+  truth.camera.intrinsics = {1920, 1080, 1500, 1500, 960, 540, {-0.08, 0.02, 0, 0, 0}};
+  truth.camera.cam_from_world.translation = {0.1, 1.2, 5.0};
+  truth.camera.has_pose = true;
+  for (int j = 0; j < kJointCount; ++j) {
+    truth.joints_px[static_cast<std::size_t>(j)] = {900.0f + 10 * j, 300.0f + 20 * j, j == 4 ? 0.0f : 1.0f};
+    truth.hidden[static_cast<std::size_t>(j)] = j == 7;
+  }
+  truth.dropped_before = 2;
+  truth.duplicate = false;
+  out.emplace_back("truth_frame", Message{header(10, "mvalign-sim"), truth});
   return out;
 }
 

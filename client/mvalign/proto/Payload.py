@@ -13,3 +13,4 @@ class Payload(object):
     ControlRequest = 7
     ControlReply = 8
     Heartbeat = 9
+    TruthFrame = 10

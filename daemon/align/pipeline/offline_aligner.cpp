@@ -27,7 +27,7 @@ MocapSequence fill_mocap_gaps(const MocapSequence& in, int max_gap) {
 }
 
 struct Projected {
-  std::array<Eigen::Vector2d, kJointCount> px{};
+  std::array<Eigen::Vector2d, kJointCount> px = zero_per_joint<Eigen::Vector2d>();
   std::array<bool, kJointCount> ok{};
 };
 

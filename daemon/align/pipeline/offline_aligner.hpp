@@ -60,7 +60,7 @@ struct FrameAlignment {
   std::int64_t video_frame = 0;
   double mocap_time_s = 0;
   Eigen::Vector2d offset_px = Eigen::Vector2d::Zero();
-  std::array<Eigen::Vector2d, kJointCount> projected_px{};  // with the offset applied; NaN behind the camera
+  std::array<Eigen::Vector2d, kJointCount> projected_px = zero_per_joint<Eigen::Vector2d>();  // with the offset applied; NaN behind the camera
   std::array<float, kJointCount> residual_px{};             // |detected - projected|, -1 without detection
   std::array<std::uint8_t, kJointCount> flags{};            // JointFlags of the cleaned detection
   std::array<float, kJointCount> confidence{};              // cleaned detection confidence

@@ -58,6 +58,12 @@ struct Describe {
     return std::string("#") + std::to_string(r.request_id) + (r.ok ? " ok" : " failed") + " '" + r.message + "', state " + name_of(kStates, r.state);
   }
   std::string operator()(const Heartbeat& h) const { return "every " + std::to_string(h.period_ms) + " ms"; }
+  std::string operator()(const TruthFrame& t) const {
+    char text[128];
+    std::snprintf(text, sizeof text, "video frame %lld at %.4f s shows mocap %.4f s", static_cast<long long>(t.video_frame_index),
+                  t.video_time_s, t.mocap_time_s);
+    return text;
+  }
 };
 
 }  // namespace

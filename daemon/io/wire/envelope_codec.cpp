@@ -17,6 +17,12 @@ E cast_enum(F v) { return static_cast<E>(static_cast<std::uint8_t>(v)); }
 
 // ---- encoding ---------------------------------------------------------------------------
 
+std::vector<w::Keypoint2> encode_keypoints(const std::array<Keypoint2, kJointCount>& kps) {
+  std::vector<w::Keypoint2> out;
+  for (const Keypoint2& kp : kps) out.emplace_back(kp.x_px, kp.y_px, kp.confidence);
+  return out;
+}
+
 Offset<w::Camera> encode_camera(FlatBufferBuilder& b, const CameraEstimate& c) {
   const Intrinsics& in = c.calibration.intrinsics;
   const w::Intrinsics intr(static_cast<std::uint32_t>(in.width_px), static_cast<std::uint32_t>(in.height_px),
@@ -56,8 +62,7 @@ struct Encoder {
   std::pair<w::Payload, Offset<void>> operator()(const KeypointFrame& k) {
     std::vector<Offset<w::Person>> persons;
     for (const DetectedPerson& p : k.persons) {
-      std::vector<w::Keypoint2> kps;
-      for (const Keypoint2& kp : p.keypoints) kps.emplace_back(kp.x_px, kp.y_px, kp.confidence);
+      const std::vector<w::Keypoint2> kps = encode_keypoints(p.keypoints);
       persons.push_back(w::CreatePersonDirect(b, p.person_id, &kps));
     }
     auto off = w::CreateKeypointFrameDirect(b, k.video_frame_index, k.capture_t_ns, cast_enum<w::ClockSource>(k.clock),
@@ -119,6 +124,15 @@ struct Encoder {
   std::pair<w::Payload, Offset<void>> operator()(const Heartbeat& h) {
     return {w::Payload::Heartbeat, w::CreateHeartbeat(b, h.period_ms).Union()};
   }
+
+  std::pair<w::Payload, Offset<void>> operator()(const TruthFrame& t) {
+    auto camera = encode_camera(b, CameraEstimate{t.camera, -1, -1, false});
+    auto joints = b.CreateVectorOfStructs(encode_keypoints(t.joints_px));
+    std::vector<std::uint8_t> hidden(t.hidden.begin(), t.hidden.end());
+    auto hidden_v = b.CreateVector(hidden);
+    return {w::Payload::TruthFrame, w::CreateTruthFrame(b, t.video_frame_index, t.video_time_s, t.mocap_time_s, camera, joints,
+                                                        hidden_v, t.dropped_before, t.duplicate).Union()};
+  }
 };
 
 // ---- decoding ---------------------------------------------------------------------------
@@ -132,6 +146,15 @@ Status check_joint_count(const V* v, const char* field) {
     return parse_error(std::string(field) + " has " + std::to_string(n) + " joints, expected " +
                        std::to_string(kJointCount));
   return Status::ok();
+}
+
+void decode_keypoints_into(const flatbuffers::Vector<const w::Keypoint2*>& v, std::array<Keypoint2, kJointCount>* out) {
+  for (int j = 0; j < kJointCount; ++j) {
+    const w::Keypoint2* kp = v.Get(static_cast<flatbuffers::uoffset_t>(j));
+    Keypoint2& k = (*out)[static_cast<std::size_t>(j)];
+    k = {kp->x_px(), kp->y_px(), kp->confidence()};
+    if (!std::isfinite(k.x_px) || !std::isfinite(k.y_px) || !std::isfinite(k.confidence)) k = {};
+  }
 }
 
 Result<Payload> decode_mocap(const w::MocapFrame& f) {
@@ -177,12 +200,7 @@ Result<Payload> decode_keypoints(const w::KeypointFrame& f) {
       MVALIGN_RETURN_IF_ERROR(check_joint_count(p->keypoints(), "KeypointFrame.persons[].keypoints"));
       DetectedPerson d;
       d.person_id = p->person_id();
-      for (int j = 0; j < kJointCount; ++j) {
-        const w::Keypoint2* kp = p->keypoints()->Get(static_cast<flatbuffers::uoffset_t>(j));
-        Keypoint2& out = d.keypoints[static_cast<std::size_t>(j)];
-        out = {kp->x_px(), kp->y_px(), kp->confidence()};
-        if (!std::isfinite(out.x_px) || !std::isfinite(out.y_px) || !std::isfinite(out.confidence)) out = {};
-      }
+      decode_keypoints_into(*p->keypoints(), &d.keypoints);
       k.persons.push_back(d);
     }
   }
@@ -225,6 +243,21 @@ CameraEstimate decode_camera(const w::Camera* c) {
   e.position_sd_m = c->position_sd_m();
   e.focal_estimated = c->focal_estimated();
   return e;
+}
+
+Result<Payload> decode_truth(const w::TruthFrame& f) {
+  MVALIGN_RETURN_IF_ERROR(check_joint_count(f.joints_px(), "TruthFrame.joints_px"));
+  MVALIGN_RETURN_IF_ERROR(check_joint_count(f.hidden(), "TruthFrame.hidden"));
+  TruthFrame t;
+  t.video_frame_index = f.video_frame_index();
+  t.video_time_s = f.video_time_s();
+  t.mocap_time_s = f.mocap_time_s();
+  t.camera = decode_camera(f.camera()).calibration;
+  decode_keypoints_into(*f.joints_px(), &t.joints_px);
+  for (int j = 0; j < kJointCount; ++j) t.hidden[static_cast<std::size_t>(j)] = f.hidden()->Get(static_cast<flatbuffers::uoffset_t>(j));
+  t.dropped_before = f.dropped_before();
+  t.duplicate = f.duplicate();
+  return Payload(std::move(t));
 }
 
 Result<Payload> decode_result(const w::AlignmentResult& f) {
@@ -320,6 +353,7 @@ Result<Message> decode(std::span<const std::uint8_t> bytes) {
       break;
     }
     case w::Payload::Heartbeat: payload = Payload(Heartbeat{env->payload_as_Heartbeat()->period_ms()}); break;
+    case w::Payload::TruthFrame: payload = decode_truth(*env->payload_as_TruthFrame()); break;
     default:
       return parse_error("Envelope payload type " + std::to_string(static_cast<int>(env->payload_type())) +
                          " is unknown to this build (newer sender?)");
@@ -332,7 +366,8 @@ Result<Message> decode(std::span<const std::uint8_t> bytes) {
 const char* payload_name(const Payload& payload) {
   static constexpr const char* kNames[] = {"MocapFrame",      "KeypointFrame", "VideoFrame",
                                            "SyncEvent",       "AlignmentResult", "Status",
-                                           "ControlRequest",  "ControlReply",  "Heartbeat"};
+                                           "ControlRequest",  "ControlReply",  "Heartbeat",
+                                           "TruthFrame"};
   return kNames[payload.index()];
 }
 
