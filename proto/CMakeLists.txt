@@ -16,3 +16,15 @@ target_link_libraries(mvalign_proto INTERFACE flatbuffers::flatbuffers)
 
 set(MVALIGN_SCHEMA ${MVALIGN_SCHEMA} PARENT_SCOPE)
 set(MVALIGN_SCHEMA_BASELINE ${CMAKE_CURRENT_SOURCE_DIR}/baseline/mvalign.fbs PARENT_SCOPE)
+
+# The binary schema (.bfbs) goes into every recording's Schema record (MCAP's flatbuffer profile),
+# compiled into the io library as a byte array.
+add_custom_command(
+  OUTPUT ${MVALIGN_PROTO_GEN}/mvalign_bfbs.cpp
+  COMMAND ${FLATC} --binary --schema -o ${MVALIGN_PROTO_GEN} ${MVALIGN_SCHEMA}
+  COMMAND ${CMAKE_COMMAND} -DINPUT=${MVALIGN_PROTO_GEN}/mvalign.bfbs -DOUTPUT=${MVALIGN_PROTO_GEN}/mvalign_bfbs.cpp
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_bytes.cmake
+  DEPENDS ${MVALIGN_SCHEMA} ${CMAKE_CURRENT_SOURCE_DIR}/embed_bytes.cmake
+  COMMENT "flatc: binary schema of mvalign.fbs for recordings")
+set(MVALIGN_BFBS_SOURCE ${MVALIGN_PROTO_GEN}/mvalign_bfbs.cpp PARENT_SCOPE)
+add_custom_target(mvalign_bfbs_gen DEPENDS ${MVALIGN_PROTO_GEN}/mvalign_bfbs.cpp)

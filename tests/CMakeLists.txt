@@ -21,6 +21,7 @@ add_executable(mvalign_unit_tests
   unit/taiji_performer_test.cpp
   unit/plugin_gait_test.cpp
   unit/point_table_test.cpp
+  unit/recording_test.cpp
   unit/robustness_test.cpp
   unit/temporal_warp_test.cpp
   unit/text_parsers_test.cpp)

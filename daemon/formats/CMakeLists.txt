@@ -10,6 +10,7 @@ add_library(mvalign_formats STATIC
   joint_names.cpp
   keypoints_csv.cpp
   load.cpp
+  mcap.cpp
   openpose_json.cpp
   plugin_gait.cpp
   point_csv.cpp

@@ -1,4 +1,8 @@
 add_library(mvalign_io STATIC
+  recording/session_recording.cpp
   wire/describe.cpp
-  wire/envelope_codec.cpp)
-target_link_libraries(mvalign_io PUBLIC mvalign_core mvalign_proto PRIVATE mvalign_warnings)
+  wire/envelope_codec.cpp
+  ${MVALIGN_BFBS_SOURCE})
+target_link_libraries(mvalign_io PUBLIC mvalign_core mvalign_formats mvalign_proto PRIVATE mvalign_warnings)
+add_dependencies(mvalign_io mvalign_bfbs_gen)
+set_source_files_properties(${MVALIGN_BFBS_SOURCE} PROPERTIES GENERATED TRUE SKIP_PRECOMPILE_HEADERS ON)
