@@ -3,6 +3,7 @@ add_library(mvalign_align STATIC
   clean/keypoint_cleaner.cpp
   pipeline/offline_aligner.cpp
   spatial/camera_pose.cpp
+  spatial/frame_offset.cpp
   temporal/cca.cpp
   temporal/ctw.cpp
   temporal/dtw.cpp

@@ -9,6 +9,7 @@
 #include "app/overlay_video.hpp"
 #include "app/plots.hpp"
 #include "app/sample_session.hpp"
+#include "core/command_line.hpp"
 #include "formats/calibration.hpp"
 #include "formats/file_bytes.hpp"
 #include "formats/keypoints_csv.hpp"
@@ -20,39 +21,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// --name value pairs (repeatable ones collected in order) and bare arguments.
-struct Args {
-  std::map<std::string, std::vector<std::string>> options;
-  std::vector<std::string> positional;
-  std::string error;
-  const std::string* get(const std::string& k) const {
-    auto it = options.find(k);
-    return it == options.end() || it->second.empty() ? nullptr : &it->second.back();
-  }
-};
-
-Args parse_args(const std::vector<std::string>& argv, const std::vector<std::string>& known) {
-  Args a;
-  for (std::size_t i = 0; i < argv.size(); ++i) {
-    const std::string& s = argv[i];
-    if (!s.starts_with("--")) { a.positional.push_back(s); continue; }
-    const std::string k = s.substr(2);
-    if (std::find(known.begin(), known.end(), k) == known.end()) { a.error = "unknown option " + s; return a; }
-    if (i + 1 >= argv.size()) { a.error = s + " needs a value"; return a; }
-    a.options[k].push_back(argv[++i]);
-  }
-  return a;
-}
-
 int fail(const std::string& what) {
   std::fprintf(stderr, "mvalign: %s\n", what.c_str());
   return 1;
-}
-
-bool parse_positive(const std::string& s, double* out) {
-  char* end = nullptr;
-  *out = std::strtod(s.c_str(), &end);
-  return end && *end == '\0' && std::isfinite(*out) && *out > 0;
 }
 
 constexpr const char* kAlignUsage =

@@ -8,6 +8,7 @@
 
 #include "align/pipeline/offline_aligner.hpp"
 #include "core/status.hpp"
+#include "formats/joint_table.hpp"
 
 namespace mvalign::app {
 
@@ -16,18 +17,6 @@ std::string alignment_csv(const AlignmentRecord& record);
 std::string alignment_json(const AlignmentRecord& record, const std::string& inputs_json);
 std::string alignment_report(const AlignmentRecord& record, const std::string& title);
 
-// A table of 2D joints per video frame in the alignment.csv layout (also the ground-truth
-// layout of the simulator): times and joints; NaN where absent.
-struct JointTable {
-  std::vector<std::int64_t> video_frame;
-  std::vector<double> mocap_time_s;
-  std::vector<std::array<Eigen::Vector2d, kJointCount>> joints;
-};
-Result<JointTable> parse_joint_table(std::string_view text, std::string_view name);
-std::string joint_table_csv(const JointTable& table);
-// The table of a keypoint sequence (missing joints as NaN), with the mocap time of each row.
-JointTable joint_table(const KeypointSequence& keypoints, const std::vector<double>& mocap_time_s);
-Result<JointTable> read_joint_table(const std::filesystem::path& path);
 
 // Per-joint error statistics in the layout of the paper's Table 1.
 struct JointErrors {

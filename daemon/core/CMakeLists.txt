@@ -1,5 +1,6 @@
 add_library(mvalign_core STATIC
   camera.cpp
+  command_line.cpp
   joints.cpp
   keypoint_layouts.cpp
   sequence.cpp)

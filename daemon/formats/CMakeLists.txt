@@ -8,6 +8,7 @@ add_library(mvalign_formats STATIC
   calibration.cpp
   file_bytes.cpp
   joint_names.cpp
+  joint_table.cpp
   keypoints_csv.cpp
   load.cpp
   mcap.cpp

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "core/numeric.hpp"
 #include "formats/file_bytes.hpp"
@@ -161,6 +162,32 @@ Result<KeypointSequence> read_openpose(const std::filesystem::path& path, const 
                                   " frames have no person");
   seq.source.notes = "layout " + seq.layout + (options.layout == "auto" ? " (detected)" : "");
   return seq;
+}
+
+std::string write_openpose_frame(std::span<const std::array<Keypoint2, kJointCount>> people) {
+  const KeypointLayout& layout = *find_keypoint_layout("body25");
+  constexpr int kMidHip = 8;
+  std::string out = "{\"version\":1.3,\"people\":[";
+  char b[96];
+  for (std::size_t p = 0; p < people.size(); ++p) {
+    std::vector<Keypoint2> points(static_cast<std::size_t>(layout.point_count));
+    for (int j = 0; j < kJointCount; ++j) points[static_cast<std::size_t>(layout.sources[static_cast<std::size_t>(j)][0])] = people[p][static_cast<std::size_t>(j)];
+    const Keypoint2& r = people[p][static_cast<std::size_t>(index(Joint::kRHip))];
+    const Keypoint2& l = people[p][static_cast<std::size_t>(index(Joint::kLHip))];
+    if (r.confidence > 0 && l.confidence > 0)
+      points[kMidHip] = {0.5f * (r.x_px + l.x_px), 0.5f * (r.y_px + l.y_px), std::min(r.confidence, l.confidence)};
+    out += p ? ",{" : "{";
+    out += "\"person_id\":[-1],\"pose_keypoints_2d\":[";
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const Keypoint2& k = points[i];
+      const bool seen = k.confidence > 0;
+      std::snprintf(b, sizeof b, "%s%.3f,%.3f,%.4f", i ? "," : "", seen ? k.x_px : 0.0f, seen ? k.y_px : 0.0f, seen ? k.confidence : 0.0f);
+      out += b;
+    }
+    out += "],\"face_keypoints_2d\":[],\"hand_left_keypoints_2d\":[],\"hand_right_keypoints_2d\":[]}";
+  }
+  out += "]}\n";
+  return out;
 }
 
 }  // namespace mvalign

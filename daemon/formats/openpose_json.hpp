@@ -4,7 +4,9 @@
 // one with the largest summed confidence over the canonical joints.
 #pragma once
 
+#include <array>
 #include <filesystem>
+#include <span>
 
 #include "core/keypoint_layouts.hpp"
 #include "core/sequence.hpp"
@@ -27,6 +29,10 @@ Result<OpenPoseFrame> parse_openpose_frame(std::string_view text, std::string_vi
 
 // A single file or a folder of *.json files.
 Result<KeypointSequence> read_openpose(const std::filesystem::path& path, const KeypointReadOptions& options = {});
+
+// One frame's people as OpenPose JSON (version 1.3) in the BODY_25 layout: points no canonical
+// joint gives are zero (undetected), except MidHip, the mean of the hips as OpenPose reports it.
+std::string write_openpose_frame(std::span<const std::array<Keypoint2, kJointCount>> people);
 
 // Frame number from a file name, or -1.
 std::int64_t frame_number_from_name(std::string_view file_name);

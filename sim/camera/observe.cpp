@@ -54,33 +54,33 @@ DetectorModel DetectorModel::cpm_like() {
   // Per joint spread [px] and bias (forward, outward, up) [m]: shoulders and hips are marked on
   // the body's outline above and outside the joint centres; the head point is the nose.
   const std::array<std::pair<double, Vector3d>, kJointCount> per_joint = {{
-      {6.0, {0.00, 0.03, 0.04}},   // r_shoulder
-      {6.5, {0.00, 0.01, 0.00}},   // r_elbow
-      {8.0, {0.02, 0.00, 0.01}},   // r_wrist (towards the hand)
-      {6.0, {0.00, 0.03, 0.04}},   // l_shoulder
-      {6.5, {0.00, 0.01, 0.00}},   // l_elbow
-      {8.0, {0.02, 0.00, 0.01}},   // l_wrist
-      {7.5, {0.02, 0.03, 0.05}},   // r_hip
-      {6.5, {0.02, 0.00, -0.01}},  // r_knee
-      {6.0, {0.01, 0.00, -0.02}},  // r_ankle
-      {7.5, {0.02, 0.03, 0.05}},   // l_hip
-      {6.5, {0.02, 0.00, -0.01}},  // l_knee
-      {6.0, {0.01, 0.00, -0.02}},  // l_ankle
-      {5.0, {0.09, 0.00, -0.03}},  // head: the nose, in front of and below the head's centre
-      {5.0, {0.00, 0.00, 0.02}},   // neck
+      {6.0, {0.00, 0.015, 0.025}},   // r_shoulder
+      {6.5, {0.00, 0.01, 0.00}},     // r_elbow
+      {8.0, {0.015, 0.00, 0.01}},    // r_wrist (towards the hand)
+      {6.0, {0.00, 0.015, 0.025}},   // l_shoulder
+      {6.5, {0.00, 0.01, 0.00}},     // l_elbow
+      {8.0, {0.015, 0.00, 0.01}},    // l_wrist
+      {7.0, {0.01, 0.02, 0.03}},     // r_hip
+      {6.5, {0.015, 0.00, -0.01}},   // r_knee
+      {6.0, {0.01, 0.00, -0.015}},   // r_ankle
+      {7.0, {0.01, 0.02, 0.03}},     // l_hip
+      {6.5, {0.015, 0.00, -0.01}},   // l_knee
+      {6.0, {0.01, 0.00, -0.015}},   // l_ankle
+      {5.0, {0.06, 0.00, -0.02}},    // head: the nose, in front of and below the head's centre
+      {5.0, {0.00, 0.00, 0.015}},    // neck
   }};
   for (int j = 0; j < kJointCount; ++j) {
     m.spread_px[static_cast<std::size_t>(j)] = per_joint[static_cast<std::size_t>(j)].first;
     m.bias_m[static_cast<std::size_t>(j)] = per_joint[static_cast<std::size_t>(j)].second;
   }
-  m.heavy_tail_probability = 0.06;
-  m.heavy_tail_scale = 3.5;
+  m.heavy_tail_probability = 0.05;
+  m.heavy_tail_scale = 3.0;
   m.miss_probability = 0.002;
-  m.hidden_miss_probability = 0.35;
+  m.hidden_miss_probability = 0.07;
   m.hidden_spread_scale = 2.0;
-  m.swap_start_probability = 0.003;
+  m.swap_start_probability = 0.001;
   m.swap_mean_frames = 10;
-  m.outlier_probability = 0.006;
+  m.outlier_probability = 0.004;
   m.outliers_anywhere = false;
   m.ghost_start_probability = 0.002;
   m.ghost_mean_frames = 20;

@@ -1,5 +1,7 @@
 #include "align/pipeline/offline_aligner.hpp"
 
+#include "align/spatial/frame_offset.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -139,13 +141,6 @@ McmcCameraOptions warm_start(const McmcCameraOptions& base, int chains) {
   return o;
 }
 
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  const auto mid = v.begin() + static_cast<long>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
-}
-
 }  // namespace
 
 bool mocap_joints_at(const MocapSequence& m, double frame, std::array<Eigen::Vector3d, kJointCount>* joints,
@@ -165,12 +160,23 @@ bool mocap_joints_at(const MocapSequence& m, double frame, std::array<Eigen::Vec
   return all;
 }
 
+double median_of(std::vector<double> v) {
+  if (v.empty()) return 0;
+  const auto mid = v.begin() + static_cast<long>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
 Status OfflineAlignOptions::check() const {
   MVALIGN_RETURN_IF_ERROR(clean.check());
   MVALIGN_RETURN_IF_ERROR(temporal.check());
   MVALIGN_RETURN_IF_ERROR(camera.check());
   MVALIGN_RETURN_IF_ERROR(ctw.check());
+  MVALIGN_RETURN_IF_ERROR(frame_offset.check());
   if (max_iterations < 1) return invalid_argument("max_iterations must be >= 1");
+  if (offset_camera_rounds < 0) return invalid_argument("offset_camera_rounds must be >= 0");
+  if (!(refine_window_s >= 0 && refine_shift_frames >= 0 && refine_shift_frames <= 10))
+    return invalid_argument("refine_window_s must be >= 0 and refine_shift_frames in [0, 10]");
   if (camera_frames < 2) return invalid_argument("camera_frames must be >= 2");
   if (!(band_s > 0)) return invalid_argument("band_s must be > 0");
   return Status::ok();
@@ -237,7 +243,9 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
     rec.warnings.push_back("focal length estimated (no camera intrinsics given)");
   }
 
-  auto correspondences = [&]() {
+  // Camera correspondences on frames spread over the video; with `shift`, each detection moves
+  // by minus its frame's offset (the camera under per-frame offsets).
+  auto correspondences = [&](const std::vector<FrameCorrection>* shift = nullptr) {
     std::vector<Correspondence> corr;
     const int step = std::max(1, rows / o.camera_frames);
     for (int r = 0; r < rows; r += step) {
@@ -249,7 +257,9 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
       for (int j = 0; j < kJointCount; ++j) {
         if (!valid[static_cast<std::size_t>(j)] || !usable(r, joint_at(j))) continue;
         const Keypoint2& k = kp.keypoints[KeypointSequence::at(r, joint_at(j))];
-        corr.push_back({joints[static_cast<std::size_t>(j)], {k.x_px, k.y_px}, 1.0});
+        Eigen::Vector2d px(k.x_px, k.y_px);
+        if (shift) px -= (*shift)[static_cast<std::size_t>(r)].offset_px;
+        corr.push_back({joints[static_cast<std::size_t>(j)], px, 1.0});
       }
     }
     return corr;
@@ -391,28 +401,126 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
   }
   if (!rec.converged) rec.warnings.push_back("the warp had not settled after " + std::to_string(o.max_iterations) + " rounds");
 
-  // 6. Per-frame offset and the record.
-  const CameraCalibration& cam = rec.camera.camera;
-  rec.frames.resize(static_cast<std::size_t>(rows));
-  for (int r = 0; r < rows; ++r) {
-    FrameAlignment& fa = rec.frames[static_cast<std::size_t>(r)];
-    fa.video_frame = kp.frame_index[static_cast<std::size_t>(r)];
-    fa.mocap_time_s = mocap.start_time_s + warp_frame[static_cast<std::size_t>(r)] / mocap.rate_hz;
-    const Projected p = project_at(mocap, cam, warp_frame[static_cast<std::size_t>(r)]);
-    std::vector<double> dx, dy;
-    for (int j = 0; j < kJointCount; ++j) {
-      const auto k = static_cast<std::size_t>(j);
-      if (p.ok[k] && usable(r, joint_at(j))) {
+  // 6. Per-frame offset (and scale): projections and detections of every frame.
+  std::vector<Projected> projected(static_cast<std::size_t>(rows));
+  std::vector<FramePairs> pairs(static_cast<std::size_t>(rows));
+  auto pair_up = [&](const CameraCalibration& camera) {
+    for (int r = 0; r < rows; ++r) {
+      const auto ru = static_cast<std::size_t>(r);
+      projected[ru] = project_at(mocap, camera, warp_frame[ru]);
+      for (int j = 0; j < kJointCount; ++j) {
+        const auto k = static_cast<std::size_t>(j);
+        const Keypoint2& d = kp.keypoints[KeypointSequence::at(r, joint_at(j))];
+        pairs[ru].projected_px[k] = projected[ru].px[k];
+        pairs[ru].detected_px[k] = {d.x_px, d.y_px};
+        pairs[ru].usable[k] = projected[ru].ok[k] && usable(r, joint_at(j));
+      }
+    }
+    return fit_frame_corrections(pairs, o.frame_offset);
+  };
+  // Mean clamped distance after the per-frame corrections: what the output will show.
+  auto corrected_distance = [&](const std::vector<FrameCorrection>& corrections) {
+    double sum = 0;
+    int n = 0;
+    for (std::size_t r = 0; r < pairs.size(); ++r)
+      for (std::size_t k = 0; k < static_cast<std::size_t>(kJointCount); ++k)
+        if (pairs[r].usable[k]) {
+          sum += std::min((pairs[r].detected_px[k] - corrections[r].apply(pairs[r].projected_px[k])).norm(), cam_opts.clamp_px);
+          ++n;
+        }
+    return n ? sum / n : 0.0;
+  };
+  // The video performer may stand elsewhere than the mocap performer did (another take, another
+  // person): refit the camera under the per-frame offsets and keep it if the output fits better.
+  progress("camera under frame offsets", 0.95);
+  std::vector<FrameCorrection> corrections = pair_up(rec.camera.camera);
+  double best_distance_after = corrected_distance(corrections);
+  for (int round = 0; round < o.offset_camera_rounds; ++round) {
+    Result<CameraPoseEstimate> est =
+        estimate_camera_mcmc(correspondences(&corrections), intr, {rec.camera.camera.cam_from_world}, warm_start(cam_opts, 1));
+    if (!est) break;
+    std::vector<FrameCorrection> next = pair_up(est->camera);
+    const double distance = corrected_distance(next);
+    // The first refit must gain clearly (not just fit the detector's bias); later ones keep going.
+    if (distance >= (round == 0 ? 0.98 : 0.995) * best_distance_after) break;
+    best_distance_after = distance;
+    rec.camera = *est;
+    corrections = std::move(next);
+  }
+  corrections = pair_up(rec.camera.camera);
+
+  // 7. Sub-frame refinement of the warp: DTW works on whole video frames, so in windows of
+  // `refine_window_s` try small shifts of the mocap time and keep the one that fits best.
+  if (o.refine_window_s > 0 && o.refine_shift_frames > 0) {
+    progress("sub-frame warp", 0.97);
+    const double mocap_per_video = mocap.rate_hz / in.video_rate_hz;
+    const int window = std::max(10, static_cast<int>(o.refine_window_s * in.video_rate_hz));
+    const int steps = 8;  // shifts of refine_shift_frames / steps
+    // Cost of frame r at mocap frame f: clamped residuals after the frame's median offset.
+    auto frame_cost = [&](int r, double f) {
+      const Projected p = project_at(mocap, rec.camera.camera, f);
+      std::vector<double> dx, dy;
+      std::vector<std::size_t> used;
+      for (int j = 0; j < kJointCount; ++j) {
+        const auto k = static_cast<std::size_t>(j);
+        if (!p.ok[k] || !usable(r, joint_at(j))) continue;
         const Keypoint2& d = kp.keypoints[KeypointSequence::at(r, joint_at(j))];
         dx.push_back(d.x_px - p.px[k].x());
         dy.push_back(d.y_px - p.px[k].y());
+        used.push_back(k);
       }
+      if (used.size() < 3) return std::pair<double, int>(0, 0);
+      const Eigen::Vector2d offset(median_of(dx), median_of(dy));
+      double sum = 0;
+      for (std::size_t i = 0; i < used.size(); ++i) sum += std::min((Eigen::Vector2d(dx[i], dy[i]) - offset).norm(), cam_opts.clamp_px);
+      return std::pair<double, int>(sum, static_cast<int>(used.size()));
+    };
+    std::vector<double> centre, shift;
+    for (int start = 0; start < rows; start += window / 2) {
+      const int end = std::min(rows, start + window);
+      std::vector<double> cost(2 * steps + 1, 0);
+      for (int s = -steps; s <= steps; ++s) {
+        const double delta = o.refine_shift_frames * s / steps * mocap_per_video;
+        for (int r = start; r < end; ++r) {
+          const double f = warp_frame[static_cast<std::size_t>(r)] + delta;
+          if (f < 0 || f > mocap.frame_count - 1) continue;
+          cost[static_cast<std::size_t>(s + steps)] += frame_cost(r, f).first;
+        }
+      }
+      const auto best = static_cast<int>(std::min_element(cost.begin(), cost.end()) - cost.begin());
+      double at = best - steps;
+      if (cost[static_cast<std::size_t>(best)] > 0.997 * cost[static_cast<std::size_t>(steps)]) at = 0;  // flat: motion too slow to tell
+      else if (best > 0 && best < 2 * steps) {  // parabola through the minimum and its neighbours
+        const double a = cost[static_cast<std::size_t>(best - 1)], b = cost[static_cast<std::size_t>(best)], c = cost[static_cast<std::size_t>(best + 1)];
+        if (a + c - 2 * b > 0) at += 0.5 * (a - c) / (a + c - 2 * b);
+      }
+      centre.push_back(0.5 * (start + end - 1));
+      shift.push_back(o.refine_shift_frames * at / steps * mocap_per_video);
+      if (end == rows) break;
     }
-    if (dx.size() >= 3) fa.offset_px = {median(dx), median(dy)};
+    for (int r = 0; r < rows; ++r) {
+      const auto it = std::upper_bound(centre.begin(), centre.end(), static_cast<double>(r));
+      const std::size_t hi = std::min(static_cast<std::size_t>(it - centre.begin()), centre.size() - 1);
+      const std::size_t lo = hi > 0 ? hi - 1 : 0;
+      const double u = hi == lo ? 0 : std::clamp((r - centre[lo]) / (centre[hi] - centre[lo]), 0.0, 1.0);
+      double& f = warp_frame[static_cast<std::size_t>(r)];
+      f = std::clamp(f + (1 - u) * shift[lo] + u * shift[hi], 0.0, mocap.frame_count - 1.0);
+    }
+    corrections = pair_up(rec.camera.camera);
+  }
+  rec.frames.resize(static_cast<std::size_t>(rows));
+  for (int r = 0; r < rows; ++r) {
+    const auto ru = static_cast<std::size_t>(r);
+    FrameAlignment& fa = rec.frames[ru];
+    fa.video_frame = kp.frame_index[ru];
+    fa.mocap_time_s = mocap.start_time_s + warp_frame[ru] / mocap.rate_hz;
+    fa.offset_px = corrections[ru].offset_px;
+    fa.scale = corrections[ru].scale;
+    const Projected& p = projected[ru];
     for (int j = 0; j < kJointCount; ++j) {
       const auto k = static_cast<std::size_t>(j);
       const std::size_t idx = KeypointSequence::at(r, joint_at(j));
-      fa.projected_px[k] = p.ok[k] ? Eigen::Vector2d(p.px[k] + fa.offset_px) : Eigen::Vector2d(std::nan(""), std::nan(""));
+      fa.projected_px[k] = p.ok[k] ? corrections[ru].apply(p.px[k]) : Eigen::Vector2d(std::nan(""), std::nan(""));
       fa.flags[k] = rec.cleaned.flags[idx];
       fa.confidence[k] = kp.keypoints[idx].confidence;
       fa.residual_px[k] = (p.ok[k] && kp.keypoints[idx].confidence > 0)

@@ -16,6 +16,7 @@
 
 #include "align/clean/keypoint_cleaner.hpp"
 #include "align/spatial/camera_pose.hpp"
+#include "align/spatial/frame_offset.hpp"
 #include "align/temporal/ctw.hpp"
 #include "align/temporal/global_offset.hpp"
 #include "core/camera.hpp"
@@ -43,6 +44,10 @@ struct OfflineAlignOptions {
   double min_temporal_confidence = 0.05;  // below: the result says it cannot be trusted
   double ambiguous_confidence = 0.5;      // below: the next-best head-height offsets are candidates too
   double coarse_rate_hz = 10;             // camera-free coarse CTW as a candidate start; 0: off
+  FrameOffsetOptions frame_offset;        // step 6
+  int offset_camera_rounds = 8;           // camera refits under the per-frame offsets; 0: off
+  double refine_window_s = 10;            // step 7: sub-frame warp shift per window [s]; 0: off
+  double refine_shift_frames = 1.5;       // largest shift tried [video frames]
   // Called at the start of each stage with a short name and the share of the work done (0..1).
   std::function<void(const std::string& stage, double done)> progress;
   Status check() const;
@@ -60,6 +65,7 @@ struct FrameAlignment {
   std::int64_t video_frame = 0;
   double mocap_time_s = 0;
   Eigen::Vector2d offset_px = Eigen::Vector2d::Zero();
+  double scale = 1;                   // per-frame scale about the body (frame_offset.hpp)
   std::array<Eigen::Vector2d, kJointCount> projected_px = zero_per_joint<Eigen::Vector2d>();  // with the offset applied; NaN behind the camera
   std::array<float, kJointCount> residual_px{};             // |detected - projected|, -1 without detection
   std::array<std::uint8_t, kJointCount> flags{};            // JointFlags of the cleaned detection

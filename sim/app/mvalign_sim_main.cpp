@@ -1,0 +1,40 @@
+// mvalign-sim: synthetic Taiji sessions with ground truth, and replay of sessions over ZeroMQ.
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "sim/app/synth_command.hpp"
+
+namespace {
+
+void usage(std::FILE* out) {
+  std::fputs(
+      "usage: mvalign-sim <command> [options]\n"
+      "\n"
+      "commands:\n"
+      "  synth --out DIR [...]   write a session (mocap, keypoints, camera, ground truth,\n"
+      "                          recording, optionally rendered video) as files\n"
+      "  help                    this text\n"
+      "\n"
+      "'mvalign-sim <command>' alone lists its options.\n",
+      out);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    usage(stderr);
+    return 2;
+  }
+  const std::string cmd = argv[1];
+  const std::vector<std::string> args(argv + 2, argv + argc);
+  if (cmd == "help" || cmd == "--help" || cmd == "-h") {
+    usage(stdout);
+    return 0;
+  }
+  if (cmd == "synth") return mvalign::sim::run_synth(args);
+  std::fprintf(stderr, "mvalign-sim: unknown command '%s'\n\n", cmd.c_str());
+  usage(stderr);
+  return 2;
+}

@@ -1,0 +1,108 @@
+#include "sim/session/session.hpp"
+
+namespace mvalign::sim {
+
+std::string_view pairing_name(Pairing p) {
+  switch (p) {
+    case Pairing::kSimultaneous: return "simultaneous";
+    case Pairing::kIntraSubject: return "intra";
+    case Pairing::kInterSubject: return "inter";
+  }
+  return "?";
+}
+
+std::optional<Pairing> pairing_from_name(std::string_view name) {
+  for (Pairing p : {Pairing::kSimultaneous, Pairing::kIntraSubject, Pairing::kInterSubject})
+    if (name == pairing_name(p)) return p;
+  if (name == "intra-subject") return Pairing::kIntraSubject;
+  if (name == "inter-subject") return Pairing::kInterSubject;
+  return std::nullopt;
+}
+
+Status SessionOptions::check() const {
+  MVALIGN_RETURN_IF_ERROR(mocap.check().with_context("mocap performer"));
+  if (video) MVALIGN_RETURN_IF_ERROR(video->check().with_context("video performer"));
+  MVALIGN_RETURN_IF_ERROR(camera.check());
+  MVALIGN_RETURN_IF_ERROR(clock.check());
+  MVALIGN_RETURN_IF_ERROR(detector.check());
+  if (pairing == Pairing::kSimultaneous && (video || mistake_by_video))
+    return invalid_argument("a simultaneous session has one performance: no separate video performer or video mistake");
+  return Status::ok();
+}
+
+TaijiOptions video_performer_for(const SessionOptions& o) {
+  TaijiOptions v = o.mocap;
+  switch (o.pairing) {
+    case Pairing::kSimultaneous:
+      break;
+    case Pairing::kIntraSubject:  // the same person, another take: own tempo curve and small pose changes
+      v.seed = o.mocap.seed + 1000;
+      v.tempo = o.mocap.tempo * 1.04;
+      break;
+    case Pairing::kInterSubject:  // another person: smaller, a beginner, faster
+      v.seed = o.mocap.seed + 2000;
+      v.body.stature_m = o.mocap.body.stature_m * 0.94;
+      v.body.leg_ratio = 0.97;
+      v.body.arm_ratio = 1.03;
+      v.body.shoulder_ratio = 0.95;
+      v.body.hip_ratio = 1.06;
+      v.amplitude = std::max(0.3, o.mocap.amplitude * 0.7);
+      v.tempo = o.mocap.tempo * 1.1;
+      v.pose_variation = 1.0;
+      break;
+  }
+  v.mistake = Mistake::kNone;
+  return v;
+}
+
+Result<Session> synthesize_session(const SessionOptions& o) {
+  MVALIGN_RETURN_IF_ERROR(o.check());
+  Session s;
+  s.options = o;
+  TaijiOptions mocap_options = o.mocap;
+  mocap_options.mistake = o.mistake_by_video ? Mistake::kNone : o.mistake;
+  mocap_options.mistake_form = o.mistake_form;
+  Result<Performance> mocap = perform_taiji(mocap_options);
+  if (!mocap) return mocap.status().with_context("mocap performer");
+  s.mocap = std::move(*mocap);
+  if (o.pairing == Pairing::kSimultaneous) {
+    s.video = s.mocap;
+  } else {
+    TaijiOptions video_options = o.video ? *o.video : video_performer_for(o);
+    video_options.mistake = o.mistake_by_video ? o.mistake : Mistake::kNone;
+    video_options.mistake_form = o.mistake_form;
+    Result<Performance> video = perform_taiji(video_options);
+    if (!video) return video.status().with_context("video performer");
+    s.video = std::move(*video);
+  }
+  Result<CameraRig> rig = frame_performance(s.video.mocap, o.camera);
+  if (!rig) return rig.status();
+  s.rig = *rig;
+
+  VideoClockOptions clock = o.clock;
+  clock.start_s = o.video_start_s.value_or(o.pairing == Pairing::kSimultaneous ? 3.0 : 1.0);
+  const double end_s = s.video.mocap.duration_s() - 1.0;
+  if (clock.start_s >= end_s) return invalid_argument("the video starts after the performance ends");
+  s.frames = deliver_frames(clock, end_s, o.seed * 7919u + 1);
+
+  std::vector<FrameScene> scenes(s.frames.size());
+  for (std::size_t i = 0; i < s.frames.size(); ++i) {
+    const double t = s.frames[i].true_time_s;
+    joints_at(s.video.mocap, t, &scenes[i].joint_in_world);
+    scenes[i].camera = s.rig.at(t - clock.start_s);
+    s.true_mocap_time_s.push_back(o.pairing == Pairing::kSimultaneous ? t : matching_time(s.video, t, s.mocap));
+  }
+  const double stature = (o.pairing == Pairing::kSimultaneous ? o.mocap : (o.video ? *o.video : video_performer_for(o))).body.stature_m;
+  s.seen = observe_scenes(scenes, clock.rate_hz, stature, o.detector, o.seed * 104729u + 3);
+  for (std::size_t i = 0; i < s.frames.size(); ++i) {
+    s.seen.detected.frame_index[i] = s.seen.truth.frame_index[i] = s.frames[i].index;
+    s.camera_per_frame.push_back(scenes[i].camera);
+  }
+  for (KeypointSequence* k : {&s.seen.detected, &s.seen.truth}) {
+    k->source.path = "mvalign-sim " + std::string(pairing_name(o.pairing)) + " seed " + std::to_string(o.seed);
+    k->source.format = "synthetic";
+  }
+  return s;
+}
+
+}  // namespace mvalign::sim

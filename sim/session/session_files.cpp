@@ -1,0 +1,224 @@
+#include "sim/session/session_files.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "formats/c3d.hpp"
+#include "formats/calibration.hpp"
+#include "formats/file_bytes.hpp"
+#include "formats/joint_table.hpp"
+#include "formats/keypoints_csv.hpp"
+#include "formats/openpose_json.hpp"
+#include "formats/trc.hpp"
+#include "io/wire/envelope_codec.hpp"
+#include "sim/render/renderer.hpp"
+
+namespace mvalign::sim {
+namespace {
+
+constexpr std::int64_t kSessionOriginNs = 1'000'000'000;  // session clock at t = 0 (keeps times positive)
+
+std::int64_t to_ns(double t_s) { return kSessionOriginNs + static_cast<std::int64_t>(std::llround(t_s * 1e9)); }
+
+std::array<Keypoint2, kJointCount> row_keypoints(const KeypointSequence& k, int row) {
+  std::array<Keypoint2, kJointCount> out;
+  for (int j = 0; j < kJointCount; ++j) out[static_cast<std::size_t>(j)] = k.keypoints[KeypointSequence::at(row, joint_at(j))];
+  return out;
+}
+
+recording::RecordedMessage envelope(const char* topic, std::int64_t log_ns, std::uint64_t seq, const char* source, Payload payload) {
+  Message m{{seq, log_ns, ClockSource::kSimulated, source}, std::move(payload)};
+  return {topic, static_cast<std::uint64_t>(log_ns), wire::encode(m)};
+}
+
+std::string truth_frames_csv(const Session& s) {
+  std::string out = "video_frame,capture,video_time_s,stamp_ns,mocap_time_s,dropped_before,duplicate,fx_px,fy_px,qw,qx,qy,qz,tx_m,ty_m,tz_m\n";
+  char b[320];
+  for (std::size_t i = 0; i < s.frames.size(); ++i) {
+    const DeliveredFrame& f = s.frames[i];
+    const CameraCalibration& c = s.camera_per_frame[i];
+    const Eigen::Quaterniond& q = c.cam_from_world.rotation;
+    const Eigen::Vector3d& t = c.cam_from_world.translation;
+    std::snprintf(b, sizeof b, "%lld,%lld,%.6f,%lld,%.6f,%u,%d,%.3f,%.3f,%.9f,%.9f,%.9f,%.9f,%.6f,%.6f,%.6f\n",
+                  static_cast<long long>(f.index), static_cast<long long>(f.capture), f.true_time_s, static_cast<long long>(f.stamp_ns),
+                  s.true_mocap_time_s[i], f.dropped_before, f.duplicate ? 1 : 0, c.intrinsics.fx_px, c.intrinsics.fy_px, q.w(), q.x(),
+                  q.y(), q.z(), t.x(), t.y(), t.z());
+    out += b;
+  }
+  return out;
+}
+
+// The mocap joints at the true mocap time of each video frame through the true camera: the best
+// any alignment can do (for other takes and performers, it keeps their pose differences).
+JointTable oracle_table(const Session& s) {
+  JointTable t;
+  for (std::size_t i = 0; i < s.frames.size(); ++i) {
+    std::array<Eigen::Vector3d, kJointCount> joints;
+    const bool all = joints_at(s.mocap.mocap, s.true_mocap_time_s[i], &joints);
+    std::array<Eigen::Vector2d, kJointCount> px;
+    for (int j = 0; j < kJointCount; ++j) {
+      Eigen::Vector2d p;
+      px[static_cast<std::size_t>(j)] = all && project(s.camera_per_frame[i], joints[static_cast<std::size_t>(j)], &p)
+                                            ? p : Eigen::Vector2d(std::nan(""), std::nan(""));
+    }
+    t.video_frame.push_back(s.frames[i].index);
+    t.mocap_time_s.push_back(s.true_mocap_time_s[i]);
+    t.joints.push_back(px);
+  }
+  return t;
+}
+
+}  // namespace
+
+std::vector<recording::RecordedMessage> session_messages(const Session& s) {
+  std::vector<recording::RecordedMessage> out;
+  const MocapSequence& m = s.mocap.mocap;
+  out.reserve(static_cast<std::size_t>(m.frame_count) + 2 * s.frames.size());
+  for (int f = 0; f < m.frame_count; ++f) {
+    MocapFrame frame;
+    frame.frame_number = f;
+    frame.rate_hz = m.rate_hz;
+    frame.device_t_ns = static_cast<std::int64_t>(std::llround(f / m.rate_hz * 1e9));
+    frame.hardware_frame_number = f;
+    frame.subject = "taiji";
+    for (int j = 0; j < kJointCount; ++j) {
+      frame.joint_in_world_m[static_cast<std::size_t>(j)] = m.pos(f, joint_at(j)).cast<float>();
+      frame.occluded[static_cast<std::size_t>(j)] = !m.has(f, joint_at(j));
+    }
+    out.push_back(envelope(recording::kMocapTopic, to_ns(f / m.rate_hz), static_cast<std::uint64_t>(f), "sim-mocap", frame));
+  }
+  std::size_t other = 0;
+  for (std::size_t i = 0; i < s.frames.size(); ++i) {
+    const DeliveredFrame& d = s.frames[i];
+    const int row = static_cast<int>(i);
+    KeypointFrame k;
+    k.video_frame_index = d.index;
+    k.capture_t_ns = d.stamp_ns;
+    k.clock = ClockSource::kSimulated;
+    k.detector = "mvalign-sim";
+    k.camera_id = "sim_cam";
+    k.image_width = static_cast<std::uint32_t>(s.rig.nominal.intrinsics.width_px);
+    k.image_height = static_cast<std::uint32_t>(s.rig.nominal.intrinsics.height_px);
+    k.persons.push_back({0, row_keypoints(s.seen.detected, row)});
+    for (; other < s.seen.others.size() && s.seen.others[other].row <= row; ++other)
+      if (s.seen.others[other].row == row) k.persons.push_back({1, s.seen.others[other].keypoints});
+    out.push_back(envelope(recording::kKeypointsTopic, to_ns(d.true_time_s), static_cast<std::uint64_t>(i), "sim-detector", k));
+    TruthFrame t;
+    t.video_frame_index = d.index;
+    t.video_time_s = d.true_time_s;
+    t.mocap_time_s = s.true_mocap_time_s[i];
+    t.camera = s.camera_per_frame[i];
+    t.joints_px = row_keypoints(s.seen.truth, row);
+    for (int j = 0; j < kJointCount; ++j) t.hidden[static_cast<std::size_t>(j)] = s.seen.hidden[i * kJointCount + static_cast<std::size_t>(j)] != 0;
+    t.dropped_before = d.dropped_before;
+    t.duplicate = d.duplicate;
+    out.push_back(envelope(recording::kTruthTopic, to_ns(d.true_time_s), static_cast<std::uint64_t>(i), "sim-truth", t));
+  }
+  std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.log_time_ns < b.log_time_ns; });
+  return out;
+}
+
+Status render_session_video(const Session& s, const std::filesystem::path& path,
+                            const std::function<Status(std::size_t, const std::vector<std::uint8_t>&)>& each_frame, int jpeg_quality) {
+  const Intrinsics& in = s.rig.nominal.intrinsics;
+  cv::VideoWriter writer;
+  if (!path.empty() &&
+      !writer.open(path.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), s.seen.detected.rate_hz, cv::Size(in.width_px, in.height_px)))
+    return Status(ErrorCode::kIo, path.string() + ": cannot open a video writer (MJPG)");
+  Renderer renderer(in.width_px, in.height_px);
+  const double stature = s.video.mocap.frame_count > 0 ? s.video.mocap.pos(0, Joint::kHead).z() + 0.1 : 1.7;
+  cv::Mat frame;
+  std::vector<std::uint8_t> jpeg;
+  for (std::size_t i = 0; i < s.frames.size(); ++i) {
+    if (!s.frames[i].duplicate || frame.empty()) {
+      std::array<Eigen::Vector3d, kJointCount> joints;
+      joints_at(s.video.mocap, s.frames[i].true_time_s, &joints);
+      renderer.render(joints, stature, s.camera_per_frame[i], &frame);
+    }
+    if (writer.isOpened()) writer.write(frame);
+    if (each_frame) {
+      cv::imencode(".jpg", frame, jpeg, {cv::IMWRITE_JPEG_QUALITY, jpeg_quality});
+      MVALIGN_RETURN_IF_ERROR(each_frame(i, jpeg));
+    }
+  }
+  return Status::ok();
+}
+
+Result<std::vector<std::filesystem::path>> write_session_files(const Session& s, const std::filesystem::path& dir,
+                                                                const SessionFileOptions& o) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return Status(ErrorCode::kIo, dir.string() + ": cannot create: " + ec.message());
+  const MarkerSequence markers = joints_as_markers(s.mocap.mocap);
+  const std::vector<std::pair<std::filesystem::path, std::string>> files = {
+      {dir / "mocap.c3d", write_c3d(markers)},
+      {dir / "mocap.trc", write_trc(markers, "mocap.trc")},
+      {dir / "keypoints.csv", write_keypoints_csv(s.seen.detected)},
+      {dir / "camera.yml", write_opencv_calibration(s.rig.nominal)},
+      {dir / "truth.csv", joint_table_csv(joint_table(s.seen.truth, s.true_mocap_time_s))},
+      {dir / "truth_frames.csv", truth_frames_csv(s)},
+  };
+  std::filesystem::create_directories(dir / "oracle", ec);
+  if (ec) return Status(ErrorCode::kIo, (dir / "oracle").string() + ": cannot create: " + ec.message());
+  std::vector<std::filesystem::path> written;
+  MVALIGN_RETURN_IF_ERROR(write_file_atomic(dir / "oracle" / "alignment.csv", joint_table_csv(oracle_table(s))));
+  written.push_back(dir / "oracle" / "alignment.csv");
+  for (const auto& [path, bytes] : files) {
+    MVALIGN_RETURN_IF_ERROR(write_file_atomic(path, bytes));
+    written.push_back(path);
+  }
+  if (o.openpose) {
+    const std::filesystem::path folder = dir / "openpose";
+    std::filesystem::create_directories(folder, ec);
+    if (ec) return Status(ErrorCode::kIo, folder.string() + ": cannot create: " + ec.message());
+    std::size_t other = 0;
+    char name[64];
+    for (std::size_t i = 0; i < s.frames.size(); ++i) {
+      const int row = static_cast<int>(i);
+      std::vector<std::array<Keypoint2, kJointCount>> people{row_keypoints(s.seen.detected, row)};
+      for (; other < s.seen.others.size() && s.seen.others[other].row <= row; ++other)
+        if (s.seen.others[other].row == row) people.push_back(s.seen.others[other].keypoints);
+      std::snprintf(name, sizeof name, "video_%012lld_keypoints.json", static_cast<long long>(s.frames[i].index));
+      MVALIGN_RETURN_IF_ERROR(write_file_atomic(folder / name, write_openpose_frame(people)));
+    }
+    written.push_back(folder);
+  }
+  if (o.recording) {
+    const std::filesystem::path path = dir / "session.mcap";
+    Result<recording::Recorder> rec = recording::Recorder::create(
+        path, {{"pairing", std::string(pairing_name(s.options.pairing))}, {"seed", std::to_string(s.options.seed)}, {"tool", "mvalign-sim"}});
+    if (!rec) return rec.status();
+    for (const recording::RecordedMessage& m : session_messages(s))
+      MVALIGN_RETURN_IF_ERROR(rec->record(m.topic, m.log_time_ns, std::span<const std::uint8_t>(
+                                                                   reinterpret_cast<const std::uint8_t*>(m.envelope.data()), m.envelope.size())));
+    if (o.video && o.video_in_recording) {
+      MVALIGN_RETURN_IF_ERROR(render_session_video(s, dir / "video.avi", [&](std::size_t i, const std::vector<std::uint8_t>& jpeg) {
+        VideoFrame v;
+        v.index = s.frames[i].index;
+        v.exposure_start_t_ns = s.frames[i].stamp_ns;
+        v.arrival_t_ns = s.frames[i].stamp_ns;
+        v.clock = ClockSource::kSimulated;
+        v.width = static_cast<std::uint32_t>(s.rig.nominal.intrinsics.width_px);
+        v.height = static_cast<std::uint32_t>(s.rig.nominal.intrinsics.height_px);
+        v.pixel_format = PixelFormat::kJpeg;
+        v.camera_id = "sim_cam";
+        v.data = jpeg;
+        return rec->record(Message{{i, to_ns(s.frames[i].true_time_s), ClockSource::kSimulated, "sim-camera"}, std::move(v)},
+                           static_cast<std::uint64_t>(to_ns(s.frames[i].true_time_s)));
+      }, o.jpeg_quality));
+      written.push_back(dir / "video.avi");
+    }
+    MVALIGN_RETURN_IF_ERROR(rec->close());
+    written.push_back(path);
+  }
+  if (o.video && !(o.recording && o.video_in_recording)) {
+    MVALIGN_RETURN_IF_ERROR(render_session_video(s, dir / "video.avi", nullptr));
+    written.push_back(dir / "video.avi");
+  }
+  return written;
+}
+
+}  // namespace mvalign::sim
