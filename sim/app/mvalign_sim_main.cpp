@@ -3,6 +3,7 @@
 #include <string>
 #include <vector>
 
+#include "sim/app/replay_command.hpp"
 #include "sim/app/synth_command.hpp"
 
 namespace {
@@ -14,6 +15,8 @@ void usage(std::FILE* out) {
       "commands:\n"
       "  synth --out DIR [...]   write a session (mocap, keypoints, camera, ground truth,\n"
       "                          recording, optionally rendered video) as files\n"
+      "  replay [SESSION.mcap]   publish a recording or a synthesised session over ZeroMQ at\n"
+      "                          real time, N x, or as fast as the receiver takes it, with faults\n"
       "  help                    this text\n"
       "\n"
       "'mvalign-sim <command>' alone lists its options.\n",
@@ -34,6 +37,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (cmd == "synth") return mvalign::sim::run_synth(args);
+  if (cmd == "replay") return mvalign::sim::run_replay(args);
   std::fprintf(stderr, "mvalign-sim: unknown command '%s'\n\n", cmd.c_str());
   usage(stderr);
   return 2;
