@@ -11,7 +11,7 @@ echo "== ctest"
 (cd "$top/build" && ctest -j"$(nproc)" --output-on-failure --timeout 600) || status=1
 
 echo "== pytest"
-MVALIGN_BIN="$top/build/daemon/app/mvalign" "$top/.venv/bin/python" -m pytest -q "$top/client/tests" || status=1
+MVALIGN_BIN="$top/build/daemon/app/mvalign" MVALIGN_BUILD="$top/build" "$top/.venv/bin/python" -m pytest -q "$top/client/tests" || status=1
 
 # CI fuzzes each parser for 20 s; a local rerun for 5 s (set FUZZ_SECONDS to choose).
 if [ "${CI:-}" = true ]; then fuzz_seconds=${FUZZ_SECONDS:-20}; else fuzz_seconds=${FUZZ_SECONDS:-5}; fi
