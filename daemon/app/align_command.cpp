@@ -184,12 +184,18 @@ int run_eval(const std::vector<std::string>& argv) {
 }
 
 int run_sample(const std::vector<std::string>& argv) {
-  const bool video = argv.size() == 2 && argv[1] == "--video";
-  if (argv.size() != 1 && !video) {
-    std::fputs("usage: mvalign sample DIR [--video]   (writes the built-in sample session; --video renders sample_video.avi too)\n", stderr);
+  Args a = parse_args(argv, {"duration"}, {"video"});
+  SampleOptions options;
+  if (auto d = a.number("duration", 10, 3600)) options.duration_s = *d;
+  options.video = a.has("video");
+  if (!a.error.empty() || a.positional.size() != 1) {
+    std::fprintf(stderr, "%s%susage: mvalign sample DIR [--duration S] [--video]\n"
+                 "  writes the built-in session (5-minute simultaneous Taiji take with ground truth);\n"
+                 "  --duration sets the routine's length, --video renders video.avi; mvalign-sim synth has every option\n",
+                 a.error.c_str(), a.error.empty() ? "" : "\n");
     return 2;
   }
-  Result<std::vector<fs::path>> files = write_sample_session(argv[0], video);
+  Result<std::vector<fs::path>> files = write_sample_session(a.positional[0], options);
   if (!files) return fail(files.status().message());
   for (const auto& f : *files) std::printf("wrote %s\n", f.string().c_str());
   return 0;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <string>
 
 #include "app/alignment_output.hpp"
@@ -11,6 +12,7 @@
 #include "formats/calibration.hpp"
 #include "formats/file_bytes.hpp"
 #include "formats/load.hpp"
+#include "io/recording/session_recording.hpp"
 #include "io/wire/envelope_codec.hpp"
 
 namespace mvalign::app {
@@ -165,6 +167,31 @@ int inspect_message(const std::filesystem::path& path) {
   return 0;
 }
 
+int inspect_recording(const std::filesystem::path& path) {
+  Result<recording::Player> player = recording::Player::open(path);
+  if (!player) { std::fprintf(stderr, "mvalign inspect: %s\n", player.status().message().c_str()); return 1; }
+  struct Topic { std::uint64_t messages = 0, undecodable = 0, first_ns = 0, last_ns = 0; };
+  std::map<std::string, Topic> topics;
+  for (;;) {
+    Result<std::optional<recording::RecordedMessage>> m = player->next();
+    if (!m) { std::fprintf(stderr, "mvalign inspect: %s\n", m.status().message().c_str()); return 1; }
+    if (!m->has_value()) break;
+    Topic& t = topics[(*m)->topic];
+    if (t.messages++ == 0) t.first_ns = (*m)->log_time_ns;
+    t.last_ns = (*m)->log_time_ns;
+    const std::string& e = (*m)->envelope;
+    if (!wire::decode(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(e.data()), e.size()))) ++t.undecodable;
+  }
+  std::printf("  state       %s\n", player->complete() ? "complete (summary and footer)"
+                                     : player->truncated() ? "cut off inside a record: every record before it was read"
+                                                           : "not closed (no footer): every record was read");
+  for (const auto& [name, t] : topics)
+    std::printf("  %-11s %llu messages over %.3f s%s\n", name.c_str(), static_cast<unsigned long long>(t.messages),
+                (t.last_ns - t.first_ns) * 1e-9,
+                t.undecodable ? (", " + std::to_string(t.undecodable) + " not valid Envelopes").c_str() : "");
+  return 0;
+}
+
 int inspect_joint_table(const std::filesystem::path& path) {
   Result<JointTable> t = read_joint_table(path);
   if (!t) { std::fprintf(stderr, "mvalign inspect: %s\n", t.status().message().c_str()); return 1; }
@@ -191,6 +218,7 @@ int inspect_path(const std::filesystem::path& path, const InspectOptions& option
     case FileKind::kCalibration: return inspect_calibration(path);
     case FileKind::kMessage: return inspect_message(path);
     case FileKind::kJointTable: return inspect_joint_table(path);
+    case FileKind::kRecording: return inspect_recording(path);
     default:
       std::fprintf(stderr, "mvalign inspect: %s: unknown kind of file (expected C3D, BVH, TRC, CSV, OpenPose JSON or a calibration)\n",
                    path.string().c_str());
@@ -223,10 +251,11 @@ int run_inspect(const std::vector<std::string>& args) {
       const std::filesystem::path dir = i + 1 < args.size() && !args[i + 1].starts_with("--")
                                             ? std::filesystem::path(args[++i])
                                             : std::filesystem::temp_directory_path() / "mvalign-sample";
-      Result<std::vector<std::filesystem::path>> files = write_sample_session(dir);
+      Result<std::vector<std::filesystem::path>> files = write_sample_session(dir, {.duration_s = 30});
       if (!files) { std::fprintf(stderr, "mvalign inspect: %s\n", files.status().message().c_str()); return 1; }
-      std::printf("built-in sample session written to %s\n\n", dir.string().c_str());
-      paths.insert(paths.end(), files->begin(), files->end());
+      std::printf("built-in sample session (30 s) written to %s\n\n", dir.string().c_str());
+      for (const auto& f : *files)
+        if (guess_file_kind(f) != FileKind::kUnknown) paths.push_back(f);
     } else if (a == "--units" || a == "--up" || a == "--joint" || a == "--layout" || a == "--rate") {
       const std::string* v = value();
       if (!v) return 2;

@@ -2,15 +2,9 @@
 
 #include <cmath>
 
-#include "formats/c3d.hpp"
-#include "formats/calibration.hpp"
-#include "formats/file_bytes.hpp"
-#include "formats/keypoints_csv.hpp"
-#include "formats/trc.hpp"
-#include "app/alignment_output.hpp"
-#include "app/overlay_video.hpp"
-#include "sim/camera/observe.hpp"
-#include "sim/performer/procedural_performer.hpp"
+#include "sim/performer/body_model.hpp"
+#include "sim/session/session_files.hpp"
+
 
 namespace mvalign::app {
 
@@ -66,46 +60,14 @@ CameraCalibration sample_camera() {
   return c;
 }
 
-Result<std::vector<std::filesystem::path>> write_sample_session(const std::filesystem::path& dir, bool video) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) return Status(ErrorCode::kIo, dir.string() + ": cannot create: " + ec.message());
-  sim::PerformerOptions po;
-  po.duration_s = 60;
-  po.seed = 2024;
-  Result<MocapSequence> perf = sim::synthesize_performance(po);
-  if (!perf) return perf.status();
-  const MocapSequence& mocap = *perf;
-  const MarkerSequence markers = joints_as_markers(mocap);
-  const CameraCalibration cam = sample_camera();
-
-  // The video starts 5 s into the mocap and runs 54 s at 30 fps.
-  constexpr double kVideoStartS = 5.0, kVideoRate = 30.0;
-  std::vector<double> mocap_time;
-  for (int v = 0; v < static_cast<int>((mocap.duration_s() - kVideoStartS - 1) * kVideoRate); ++v)
-    mocap_time.push_back(kVideoStartS + v / kVideoRate);
-  const sim::Observation seen = sim::observe(mocap, cam, mocap_time, kVideoRate, sim::DetectorModel::simple(), 7);
-  const KeypointSequence& kp = seen.detected;
-  const std::string truth = joint_table_csv(joint_table(seen.truth, mocap_time));
-
-  const std::vector<std::pair<std::filesystem::path, std::string>> files = {
-      {dir / "sample_mocap.c3d", write_c3d(markers)},
-      {dir / "sample_mocap.trc", write_trc(markers, "sample_mocap.trc")},
-      {dir / "sample_keypoints.csv", write_keypoints_csv(kp)},
-      {dir / "sample_camera.yml", write_opencv_calibration(cam)},
-      {dir / "sample_truth.csv", truth},
-  };
-  std::vector<std::filesystem::path> out;
-  for (const auto& [path, bytes] : files) {
-    MVALIGN_RETURN_IF_ERROR(write_file_atomic(path, bytes));
-    out.push_back(path);
-  }
-  if (video) {
-    MVALIGN_RETURN_IF_ERROR(write_skeleton_video(seen.truth, cam.intrinsics.width_px, cam.intrinsics.height_px, kVideoRate,
-                                                 dir / "sample_video.avi"));
-    out.push_back(dir / "sample_video.avi");
-  }
-  return out;
+Result<std::vector<std::filesystem::path>> write_sample_session(const std::filesystem::path& dir, const SampleOptions& options) {
+  sim::SessionOptions o;  // simultaneous, CPM-like detections, 1080p camera
+  o.mocap.duration_s = options.duration_s;
+  Result<sim::Session> s = sim::synthesize_session(o);
+  if (!s) return s.status();
+  sim::SessionFileOptions files;
+  files.video = options.video;
+  return sim::write_session_files(*s, dir, files);
 }
 
 }  // namespace mvalign::app

@@ -1,7 +1,6 @@
-// The built-in session, so that a first run needs no data: 60 s of the procedural performer
-// (sim/performer) as canonical joint centres in C3D and TRC (100 Hz), seen by one camera at
-// 30 fps as detected keypoints (4 px noise, 3% misses, 1% outliers), with the camera's OpenCV
-// calibration and the ground truth (true 2D joints and mocap time of every video frame).
+// The built-in session, so that a first run needs no data: the simulator's default session
+// (sim/session): the 24-form Taiji routine (about 5 minutes) captured at 100 Hz and filmed at
+// 30 fps by a 1080p camera, with CPM-like detections and the full ground truth.
 // sample_performance() is a 10 s standing Taiji opening for small tests.
 #pragma once
 
@@ -17,9 +16,13 @@ namespace mvalign::app {
 MocapSequence sample_performance(double duration_s = 10.0, double rate_hz = 100.0);
 CameraCalibration sample_camera();
 
-// Writes sample_mocap.c3d, sample_mocap.trc, sample_keypoints.csv, sample_camera.yml and
-// sample_truth.csv (the alignment.csv layout), and with `video` a stick-figure rendering of the
-// true joints as sample_video.avi. The video starts 5 s into the mocap.
-Result<std::vector<std::filesystem::path>> write_sample_session(const std::filesystem::path& dir, bool video = false);
+struct SampleOptions {
+  double duration_s = 300;  // the routine at tempo 1 [s]
+  bool video = false;       // render video.avi
+};
+
+// Writes the session's files (sim/session/session_files.hpp: mocap.c3d, keypoints.csv,
+// camera.yml, truth.csv, session.mcap, ...) into `dir`.
+Result<std::vector<std::filesystem::path>> write_sample_session(const std::filesystem::path& dir, const SampleOptions& options = {});
 
 }  // namespace mvalign::app

@@ -15,6 +15,7 @@ FileKind guess_file_kind(const std::filesystem::path& path) {
   if (ext == "bvh") return FileKind::kBvh;
   if (ext == "trc") return FileKind::kTrc;
   if (ext == "mva") return FileKind::kMessage;
+  if (ext == "mcap") return FileKind::kRecording;
   if (ext == "qca.txt" || ext == "toml" || ext == "yml" || ext == "yaml" || ext == "xml") return FileKind::kCalibration;
   if (ext == "json") {
     // OpenPose frames have "people"; Panoptic calibrations have "cameras".
@@ -31,7 +32,12 @@ FileKind guess_file_kind(const std::filesystem::path& path) {
     while (b < text->size() && (*text)[b] == '#') b = text->find('\n', b) + 1;
     const std::string header = text->substr(b, text->find('\n', b) - b);
     if (header.starts_with("video_frame,mocap_time_s")) return FileKind::kJointTable;
-    return header.find("_c") != std::string::npos ? FileKind::kKeypointsCsv : FileKind::kPointCsv;
+    if (header.find("_c") != std::string::npos) return FileKind::kKeypointsCsv;
+    // Point CSVs start with a time or frame column; other tables (truth_frames.csv) are not ours to read.
+    const std::string first = header.substr(0, header.find_first_of(",;\t\r"));
+    for (const char* t : {"time_s", "time", "Time", "frame", "Frame", ""})
+      if (first == t) return FileKind::kPointCsv;  // (an empty header: the reader says what is wrong)
+    return FileKind::kUnknown;
   }
   return FileKind::kUnknown;
 }
@@ -46,6 +52,7 @@ const char* file_kind_name(FileKind kind) {
     case FileKind::kOpenPoseJson: return "OpenPose JSON";
     case FileKind::kCalibration: return "calibration";
     case FileKind::kMessage: return "wire message (Envelope)";
+    case FileKind::kRecording: return "session recording (MCAP)";
     case FileKind::kJointTable: return "2D joint table (alignment.csv or ground truth)";
     default: return "unknown";
   }

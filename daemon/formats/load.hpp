@@ -19,7 +19,7 @@ struct MocapLoadOptions {
   bool allow_truncated = false;   // C3D: keep the complete frames of a truncated file
 };
 
-enum class FileKind { kUnknown, kC3d, kBvh, kTrc, kPointCsv, kKeypointsCsv, kOpenPoseJson, kCalibration, kMessage, kJointTable };
+enum class FileKind { kUnknown, kC3d, kBvh, kTrc, kPointCsv, kKeypointsCsv, kOpenPoseJson, kCalibration, kMessage, kJointTable, kRecording };
 FileKind guess_file_kind(const std::filesystem::path& path);
 const char* file_kind_name(FileKind kind);
 

@@ -5,14 +5,15 @@ cli=$1
 work=$2
 rm -rf "$work" && mkdir -p "$work"
 "$cli" sample "$work/session" >/dev/null
-"$cli" align --mocap "$work/session/sample_mocap.c3d" --keypoints "$work/session/sample_keypoints.csv" \
-  --camera "$work/session/sample_camera.yml" --out "$work/aligned" > "$work/align.log" 2> "$work/progress.log"
+"$cli" align --mocap "$work/session/mocap.c3d" --keypoints "$work/session/keypoints.csv" \
+  --camera "$work/session/camera.yml" --out "$work/aligned" > "$work/align.log" 2> "$work/progress.log"
 for f in alignment.csv alignment.json report.md detected.csv warp.png residual_over_time.png within_d.png per_joint.png; do test -s "$work/aligned/$f" || { echo "missing $f"; exit 1; }; done
 head -1 "$work/aligned/alignment.csv" | grep -q '^video_frame,mocap_time_s,r_shoulder_x,r_shoulder_y,r_elbow_x' || { echo "bad csv header"; exit 1; }
 rows=$(($(wc -l < "$work/aligned/alignment.csv") - 1))
-[ "$rows" -eq 1620 ] || { echo "expected 1620 rows, got $rows"; exit 1; }
+want=$(($(wc -l < "$work/session/truth.csv") - 1))
+[ "$rows" -eq "$want" ] || { echo "expected $want rows, got $rows"; exit 1; }
 grep -q '"format": "mvalign-alignment"' "$work/aligned/alignment.json"
-"$cli" eval --truth "$work/session/sample_truth.csv" "$work/aligned" > "$work/eval.txt"
+"$cli" eval --truth "$work/session/truth.csv" "$work/aligned" > "$work/eval.txt"
 cat "$work/eval.txt"
 # The aligned joints must beat the raw detections and locate every joint; the warp must be
 # within a video frame at the median.
@@ -29,17 +30,18 @@ assert median_ms < 33.4, median_ms
 print("cli_align: ok")
 PY
 # Bad input: a clear message and a non-zero exit.
-if "$cli" align --mocap "$work/session/sample_mocap.c3d" --keypoints "$work/nothing" --out "$work/x" 2> "$work/err.txt"; then
+if "$cli" align --mocap "$work/session/mocap.c3d" --keypoints "$work/nothing" --out "$work/x" 2> "$work/err.txt"; then
   echo "align accepted a missing keypoints path"; exit 1
 fi
 grep -q "no such file or folder" "$work/err.txt"
 # The overlay on the session's rendered video.
 if [ "${MVALIGN_SKIP_VIDEO:-0}" != 1 ]; then
-  "$cli" sample "$work/video_session" --video >/dev/null
-  "$cli" align --mocap "$work/video_session/sample_mocap.c3d" --keypoints "$work/video_session/sample_keypoints.csv" \
-    --camera "$work/video_session/sample_camera.yml" --video "$work/video_session/sample_video.avi" --out "$work/overlay" \
+  "$cli" sample "$work/video_session" --duration 40 --video >/dev/null
+  "$cli" align --mocap "$work/video_session/mocap.c3d" --keypoints "$work/video_session/openpose" --rate 30 \
+    --camera "$work/video_session/camera.yml" --video "$work/video_session/video.avi" --out "$work/overlay" \
     > "$work/overlay.log" 2>/dev/null
-  grep -q "overlay.avi (1620 frames)" "$work/overlay.log" || { echo "overlay not written"; cat "$work/overlay.log"; exit 1; }
+  frames=$(($(wc -l < "$work/video_session/truth.csv") - 1))
+  grep -q "overlay.avi ($frames frames)" "$work/overlay.log" || { echo "overlay not written"; cat "$work/overlay.log"; exit 1; }
   test -s "$work/overlay/overlay.avi"
   echo "cli_align overlay: ok"
 fi

@@ -113,8 +113,9 @@ TEST(TaijiPerformer, MatchingTimeIsTheWarpBetweenTakes) {
   // matched time than at the same clock time.
   double matched = 0, unmatched = 0;
   int n = 0;
-  for (double t = 30; t < 280; t += 1.0, ++n) {
+  for (double t = 30; t < pb.mocap.duration_s() - 5; t += 1.0, ++n) {
     const int fb = static_cast<int>(t * 100), fa = static_cast<int>(sim::matching_time(pb, t, pa) * 100);
+    ASSERT_LT(fa, pa.mocap.frame_count);
     const double hb = pb.mocap.pos(fb, Joint::kRWrist).z();
     matched += std::abs(hb - pa.mocap.pos(fa, Joint::kRWrist).z());
     unmatched += std::abs(hb - pa.mocap.pos(fb, Joint::kRWrist).z());
