@@ -2,6 +2,7 @@
 add_library(mvalign_align STATIC
   clean/keypoint_cleaner.cpp
   pipeline/offline_aligner.cpp
+  pipeline/warp_tools.cpp
   spatial/camera_pose.cpp
   spatial/frame_offset.cpp
   temporal/cca.cpp

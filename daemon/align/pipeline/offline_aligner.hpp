@@ -91,8 +91,4 @@ struct AlignmentRecord {
 
 Result<AlignmentRecord> align_offline(const AlignInput& input, const OfflineAlignOptions& options = {});
 
-// Linear interpolation of mocap joints at a fractional frame; false where a needed sample is missing.
-bool mocap_joints_at(const MocapSequence& m, double frame, std::array<Eigen::Vector3d, kJointCount>* joints,
-                     std::array<bool, kJointCount>* valid);
-
 }  // namespace mvalign

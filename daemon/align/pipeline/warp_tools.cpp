@@ -1,0 +1,110 @@
+#include "align/pipeline/warp_tools.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace mvalign {
+
+bool mocap_joints_at(const MocapSequence& m, double frame, std::array<Eigen::Vector3d, kJointCount>* joints,
+                     std::array<bool, kJointCount>* valid) {
+  const double f = std::clamp(frame, 0.0, static_cast<double>(m.frame_count - 1));
+  const int a = static_cast<int>(std::floor(f));
+  const int b = std::min(a + 1, m.frame_count - 1);
+  const double t = f - a;
+  bool all = true;
+  for (int j = 0; j < kJointCount; ++j) {
+    const Joint joint = joint_at(j);
+    const auto k = static_cast<std::size_t>(j);
+    (*valid)[k] = m.has(a, joint) && m.has(b, joint);
+    all = all && (*valid)[k];
+    if ((*valid)[k]) (*joints)[k] = (1 - t) * m.pos(a, joint) + t * m.pos(b, joint);
+  }
+  return all;
+}
+
+// Linear interpolation over runs of missing samples up to `max_gap` frames, per joint.
+MocapSequence fill_mocap_gaps(const MocapSequence& in, int max_gap) {
+  MocapSequence m = in;
+  for (int j = 0; j < kJointCount; ++j) {
+    const Joint joint = joint_at(j);
+    int last = -1;
+    for (int f = 0; f < m.frame_count; ++f) {
+      if (!m.has(f, joint)) continue;
+      if (last >= 0 && f - last > 1 && f - last - 1 <= max_gap)
+        for (int k = last + 1; k < f; ++k) {
+          const double a = static_cast<double>(k - last) / (f - last);
+          m.joint_in_world_m[MocapSequence::at(k, joint)] = (1 - a) * m.pos(last, joint) + a * m.pos(f, joint);
+          m.valid[MocapSequence::at(k, joint)] = 1;
+        }
+      last = f;
+    }
+  }
+  return m;
+}
+
+Projected project_at(const MocapSequence& m, const CameraCalibration& cam, double frame) {
+  Projected p;
+  std::array<Eigen::Vector3d, kJointCount> joints;
+  std::array<bool, kJointCount> valid;
+  mocap_joints_at(m, frame, &joints, &valid);
+  for (int j = 0; j < kJointCount; ++j) {
+    const auto k = static_cast<std::size_t>(j);
+    p.ok[k] = valid[k] && project(cam, joints[k], &p.px[k]);
+  }
+  return p;
+}
+
+// A DTW-legal path through the cells nearest a warp given as a fractional Y index per X row.
+WarpPath path_from_warp(const std::vector<double>& w, int m) {
+  WarpPath p;
+  int jp = 0;
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    const int j = std::clamp(static_cast<int>(std::lround(w[i])), jp, m - 1);
+    const int first = i == 0 ? 0 : (j > jp ? jp + 1 : jp);  // diagonal step if the warp advances
+    for (int k = first; k <= j; ++k) p.emplace_back(static_cast<int>(i), k);
+    jp = j;
+  }
+  for (int k = jp + 1; k < m; ++k) p.emplace_back(static_cast<int>(w.size()) - 1, k);
+  return p;
+}
+
+// Local linear fit over +-half rows: sub-frame precision from the integer DTW path. A cliff
+// (a repeated or skipped movement) longer than the window survives; its corners round off.
+std::vector<double> smooth_warp(const std::vector<double>& w, int half) {
+  const int n = static_cast<int>(w.size());
+  if (half <= 0 || n < 3) return w;
+  std::vector<double> out(w.size());
+  for (int i = 0; i < n; ++i) {
+    const int lo = std::max(0, i - half), hi = std::min(n - 1, i + half);
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    const double cnt = hi - lo + 1;
+    for (int k = lo; k <= hi; ++k) {
+      const double x = k - i, y = w[static_cast<std::size_t>(k)];
+      sx += x; sy += y; sxx += x * x; sxy += x * y;
+    }
+    const double den = cnt * sxx - sx * sx;
+    const double slope = den > 0 ? (cnt * sxy - sx * sy) / den : 0;
+    out[static_cast<std::size_t>(i)] = (sy - slope * sx) / cnt;  // the fit at x = 0
+  }
+  for (int i = 1; i < n; ++i) out[static_cast<std::size_t>(i)] = std::max(out[static_cast<std::size_t>(i)], out[static_cast<std::size_t>(i - 1)]);
+  return out;
+}
+
+// Options for a short local chain from a known pose: cool start, small location steps.
+McmcCameraOptions warm_start(const McmcCameraOptions& base, int chains) {
+  McmcCameraOptions o = base;
+  o.chains = chains;
+  o.iterations = std::max(600, base.iterations / 3);
+  o.start_temperature_px = 2 * base.temperature_px;
+  o.location_sd_m = base.location_sd_m / 5;
+  return o;
+}
+
+double median_of(std::vector<double> v) {
+  if (v.empty()) return 0;
+  const auto mid = v.begin() + static_cast<long>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+}  // namespace mvalign
