@@ -1,0 +1,102 @@
+// The live method (DESIGN section 5 item 7), fed plain structs as they arrive and returning the
+// results it commits. Pure: no sockets, threads or clocks (times come in the messages).
+//
+//   acquire   once `acquire_s` of video has arrived with mocap beside it, the offline method on
+//             what is there gives the first camera and warp (global offset, MCMC, CTW);
+//   track     every `step_frames` new video frames, CTW on a sliding window whose start is a
+//             committed frame (so the warp continues where it was fixed) and whose end is open;
+//             the window's detections are cleaned with Kalman + RTS, i.e. a fixed-lag smoother;
+//   commit    frames `lag_frames` behind the newest are final: their mocap time, projection and
+//             per-frame offset never change again (the lag is the latency);
+//   camera    every `camera_every_s`, a warm-started MCMC on recent committed frames; a residual
+//             far above its running level means the camera moved: relocalise from scratch.
+// Memory is bounded: live mocap older than `mocap_keep_s` and video rows behind the window go.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <optional>
+#include <vector>
+
+#include "align/pipeline/offline_aligner.hpp"
+#include "core/messages.hpp"
+#include "core/sequence.hpp"
+#include "core/status.hpp"
+
+namespace mvalign {
+
+struct OnlineAlignOptions {
+  OfflineAlignOptions acquire = [] {
+    OfflineAlignOptions o;
+    o.refine_window_s = 5;
+    return o;
+  }();
+  double acquire_s = 20;            // video before the first alignment [s]
+  double min_confidence = 0.3;      // of the global offset; below, wait for more (up to 3 x acquire_s)
+  double acquire_retry_s = 5;       // how often to try again meanwhile [s of video]
+  int lag_frames = 30;              // committed results trail the newest video frame [video frames]
+  double window_s = 10;             // sliding CTW window [s of video]
+  int step_frames = 10;             // a CTW step every this many new video frames
+  double band_s = 1.5;              // DTW band around the predicted warp [s]
+  double camera_every_s = 5;        // camera refresh period [s of video]
+  double camera_history_s = 30;     // committed frames it uses [s]
+  double relocalise_ratio = 2.5;    // residual over its running level that means a moved camera
+  double mocap_keep_s = 120;        // live mocap kept [s]
+  int max_video_gap_frames = 60;    // a longer gap in frame numbers restarts acquisition
+  double video_rate_hz = 30;
+  Intrinsics intrinsics;            // width/height required; fx_px <= 0: focal unknown
+  Status check() const;
+};
+
+enum class OnlineState { kAcquiring, kTracking, kRelocalising };
+
+class OnlineAligner {
+ public:
+  explicit OnlineAligner(const OnlineAlignOptions& options);
+
+  // A fixed reference performance (inter-subject sessions); live mocap frames are then ignored.
+  void set_reference(MocapSequence reference);
+  void feed_mocap(const MocapFrame& frame);
+  // The main person of a keypoint frame; returns the results this frame lets us commit.
+  std::vector<AlignmentResult> feed_keypoints(const KeypointFrame& frame);
+  std::vector<AlignmentResult> flush();  // end of input: commit what is left
+  void reset();
+
+  OnlineState state() const { return state_; }
+  double temporal_confidence() const { return confidence_; }
+  const std::optional<CameraPoseEstimate>& camera() const { return camera_; }
+  int lag_frames() const { return options_.lag_frames; }
+  int relocalisations() const { return relocalisations_; }
+  std::int64_t committed_until() const { return committed_until_; }  // next frame to commit
+  std::size_t mocap_frames() const { return static_cast<std::size_t>(mocap_.frame_count); }
+  std::size_t video_rows() const { return static_cast<std::size_t>(video_.frame_count()); }
+
+ private:
+  bool acquire();
+  void track(std::int64_t newest);
+  void refresh_camera();
+  std::vector<AlignmentResult> commit_until(std::int64_t last_index);
+  AlignmentResult result_for(int row) const;
+  int row_of(std::int64_t index) const { return static_cast<int>(index - first_index_); }
+  double mocap_frame_of(double mocap_time_s) const { return (mocap_time_s - mocap_.start_time_s) * mocap_.rate_hz; }
+  void trim();
+
+  OnlineAlignOptions options_;
+  bool fixed_reference_ = false;
+  MocapSequence mocap_;             // live mocap (bounded) or the reference
+  std::int64_t mocap_first_number_ = 0;
+  KeypointSequence video_;          // raw detections, one row per frame index from first_index_
+  CleanedKeypoints cleaned_;        // of the last window, rows from cleaned_first_
+  std::int64_t cleaned_first_ = 0;
+  std::int64_t first_index_ = 0;
+  std::deque<double> warp_s_;       // mocap time per video row [s]; NaN where not yet estimated
+  std::int64_t committed_until_ = 0;
+  std::int64_t last_step_ = 0, last_camera_ = 0;
+  std::optional<CameraPoseEstimate> camera_;
+  double camera_level_px_ = 0;
+  int high_residuals_ = 0, relocalisations_ = 0;
+  double confidence_ = 0;
+  OnlineState state_ = OnlineState::kAcquiring;
+};
+
+}  // namespace mvalign

@@ -1,0 +1,120 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "align/online/online_aligner.hpp"
+#include "io/wire/envelope_codec.hpp"
+#include "sim/session/session.hpp"
+#include "sim/session/session_files.hpp"
+
+namespace mvalign {
+namespace {
+
+struct OnlineRun {
+  std::vector<AlignmentResult> results;
+  sim::Session session;
+};
+
+// Feeds a session's mocap and keypoint messages in log-time order, as the daemon would.
+// With `reference`, the mocap is a recorded performance given whole (another take or performer).
+OnlineRun run_online(const sim::SessionOptions& so, OnlineAlignOptions oo, bool reference = false) {
+  OnlineRun run{{}, *sim::synthesize_session(so)};
+  oo.intrinsics = run.session.rig.nominal.intrinsics;
+  oo.video_rate_hz = so.clock.rate_hz;
+  OnlineAligner online(oo);
+  if (reference) online.set_reference(run.session.mocap.mocap);
+  for (const auto& m : sim::session_messages(run.session)) {
+    Result<Message> msg = wire::decode(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(m.envelope.data()), m.envelope.size()));
+    if (!msg) continue;
+    if (const auto* f = std::get_if<MocapFrame>(&msg->payload)) online.feed_mocap(*f);
+    if (const auto* k = std::get_if<KeypointFrame>(&msg->payload))
+      for (AlignmentResult& r : online.feed_keypoints(*k)) run.results.push_back(std::move(r));
+  }
+  for (AlignmentResult& r : online.flush()) run.results.push_back(std::move(r));
+  return run;
+}
+
+struct Errors { double spatial_mean_px, temporal_median_ms; std::size_t frames; };
+
+Errors errors(const OnlineRun& run) {
+  std::vector<double> dt;
+  double sum = 0;
+  int n = 0;
+  for (const AlignmentResult& r : run.results) {
+    const int row = static_cast<int>(r.video_frame_index);  // delivered index = row
+    dt.push_back(std::abs(r.mocap_time_s - run.session.true_mocap_time_s[static_cast<std::size_t>(row)]) * 1e3);
+    for (int j = 0; j < kJointCount; ++j) {
+      const Keypoint2& t = run.session.seen.truth.keypoints[KeypointSequence::at(row, joint_at(j))];
+      const Eigen::Vector2f& p = r.joints[static_cast<std::size_t>(j)].projected_px;
+      if (t.confidence > 0 && p.allFinite()) sum += (p - Eigen::Vector2f(t.x_px, t.y_px)).norm(), ++n;
+    }
+  }
+  std::sort(dt.begin(), dt.end());
+  return {sum / std::max(n, 1), dt.empty() ? 1e9 : dt[dt.size() / 2], run.results.size()};
+}
+
+TEST(OnlineAligner, CommitsEveryFrameOnceInOrderAndMatchesTheTruth) {
+  sim::SessionOptions so;
+  so.mocap.duration_s = 90;
+  const OnlineRun run = run_online(so, {});
+  ASSERT_EQ(run.results.size(), run.session.frames.size()) << "one committed result per video frame";
+  for (std::size_t i = 0; i < run.results.size(); ++i) {
+    EXPECT_EQ(run.results[i].video_frame_index, static_cast<std::int64_t>(i));
+    EXPECT_EQ(run.results[i].state, ResultState::kCommitted);
+    if (i > 0) {
+      EXPECT_GE(run.results[i].mocap_time_s, run.results[i - 1].mocap_time_s);
+    }
+  }
+  const Errors e = errors(run);
+  std::printf("  online simultaneous: spatial mean %.2f px, temporal median %.1f ms over %zu frames\n", e.spatial_mean_px,
+              e.temporal_median_ms, e.frames);
+  EXPECT_LT(e.spatial_mean_px, 8.5);
+  EXPECT_LT(e.temporal_median_ms, 33.4);
+}
+
+TEST(OnlineAligner, FollowsAnotherTake) {
+  sim::SessionOptions so;
+  so.pairing = sim::Pairing::kIntraSubject;
+  so.mocap.duration_s = 90;
+  const OnlineRun run = run_online(so, {}, true);
+  ASSERT_EQ(run.results.size(), run.session.frames.size());
+  const Errors e = errors(run);
+  std::printf("  online intra-subject: spatial mean %.2f px, temporal median %.1f ms\n", e.spatial_mean_px, e.temporal_median_ms);
+  EXPECT_LT(e.spatial_mean_px, 14.0);
+}
+
+TEST(OnlineAligner, MemoryStaysBoundedOnALongStream) {
+  sim::SessionOptions so;
+  so.mocap.duration_s = 300;
+  OnlineAlignOptions oo;
+  oo.mocap_keep_s = 30;
+  oo.camera_history_s = 10;
+  sim::Session s = *sim::synthesize_session(so);
+  oo.intrinsics = s.rig.nominal.intrinsics;
+  OnlineAligner online(oo);
+  std::size_t max_mocap = 0, max_rows = 0, committed = 0;
+  for (const auto& m : sim::session_messages(s)) {
+    Result<Message> msg = wire::decode(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(m.envelope.data()), m.envelope.size()));
+    if (const auto* f = std::get_if<MocapFrame>(&msg->payload)) online.feed_mocap(*f);
+    if (const auto* k = std::get_if<KeypointFrame>(&msg->payload)) committed += online.feed_keypoints(*k).size();
+    max_mocap = std::max(max_mocap, online.mocap_frames());
+    max_rows = std::max(max_rows, online.video_rows());
+  }
+  EXPECT_GT(committed, 8000u);
+  EXPECT_LE(max_mocap, static_cast<std::size_t>((30 + 10) * 100 + 1));
+  EXPECT_LE(max_rows, static_cast<std::size_t>((10 + 10) * 30 + 300 + oo.lag_frames + 1));
+}
+
+TEST(OnlineAligner, BadOptionsAreRefused) {
+  OnlineAlignOptions o;
+  EXPECT_FALSE(o.check()) << "no image size";
+  o.intrinsics.width_px = 1920;
+  o.intrinsics.height_px = 1080;
+  EXPECT_TRUE(o.check());
+  o.lag_frames = 0;
+  EXPECT_FALSE(o.check());
+}
+
+}  // namespace
+}  // namespace mvalign
