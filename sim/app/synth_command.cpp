@@ -26,6 +26,18 @@ SessionOptions session_options_from(Args* a) {
     if (*d == "simple") o.detector = DetectorModel::simple();
     else if (*d != "cpm") a->error = "--detector " + *d + ": expected cpm or simple";
   }
+  auto files = [](const std::string& list) {
+    std::vector<std::string> out;
+    std::size_t begin = 0;
+    while (begin <= list.size()) {
+      const std::size_t end = std::min(list.find(',', begin), list.size());
+      if (end > begin) out.push_back(list.substr(begin, end - begin));
+      begin = end + 1;
+    }
+    return out;
+  };
+  if (const std::string* f = a->get("mocap")) o.mocap_files = files(*f);
+  if (const std::string* f = a->get("video-mocap")) o.video_files = files(*f);
   if (auto v = a->number("duration", 10, 3600)) o.mocap.duration_s = *v;
   if (auto v = a->number("fps", 1, 1000)) o.clock.rate_hz = *v;
   if (auto v = a->integer("seed", 0, 0xffffffffLL)) o.seed = o.mocap.seed = static_cast<std::uint32_t>(*v);

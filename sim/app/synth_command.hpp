@@ -14,7 +14,8 @@ namespace mvalign::sim {
 SessionOptions session_options_from(Args* args);
 inline const std::vector<std::string> kSessionOptionNames = {
     "pairing", "mistake", "mistake-by", "duration", "fps", "seed", "detector", "width", "height", "focal", "pan", "zoom",
-    "drift-ppm", "jitter-ms", "drop", "duplicate", "amplitude", "stature", "tempo", "video-start", "azimuth"};
+    "drift-ppm", "jitter-ms", "drop", "duplicate", "amplitude", "stature", "tempo", "video-start", "azimuth",
+    "mocap", "video-mocap"};
 inline constexpr const char* kSessionOptionsHelp =
     "  --pairing simultaneous|intra|inter   who the camera sees (default simultaneous)\n"
     "  --mistake none|repeat|skip            one repetition of cloud hands added or left out\n"
@@ -29,7 +30,10 @@ inline constexpr const char* kSessionOptionsHelp =
     "  --drift-ppm P --jitter-ms J           video clock drift and timestamp jitter\n"
     "  --drop P --duplicate P                frames lost or delivered twice (probability)\n"
     "  --video-start S                       first video frame on the video performer's timeline [s]\n"
-    "  --amplitude A --stature M --tempo T   the mocap performer (1 master, 0.6 beginner; 1.70 m; 1)\n";
+    "  --amplitude A --stature M --tempo T   the mocap performer (1 master, 0.6 beginner; 1.70 m; 1)\n"
+    "  --mocap F1[,F2...]                    recorded mocap (C3D, BVH, TRC, CSV) instead of the Taiji\n"
+    "                                        performer; several files are chained as one routine\n"
+    "  --video-mocap F1[,F2...]              the video performer's files (intra/inter): the same clips\n";
 
 int run_synth(const std::vector<std::string>& argv);
 

@@ -1,5 +1,8 @@
 #include "sim/session/session.hpp"
 
+#include "formats/load.hpp"
+#include "sim/performer/clip_chain.hpp"
+
 namespace mvalign::sim {
 
 std::string_view pairing_name(Pairing p) {
@@ -25,8 +28,11 @@ Status SessionOptions::check() const {
   MVALIGN_RETURN_IF_ERROR(camera.check());
   MVALIGN_RETURN_IF_ERROR(clock.check());
   MVALIGN_RETURN_IF_ERROR(detector.check());
-  if (pairing == Pairing::kSimultaneous && (video || mistake_by_video))
+  if (pairing == Pairing::kSimultaneous && (video || mistake_by_video || !video_files.empty()))
     return invalid_argument("a simultaneous session has one performance: no separate video performer or video mistake");
+  if (!mocap_files.empty() && mistake != Mistake::kNone) return invalid_argument("mistakes are made in the Taiji score, not in mocap files");
+  if (!mocap_files.empty() && pairing != Pairing::kSimultaneous && video_files.size() != mocap_files.size())
+    return invalid_argument("with mocap files, another pairing needs as many video performer files (the same clips, in order)");
   return Status::ok();
 }
 
@@ -55,10 +61,37 @@ TaijiOptions video_performer_for(const SessionOptions& o) {
   return v;
 }
 
+namespace {
+
+Result<Performance> from_files(const std::vector<std::string>& files) {
+  std::vector<MocapSequence> clips;
+  for (const std::string& f : files) {
+    Result<MocapSequence> m = load_mocap(f);
+    if (!m) return m.status();
+    clips.push_back(std::move(*m));
+  }
+  return chain_clips(clips);
+}
+
+}  // namespace
+
 Result<Session> synthesize_session(const SessionOptions& o) {
   MVALIGN_RETURN_IF_ERROR(o.check());
   Session s;
   s.options = o;
+  if (!o.mocap_files.empty()) {
+    Result<Performance> mocap = from_files(o.mocap_files);
+    if (!mocap) return mocap.status().with_context("mocap performer");
+    s.mocap = std::move(*mocap);
+    if (o.pairing == Pairing::kSimultaneous) {
+      s.video = s.mocap;
+    } else {
+      Result<Performance> video = from_files(o.video_files);
+      if (!video) return video.status().with_context("video performer");
+      s.video = std::move(*video);
+    }
+    return observe_performances(std::move(s), 1.7);
+  }
   TaijiOptions mocap_options = o.mocap;
   mocap_options.mistake = o.mistake_by_video ? Mistake::kNone : o.mistake;
   mocap_options.mistake_form = o.mistake_form;
@@ -75,6 +108,12 @@ Result<Session> synthesize_session(const SessionOptions& o) {
     if (!video) return video.status().with_context("video performer");
     s.video = std::move(*video);
   }
+  const double stature = (o.pairing == Pairing::kSimultaneous ? o.mocap : (o.video ? *o.video : video_performer_for(o))).body.stature_m;
+  return observe_performances(std::move(s), stature);
+}
+
+Result<Session> observe_performances(Session s, double stature) {
+  const SessionOptions& o = s.options;
   Result<CameraRig> rig = frame_performance(s.video.mocap, o.camera);
   if (!rig) return rig.status();
   s.rig = *rig;
@@ -92,7 +131,6 @@ Result<Session> synthesize_session(const SessionOptions& o) {
     scenes[i].camera = s.rig.at(t - clock.start_s);
     s.true_mocap_time_s.push_back(o.pairing == Pairing::kSimultaneous ? t : matching_time(s.video, t, s.mocap));
   }
-  const double stature = (o.pairing == Pairing::kSimultaneous ? o.mocap : (o.video ? *o.video : video_performer_for(o))).body.stature_m;
   s.seen = observe_scenes(scenes, clock.rate_hz, stature, o.detector, o.seed * 104729u + 3);
   for (std::size_t i = 0; i < s.frames.size(); ++i) {
     s.seen.detected.frame_index[i] = s.seen.truth.frame_index[i] = s.frames[i].index;

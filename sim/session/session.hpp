@@ -23,6 +23,9 @@ std::optional<Pairing> pairing_from_name(std::string_view name);
 struct SessionOptions {
   Pairing pairing = Pairing::kSimultaneous;
   TaijiOptions mocap;                   // the reference performer
+  // Or recorded performances: mocap files (C3D, BVH, TRC, CSV) chained as one routine, for the
+  // mocap performer and (other pairings) the video performer, the same clips in the same order.
+  std::vector<std::string> mocap_files, video_files;
   std::optional<TaijiOptions> video;    // the video performer; by default derived from the pairing
   Mistake mistake = Mistake::kNone;     // made by the mocap performer (paper Fig. 6) ...
   bool mistake_by_video = false;        // ... or by the video performer
@@ -50,5 +53,7 @@ struct Session {
 };
 
 Result<Session> synthesize_session(const SessionOptions& options);
+// The camera, clock and detector part: `session` has its options and performances.
+Result<Session> observe_performances(Session session, double video_stature_m);
 
 }  // namespace mvalign::sim

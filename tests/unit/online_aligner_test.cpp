@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 #include "align/online/online_aligner.hpp"
 #include "io/wire/envelope_codec.hpp"
@@ -14,6 +15,7 @@ namespace {
 struct OnlineRun {
   std::vector<AlignmentResult> results;
   sim::Session session;
+  int relocalisations = 0;
 };
 
 // Feeds a session's mocap and keypoint messages in log-time order, as the daemon would.
@@ -32,6 +34,7 @@ OnlineRun run_online(const sim::SessionOptions& so, OnlineAlignOptions oo, bool 
       for (AlignmentResult& r : online.feed_keypoints(*k)) run.results.push_back(std::move(r));
   }
   for (AlignmentResult& r : online.flush()) run.results.push_back(std::move(r));
+  run.relocalisations = online.relocalisations();
   return run;
 }
 
@@ -57,7 +60,11 @@ Errors errors(const OnlineRun& run) {
 TEST(OnlineAligner, CommitsEveryFrameOnceInOrderAndMatchesTheTruth) {
   sim::SessionOptions so;
   so.mocap.duration_s = 90;
-  const OnlineRun run = run_online(so, {});
+  OnlineAlignOptions oo;
+  if (const char* e = std::getenv("CAMERA_EVERY")) oo.camera_every_s = std::atof(e);
+  if (const char* e = std::getenv("STEP")) oo.step_frames = std::atoi(e);
+  if (const char* e = std::getenv("WINDOW")) oo.window_s = std::atof(e);
+  const OnlineRun run = run_online(so, oo);
   ASSERT_EQ(run.results.size(), run.session.frames.size()) << "one committed result per video frame";
   for (std::size_t i = 0; i < run.results.size(); ++i) {
     EXPECT_EQ(run.results[i].video_frame_index, static_cast<std::int64_t>(i));
@@ -67,8 +74,8 @@ TEST(OnlineAligner, CommitsEveryFrameOnceInOrderAndMatchesTheTruth) {
     }
   }
   const Errors e = errors(run);
-  std::printf("  online simultaneous: spatial mean %.2f px, temporal median %.1f ms over %zu frames\n", e.spatial_mean_px,
-              e.temporal_median_ms, e.frames);
+  std::printf("  online simultaneous: spatial mean %.2f px, temporal median %.1f ms over %zu frames, %d relocalisations\n",
+              e.spatial_mean_px, e.temporal_median_ms, e.frames, run.relocalisations);
   EXPECT_LT(e.spatial_mean_px, 8.5);
   EXPECT_LT(e.temporal_median_ms, 33.4);
 }
@@ -117,4 +124,26 @@ TEST(OnlineAligner, BadOptionsAreRefused) {
 }
 
 }  // namespace
+}  // namespace mvalign
+namespace mvalign {
+TEST(OnlineAlignerDebug, Blocks) {
+  if (!std::getenv("DEBUG_BLOCKS")) GTEST_SKIP();
+  sim::SessionOptions so;
+  so.mocap.duration_s = 90;
+  OnlineAlignOptions oo;
+  oo.window_s = std::atof(std::getenv("DEBUG_BLOCKS"));
+  const auto run = run_online(so, oo);
+  for (std::size_t b = 0; b < run.results.size(); b += 150) {
+    double sum = 0, dt = 0; int n = 0;
+    for (std::size_t i = b; i < std::min(b + 150, run.results.size()); ++i) {
+      const auto& r = run.results[i];
+      dt += std::abs(r.mocap_time_s - run.session.true_mocap_time_s[i]);
+      for (int j = 0; j < kJointCount; ++j) {
+        const Keypoint2& t = run.session.seen.truth.keypoints[KeypointSequence::at(static_cast<int>(i), joint_at(j))];
+        sum += (r.joints[static_cast<std::size_t>(j)].projected_px - Eigen::Vector2f(t.x_px, t.y_px)).norm(); ++n;
+      }
+    }
+    std::printf("%5zu: %.1f px, |dt| %.3f s, offset %.1f %.1f\n", b, sum / n, dt / 150, run.results[b].offset_px.x(), run.results[b].offset_px.y());
+  }
+}
 }  // namespace mvalign

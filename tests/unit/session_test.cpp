@@ -209,3 +209,36 @@ TEST(Session, BadOptionsAreRefusedByName) {
 
 }  // namespace
 }  // namespace mvalign
+
+#include "sim/performer/clip_chain.hpp"
+#include "sim/performer/procedural_performer.hpp"
+
+namespace mvalign {
+namespace {
+
+TEST(ClipChain, JoinsClipsWithoutJumpsAndKnowsTheirCorrespondence) {
+  std::vector<MocapSequence> clips;
+  for (std::uint32_t seed : {1u, 2u, 3u}) {
+    sim::PerformerOptions o;
+    o.duration_s = 8;
+    o.seed = seed;
+    if (seed == 2) o.rate_hz = 50;  // another rate: resampled on the way in
+    clips.push_back(*sim::synthesize_performance(o));
+  }
+  Result<sim::Performance> p = sim::chain_clips(clips, 0.3);
+  ASSERT_TRUE(p) << p.status().message();
+  ASSERT_EQ(p->score.size(), 3u);
+  EXPECT_NEAR(p->mocap.duration_s(), 24, 0.05);
+  double biggest_step = 0;
+  for (int f = 1; f < p->mocap.frame_count; ++f)
+    for (int j = 0; j < kJointCount; ++j)
+      biggest_step = std::max(biggest_step, (p->mocap.pos(f, joint_at(j)) - p->mocap.pos(f - 1, joint_at(j))).norm());
+  EXPECT_LT(biggest_step, 0.08) << "no joint jumps at a join [m per frame at 100 Hz]";
+  // The same clips chained again correspond clip by clip.
+  const sim::Performance q = *sim::chain_clips({clips[0], clips[1], clips[2]}, 0.0);
+  EXPECT_NEAR(sim::matching_time(*p, 12.5, q), 12.5, 1e-6);
+  EXPECT_FALSE(sim::chain_clips({}));
+}
+
+}  // namespace
+}  // namespace mvalign

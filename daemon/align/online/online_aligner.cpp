@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 #include "align/pipeline/warp_tools.hpp"
 
@@ -398,7 +399,7 @@ void OnlineAligner::trim() {
   const std::int64_t keep_from = committed_until_ - static_cast<std::int64_t>(options_.window_s * options_.video_rate_hz) -
                                  static_cast<std::int64_t>(options_.camera_history_s * options_.video_rate_hz);
   const std::int64_t excess = keep_from - first_index_;
-  if (excess < 300) return;
+  if (excess < 300 || std::getenv("NO_TRIM")) return;
   const auto n = static_cast<std::size_t>(excess);
   erase_front(video_.frame_index, n);
   erase_front(video_.person_count, n);

@@ -1,0 +1,228 @@
+"""End to end over loopback: mvalign-sim replay -> mvalignd -> a Python subscriber, with the
+accuracy of what comes out, the faults it is told of, its recording, and its config checks."""
+
+import json
+import signal
+import subprocess
+import time
+
+import numpy as np
+import pytest
+import zmq
+from mcap.reader import make_reader
+
+import mvalign
+from sim_tools import free_port, program
+
+
+def synth(out, *args):
+    sim = program("mvalign-sim", "sim/mvalign-sim")
+    subprocess.run([sim, "synth", "--no-openpose", "--out", str(out), *args], check=True, timeout=300, stdout=subprocess.DEVNULL)
+    return out
+
+
+@pytest.fixture(scope="module")
+def simultaneous(tmp_path_factory):
+    return synth(tmp_path_factory.mktemp("simultaneous"), "--duration", "90")
+
+
+class Daemon:
+    """mvalignd on free loopback ports, with subscribers to its results and status."""
+
+    def __init__(self, tmp, calibration, *settings):
+        self.input = f"tcp://127.0.0.1:{free_port()}"
+        ports = {k: free_port() for k in ("results", "status", "preview", "control")}
+        self.recording = tmp / "daemon.mcap"
+        args = [program("mvalignd", "daemon/app/mvalignd"), "--set", f"camera.calibration={calibration}",
+                "--set", f'inputs.endpoints=["{self.input}"]', "--set", f"recording.path={self.recording}",
+                "--set", "inputs.stall_s=0.5"]
+        for k, p in ports.items():
+            args += ["--set", f"outputs.{k}=tcp://127.0.0.1:{p}"]
+        for s in settings:
+            args += ["--set", s]
+        self.proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        ctx = zmq.Context.instance()
+        self.results = ctx.socket(zmq.SUB)
+        self.results.setsockopt(zmq.RCVHWM, 0)
+        self.results.connect(f"tcp://127.0.0.1:{ports['results']}")
+        self.results.setsockopt(zmq.SUBSCRIBE, b"")
+        self.status = ctx.socket(zmq.SUB)
+        self.status.connect(f"tcp://127.0.0.1:{ports['status']}")
+        self.status.setsockopt(zmq.SUBSCRIBE, b"")
+        self.control = ctx.socket(zmq.DEALER)
+        self.control.connect(f"tcp://127.0.0.1:{ports['control']}")
+        self.by_frame = {}
+        self.statuses = []
+
+    def pump(self, seconds):
+        """Collects results and status for `seconds`."""
+        end = time.time() + seconds
+        poller = zmq.Poller()
+        poller.register(self.results, zmq.POLLIN)
+        poller.register(self.status, zmq.POLLIN)
+        while time.time() < end:
+            events = dict(poller.poll(100))
+            if self.results in events:
+                while True:
+                    try:
+                        _, buf = self.results.recv_multipart(zmq.NOBLOCK)
+                    except zmq.Again:
+                        break
+                    r = mvalign.decode(buf).payload
+                    assert r.video_frame_index not in self.by_frame, "committed results are sent once"
+                    self.by_frame[r.video_frame_index] = r
+            if self.status in events:
+                _, buf = self.status.recv_multipart()
+                self.statuses.append(mvalign.decode(buf).payload)
+
+    def ask(self, command, argument=""):
+        self.control.send(mvalign.encode_control_request(1, time.time_ns(), "test", 7, command, argument))
+        assert self.control.poll(5000), "the daemon answers its control channel"
+        return mvalign.decode(self.control.recv()).payload
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.communicate(timeout=30)
+
+    def stop(self):
+        self.proc.send_signal(signal.SIGTERM)
+        _, err = self.proc.communicate(timeout=30)
+        for s in (self.results, self.status, self.control):
+            s.close(linger=0)
+        return self.proc.returncode, err
+
+
+def replay(source, endpoint, *args):
+    sim = program("mvalign-sim", "sim/mvalign-sim")
+    out = subprocess.run([sim, "replay", str(source), "--endpoint", endpoint, "--topics", "/mocap,/keypoints", *args],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout)
+
+
+def errors(by_frame, truth_csv):
+    truth = np.genfromtxt(truth_csv, delimiter=",", skip_header=1)
+    frames = np.array(sorted(by_frame))
+    t = np.array([by_frame[i].mocap_time_s for i in frames])
+    proj = np.array([by_frame[i].projected_px for i in frames])
+    true_joints = truth[frames, 2:].reshape(-1, 14, 2)
+    spatial = np.nanmean(np.linalg.norm(proj - true_joints, axis=2))
+    return spatial, np.median(np.abs(t - truth[frames, 1])) * 1e3, t
+
+
+def test_simultaneous_session_live(simultaneous, tmp_path, request):
+    d = Daemon(tmp_path, simultaneous / "camera.yml")
+    request.addfinalizer(lambda: d.__exit__())
+    d.pump(1.0)
+    report = replay(simultaneous / "session.mcap", d.input, "--speed", "20")
+    d.pump(3.0)
+    frames = report["sent"]["/keypoints"]
+    assert len(d.by_frame) == frames, "an AlignmentResult for every video frame"
+    spatial, temporal_ms, _ = errors(d.by_frame, simultaneous / "truth.csv")
+    print(f"live simultaneous: spatial mean {spatial:.2f} px, temporal median {temporal_ms:.1f} ms")
+    assert spatial < 8.5 and temporal_ms < 33.4
+    r = next(iter(d.by_frame.values()))
+    assert r.state == "committed" and r.stage_times_ns[0] > 0
+    status = d.statuses[-1]
+    streams = {s["name"]: s for s in status.streams}
+    assert streams["keypoints"]["received"] == frames and streams["mocap"]["received"] == report["sent"]["/mocap"]
+    assert status.lag_frames == 30 and status.recording
+    reply = d.ask("state_query")
+    assert reply.ok and reply.state == "tracking"
+    code, err = d.stop()
+    assert code == 0, err
+    # The recording is complete: every input and every result.
+    with open(d.recording, "rb") as f:
+        counts = {}
+        for _, channel, _ in make_reader(f).iter_messages():
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+    assert counts["/keypoints"] == frames and counts["/results"] == frames and counts["/mocap"] == report["sent"]["/mocap"]
+
+
+def test_online_matches_offline(simultaneous, tmp_path, request):
+    cli = program("mvalign", "daemon/app/mvalign")
+    subprocess.run([cli, "align", "--mocap", str(simultaneous / "mocap.c3d"), "--keypoints", str(simultaneous / "keypoints.csv"),
+                    "--camera", str(simultaneous / "camera.yml"), "--out", str(tmp_path / "offline")], check=True,
+                   capture_output=True, timeout=300)
+    offline = np.genfromtxt(tmp_path / "offline" / "alignment.csv", delimiter=",", skip_header=1)
+    d = Daemon(tmp_path, simultaneous / "camera.yml")
+    request.addfinalizer(lambda: d.__exit__())
+    d.pump(1.0)
+    replay(simultaneous / "session.mcap", d.input, "--speed", "20")
+    d.pump(3.0)
+    d.stop()
+    spatial_online, _, t_online = errors(d.by_frame, simultaneous / "truth.csv")
+    truth = np.genfromtxt(simultaneous / "truth.csv", delimiter=",", skip_header=1)
+    spatial_offline = np.nanmean(np.linalg.norm(offline[:, 2:].reshape(-1, 14, 2) - truth[:, 2:].reshape(-1, 14, 2), axis=2))
+    frames = np.array(sorted(d.by_frame))
+    within = np.abs(t_online - offline[frames, 1]) <= 2 / 30
+    print(f"online {spatial_online:.2f} px vs offline {spatial_offline:.2f} px; warp within 2 frames: {within.mean():.3f}")
+    assert spatial_online <= 1.2 * spatial_offline
+    assert within.mean() >= 0.95
+
+
+def test_faults_are_survived_and_reported(simultaneous, tmp_path, request):
+    d = Daemon(tmp_path, simultaneous / "camera.yml")
+    request.addfinalizer(lambda: d.__exit__())
+    d.pump(1.0)
+    report = replay(simultaneous / "session.mcap", d.input, "--speed", "20", "--seed", "3",
+                    "--fault", "drop=0.01", "--fault", "malformed=0.01", "--fault", "truncate=0.005",
+                    "--fault", "duplicate=0.01", "--fault", "reorder=0.01", "--fault", "restart=40",
+                    "--fault", "clockjump=60:2.5", "--fault", "stall=/keypoints:70:1.5")
+    d.pump(3.0)
+    assert d.proc.poll() is None, "the daemon is still running"
+    f = report["faults"]
+    assert f["dropped"] > 0 and f["malformed"] > 0 and f["restarts"] == 1 and f["stalled"] > 0
+    streams = {s["name"]: s for s in d.statuses[-1].streams}
+    rejected = streams["mocap"]["rejected"] + streams["keypoints"]["rejected"]
+    assert f["malformed"] <= rejected <= f["malformed"] + f["truncated"]
+    assert streams["mocap"]["dropped"] + streams["keypoints"]["dropped"] > 0
+    assert streams["mocap"]["duplicated"] + streams["keypoints"]["duplicated"] > 0
+    assert streams["mocap"]["reordered"] + streams["keypoints"]["reordered"] > 0
+    messages = " ".join(s.message for s in d.statuses)
+    assert "restarted" in messages and "jumped" in messages and "keypoints stalled" in messages
+    # Alignment went on: most frames still have a committed result, and it is still good.
+    assert len(d.by_frame) > 0.9 * report["sent"]["/keypoints"]
+    spatial, temporal_ms, _ = errors(d.by_frame, simultaneous / "truth.csv")
+    print(f"with faults: {len(d.by_frame)} results, spatial mean {spatial:.2f} px, temporal median {temporal_ms:.1f} ms")
+    assert spatial < 12
+    code, err = d.stop()
+    assert code == 0, err
+
+
+def test_inter_subject_against_a_reference_file(tmp_path, request):
+    session = synth(tmp_path / "inter", "--duration", "90", "--pairing", "inter")
+    d = Daemon(tmp_path, session / "camera.yml", f"alignment.reference={session / 'mocap.c3d'}")
+    request.addfinalizer(lambda: d.__exit__())
+    d.pump(1.0)
+    sim = program("mvalign-sim", "sim/mvalign-sim")
+    out = subprocess.run([sim, "replay", str(session / "session.mcap"), "--endpoint", d.input, "--topics", "/keypoints",
+                          "--speed", "20"], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    d.pump(3.0)
+    frames = json.loads(out.stdout)["sent"]["/keypoints"]
+    assert len(d.by_frame) == frames
+    spatial, temporal_ms, _ = errors(d.by_frame, session / "truth.csv")
+    print(f"live inter-subject: spatial mean {spatial:.2f} px, temporal median {temporal_ms:.1f} ms")
+    assert temporal_ms < 500
+    d.stop()
+
+
+def test_config_errors_name_the_key(tmp_path):
+    daemon = program("mvalignd", "daemon/app/mvalignd")
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[alignment]\nlag_frames = "soon"\n')
+    out = subprocess.run([daemon, "--config", str(bad), "--check-config"], capture_output=True, text=True, timeout=30)
+    assert out.returncode == 2 and "alignment.lag_frames must be an integer" in out.stderr
+    bad.write_text("[alignment]\nlag_frame = 3\n")
+    out = subprocess.run([daemon, "--config", str(bad), "--check-config"], capture_output=True, text=True, timeout=30)
+    assert out.returncode == 2 and "unknown key 'alignment.lag_frame'" in out.stderr
+    out = subprocess.run([daemon, "--check-config"], capture_output=True, text=True, timeout=30)
+    assert out.returncode == 2 and "camera.calibration" in out.stderr
+    out = subprocess.run([daemon, "--print-config", "--set", "camera.width_px=1280", "--set", "camera.height_px=720"],
+                         capture_output=True, text=True, timeout=30)
+    assert out.returncode == 0 and "lag_frames = 30" in out.stdout and "width_px = 1280" in out.stdout

@@ -1,0 +1,422 @@
+#include "app/daemon/daemon.hpp"
+
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <map>
+#include <optional>
+#include <zmq.hpp>
+
+#include "align/online/online_aligner.hpp"
+#include "app/daemon/stream_monitor.hpp"
+#include "formats/calibration.hpp"
+#include "formats/load.hpp"
+#include "io/recording/session_recording.hpp"
+#include "io/wire/envelope_codec.hpp"
+
+namespace mvalign::daemon {
+namespace {
+
+std::int64_t monotonic_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+std::int64_t wall_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+std::span<const std::uint8_t> bytes_of(const zmq::message_t& m) {
+  return {static_cast<const std::uint8_t*>(m.data()), m.size()};
+}
+std::span<const std::uint8_t> bytes_of(const std::string& s) {
+  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
+}
+
+DaemonState state_of(OnlineState s) {
+  switch (s) {
+    case OnlineState::kAcquiring: return DaemonState::kAcquiring;
+    case OnlineState::kTracking: return DaemonState::kTracking;
+    case OnlineState::kRelocalising: return DaemonState::kRelocalising;
+  }
+  return DaemonState::kIdle;
+}
+
+// A sender clock that jumps: a step in its timestamps far from the stream's usual step.
+class ClockWatch {
+ public:
+  std::optional<double> on(std::int64_t sender_ns) {
+    std::optional<double> jump;
+    if (last_ns_ != 0) {
+      const double step_s = (sender_ns - last_ns_) * 1e-9;
+      if (typical_s_ > 0 && std::abs(step_s - typical_s_) > 0.5 + 10 * typical_s_) jump = step_s - typical_s_;
+      else typical_s_ = typical_s_ > 0 ? 0.95 * typical_s_ + 0.05 * step_s : step_s;
+    }
+    last_ns_ = sender_ns;
+    return jump;
+  }
+
+ private:
+  std::int64_t last_ns_ = 0;
+  double typical_s_ = 0;
+};
+
+class DaemonImpl final : public Daemon {
+ public:
+  DaemonImpl(DaemonConfig c, OnlineAlignOptions o, std::optional<MocapSequence> reference)
+      : config_(std::move(c)), options_(o), aligner_(o), reference_(std::move(reference)) {
+    if (reference_) aligner_.set_reference(*reference_);
+    running_ = config_.start_running;
+  }
+
+  Status run(const std::atomic<bool>& stop) override {
+    try {
+      return loop(stop);
+    } catch (const zmq::error_t& e) {
+      close_recording();
+      results_.close();
+      status_.close();
+      preview_.close();
+      return Status(ErrorCode::kIo, std::string("ZeroMQ: ") + e.what());
+    }
+  }
+
+ private:
+  Status loop(const std::atomic<bool>& stop) {
+    zmq::context_t& ctx = ctx_;
+    std::vector<zmq::socket_t> inputs;
+    for (const std::string& e : config_.input_endpoints) {
+      zmq::socket_t s(ctx, zmq::socket_type::sub);
+      s.set(zmq::sockopt::rcvhwm, 100000);
+      s.set(zmq::sockopt::linger, 0);
+      s.connect(e);
+      s.set(zmq::sockopt::subscribe, "");
+      inputs.push_back(std::move(s));
+    }
+    auto bind_pub = [&](const std::string& endpoint, int hwm) {
+      zmq::socket_t s(ctx, zmq::socket_type::pub);
+      s.set(zmq::sockopt::sndhwm, hwm);
+      s.set(zmq::sockopt::linger, 500);
+      s.bind(endpoint);
+      return s;
+    };
+    results_ = bind_pub(config_.results_endpoint, config_.send_hwm);
+    status_ = bind_pub(config_.status_endpoint, 100);
+    preview_ = bind_pub(config_.preview_endpoint, 2);  // latest-frame semantics: a slow viewer skips
+    zmq::socket_t control(ctx, zmq::socket_type::router);
+    control.set(zmq::sockopt::linger, 0);
+    control.bind(config_.control_endpoint);
+    if (config_.record) MVALIGN_RETURN_IF_ERROR(open_recording(config_.recording_path));
+
+    started_ns_ = monotonic_ns();
+    std::int64_t next_status = started_ns_;
+    std::vector<zmq::pollitem_t> items;
+    for (auto& s : inputs) items.push_back({s.handle(), 0, ZMQ_POLLIN, 0});
+    items.push_back({control.handle(), 0, ZMQ_POLLIN, 0});
+    while (!stop) {
+      const std::int64_t wait_ms = std::clamp<std::int64_t>((next_status - monotonic_ns()) / 1'000'000, 0, 50);
+      try {
+        zmq::poll(items.data(), items.size(), std::chrono::milliseconds(wait_ms));
+      } catch (const zmq::error_t& e) {
+        if (e.num() == EINTR) continue;  // a signal (SIGTERM sets `stop`)
+        throw;
+      }
+      for (std::size_t i = 0; i < inputs.size(); ++i) {
+        if (!(items[i].revents & ZMQ_POLLIN)) continue;
+        for (int n = 0; n < 1000; ++n) {  // drain, but let the status and control in regularly
+          std::vector<zmq::message_t> parts;
+          if (!recv_multipart(inputs[i], &parts)) break;
+          on_input(parts);
+        }
+      }
+      if (items.back().revents & ZMQ_POLLIN) on_control(control);
+      const std::int64_t now = monotonic_ns();
+      // The end of the keypoint stream (or a stall): commit what is pending instead of waiting.
+      if (keypoints_.stalled(now, config_.stall_s) && aligner_.video_rows() > 0 && !flushed_since_last_keypoints_) {
+        publish_results(aligner_.flush(), now, false);
+        flushed_since_last_keypoints_ = true;
+      }
+      if (now >= next_status) {
+        publish_status(now);
+        next_status += static_cast<std::int64_t>(config_.status_period_s * 1e9);
+        if (next_status < now) next_status = now + static_cast<std::int64_t>(config_.status_period_s * 1e9);
+      }
+    }
+    publish_results(aligner_.flush(), monotonic_ns(), false);
+    publish_status(monotonic_ns());
+    close_recording();
+    // The context waits for every socket: close ours before it goes.
+    for (auto& s : inputs) s.close();
+    control.close();
+    results_.close();
+    status_.close();
+    preview_.close();
+    return Status::ok();
+  }
+
+  static bool recv_multipart(zmq::socket_t& s, std::vector<zmq::message_t>* parts) {
+    zmq::message_t m;
+    if (!s.recv(m, zmq::recv_flags::dontwait)) return false;
+    parts->push_back(std::move(m));
+    while (parts->back().more() && parts->size() < 8) {
+      zmq::message_t next;
+      if (!s.recv(next, zmq::recv_flags::none)) break;
+      parts->push_back(std::move(next));
+    }
+    return true;
+  }
+
+  void on_input(const std::vector<zmq::message_t>& parts) {
+    const std::int64_t now = monotonic_ns();
+    // [topic, Envelope] or a bare Envelope.
+    const zmq::message_t& body = parts.back();
+    Result<Message> m = parts.size() <= 2 ? wire::decode(bytes_of(body)) : Result<Message>(parse_error("more than two message parts"));
+    if (!m) {
+      const std::string topic = parts.size() == 2 ? parts[0].to_string() : "";
+      monitor_for_topic(topic).on_rejected();
+      ++rejected_total_;
+      last_problem_ = "rejected a buffer on '" + topic + "': " + m.status().message();
+      return;
+    }
+    StreamMonitor* monitor = monitor_for(m->payload);
+    if (!monitor) return;  // results, status, truth ...: not inputs
+    const Arrival a = monitor->on_message(m->header.source, m->header.seq, now);
+    if (a == Arrival::kDuplicate) return;
+    if (a == Arrival::kRestart) last_problem_ = "publisher '" + m->header.source + "' restarted (sequence back to " + std::to_string(m->header.seq) + ")";
+    if (auto jump = clocks_[monitor].on(m->header.t_ns))
+      last_problem_ = "clock of '" + m->header.source + "' jumped by " + std::to_string(*jump) + " s";
+    const bool is_video = std::holds_alternative<VideoFrame>(m->payload);
+    if (recorder_ && (!is_video || config_.record_video)) record(recording::topic_of(m->payload), bytes_of(body));
+    if (is_video) {
+      preview_.send(zmq::buffer(std::string("/preview")), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
+      preview_.send(zmq::buffer(body.data(), body.size()), zmq::send_flags::dontwait);
+      return;
+    }
+    if (!running_) return;
+    if (const auto* f = std::get_if<MocapFrame>(&m->payload)) {
+      aligner_.feed_mocap(*f);
+    } else if (const auto* k = std::get_if<KeypointFrame>(&m->payload)) {
+      flushed_since_last_keypoints_ = false;
+      received_at_[k->video_frame_index] = now;
+      const std::int64_t t0 = monotonic_ns();
+      std::vector<AlignmentResult> results = aligner_.feed_keypoints(*k);
+      align_ms_.add((monotonic_ns() - t0) * 1e-6);
+      publish_results(std::move(results), now);
+    }
+  }
+
+  // `trigger_ns`: arrival of the message that let these frames commit. Ingest-to-publish beyond
+  // the lag is the time from there to each result going out (frames committed in a burst at
+  // acquisition, or at the end of a stream, are not counted).
+  void publish_results(std::vector<AlignmentResult> results, std::int64_t trigger_ns, bool count_latency = true) {
+    count_latency = count_latency && results.size() <= 2;
+    for (AlignmentResult& r : results) {
+      const std::int64_t now = monotonic_ns();
+      auto it = received_at_.find(r.video_frame_index);
+      r.stage_times.received_t_ns = it != received_at_.end() ? it->second : 0;
+      r.stage_times.aligned_t_ns = now;
+      r.stage_times.published_t_ns = now;
+      const std::string bytes = wire::encode(Message{{results_seq_++, wall_ns(), ClockSource::kHostRealtime, config_.source_name}, r});
+      results_.send(zmq::buffer(std::string("/results")), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
+      results_.send(zmq::buffer(bytes), zmq::send_flags::dontwait);
+      if (recorder_) record(recording::kResultsTopic, bytes_of(bytes));
+      if (count_latency) ingest_ms_.add((now - trigger_ns) * 1e-6);
+      if (it != received_at_.end()) received_at_.erase(received_at_.begin(), std::next(it));
+      ++published_;
+    }
+  }
+
+  void publish_status(std::int64_t now) {
+    DaemonStatus s;
+    s.state = running_ ? state_of(aligner_.state()) : DaemonState::kIdle;
+    s.uptime_s = (now - started_ns_) * 1e-9;
+    for (const StreamMonitor* m : {&mocap_, &keypoints_, &video_, &sync_}) s.streams.push_back(m->stats(now, config_.stall_s));
+    s.latencies = {{"align", static_cast<float>(align_ms_.percentile(0.5)), static_cast<float>(align_ms_.percentile(0.99))},
+                   {"ingest_to_publish", static_cast<float>(ingest_ms_.percentile(0.5)), static_cast<float>(ingest_ms_.percentile(0.99))}};
+    s.sync_confidence = static_cast<float>(aligner_.temporal_confidence());
+    if (aligner_.camera()) {
+      s.camera_rotation_sd_deg = aligner_.camera()->rotation_sd_deg;
+      s.camera_position_sd_m = aligner_.camera()->position_sd_m;
+    }
+    s.lag_frames = options_.lag_frames;
+    s.recording = recorder_.has_value();
+    s.recording_path = recorder_ ? recorder_->path().string() : "";
+    std::string msg = std::to_string(published_) + " results published";
+    if (reference_) msg += ", reference " + reference_->source.path;
+    if (aligner_.relocalisations() > 0) msg += ", camera relocalised " + std::to_string(aligner_.relocalisations()) + " times";
+    for (const StreamMonitor* m : {&mocap_, &keypoints_})
+      if (m->stalled(now, config_.stall_s)) msg += ", " + m->stats(now, config_.stall_s).name + " stalled";
+    if (!last_problem_.empty()) msg += "; last problem: " + last_problem_;
+    s.message = msg;
+    const std::string bytes = wire::encode(Message{{status_seq_++, wall_ns(), ClockSource::kHostRealtime, config_.source_name}, s});
+    status_.send(zmq::buffer(std::string("/status")), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
+    status_.send(zmq::buffer(bytes), zmq::send_flags::dontwait);
+    if (recorder_) record(recording::kStatusTopic, bytes_of(bytes));
+  }
+
+  void on_control(zmq::socket_t& control) {
+    std::vector<zmq::message_t> parts;
+    while (recv_multipart(control, &parts)) {
+      // ROUTER: [identity, (empty,) request]
+      ControlReply reply;
+      Result<Message> m = parts.size() >= 2 ? wire::decode(bytes_of(parts.back())) : Result<Message>(parse_error("no request frame"));
+      if (!m || !std::holds_alternative<ControlRequest>(m->payload)) {
+        reply.ok = false;
+        reply.message = m ? "not a ControlRequest" : m.status().message();
+      } else {
+        reply = handle(std::get<ControlRequest>(m->payload));
+        if (recorder_) record(recording::kControlTopic, bytes_of(parts.back()));
+      }
+      reply.state = running_ ? state_of(aligner_.state()) : DaemonState::kIdle;
+      const std::string bytes = wire::encode(Message{{control_seq_++, wall_ns(), ClockSource::kHostRealtime, config_.source_name}, reply});
+      for (std::size_t i = 0; i + 1 < parts.size(); ++i) control.send(parts[i], zmq::send_flags::sndmore);
+      control.send(zmq::buffer(bytes), zmq::send_flags::dontwait);
+      if (recorder_) record(recording::kControlTopic, bytes_of(bytes));
+      parts.clear();
+    }
+  }
+
+  ControlReply handle(const ControlRequest& r) {
+    ControlReply reply{r.request_id, true, "", DaemonState::kIdle};
+    switch (r.command) {
+      case ControlCommand::kStateQuery:
+        reply.message = std::to_string(published_) + " results published, " + std::to_string(keypoints_.received()) + " keypoint frames received";
+        break;
+      case ControlCommand::kStart: running_ = true; reply.message = "running"; break;
+      case ControlCommand::kStop: running_ = false; reply.message = "stopped: inputs are counted and recorded, not aligned"; break;
+      case ControlCommand::kReset:
+        aligner_.reset();
+        received_at_.clear();
+        reply.message = "reset: acquiring again";
+        break;
+      case ControlCommand::kLoadReference: {
+        Result<MocapSequence> m = load_mocap(r.argument);
+        if (!m) {
+          reply.ok = false;
+          reply.message = m.status().message();
+        } else {
+          reference_ = *m;
+          aligner_.set_reference(std::move(*m));
+          reply.message = "reference " + r.argument + " loaded (" + std::to_string(reference_->frame_count) + " frames)";
+        }
+        break;
+      }
+      case ControlCommand::kRecordingStart: {
+        close_recording();
+        Status st = open_recording(r.argument);
+        reply.ok = st.is_ok();
+        reply.message = st.is_ok() ? "recording to " + recorder_->path().string() : st.message();
+        break;
+      }
+      case ControlCommand::kRecordingStop:
+        reply.message = recorder_ ? "recording " + recorder_->path().string() + " closed" : "was not recording";
+        close_recording();
+        break;
+    }
+    return reply;
+  }
+
+  Status open_recording(const std::string& explicit_path) {
+    std::string path = explicit_path;
+    if (path.empty()) {
+      char name[64];
+      const std::time_t t = std::time(nullptr);
+      std::tm tm{};
+      gmtime_r(&t, &tm);
+      std::strftime(name, sizeof name, "mvalign-%Y%m%d-%H%M%S.mcap", &tm);
+      path = (std::filesystem::path(config_.recording_dir) / name).string();
+    }
+    Result<recording::Recorder> r = recording::Recorder::create(path, {{"tool", "mvalignd"}});
+    if (!r) return r.status();
+    recorder_ = std::move(*r);
+    return Status::ok();
+  }
+
+  void record(const char* topic, std::span<const std::uint8_t> bytes) {
+    Status st = recorder_->record(topic, static_cast<std::uint64_t>(wall_ns()), bytes);
+    if (!st) {  // a full disk must not stop alignment: say so, stop recording
+      last_problem_ = "recording stopped: " + st.message();
+      recorder_.reset();
+    }
+  }
+
+  void close_recording() {
+    if (!recorder_) return;
+    Status st = recorder_->close();
+    if (!st) std::fprintf(stderr, "mvalignd: %s\n", st.message().c_str());
+    recorder_.reset();
+  }
+
+  StreamMonitor* monitor_for(const Payload& p) {
+    if (std::holds_alternative<MocapFrame>(p)) return &mocap_;
+    if (std::holds_alternative<KeypointFrame>(p)) return &keypoints_;
+    if (std::holds_alternative<VideoFrame>(p)) return &video_;
+    if (std::holds_alternative<SyncEvent>(p)) return &sync_;
+    return nullptr;
+  }
+  StreamMonitor& monitor_for_topic(const std::string& topic) {
+    if (topic == recording::kMocapTopic) return mocap_;
+    if (topic == recording::kVideoTopic) return video_;
+    if (topic == recording::kSyncTopic) return sync_;
+    return keypoints_;  // unknown topics count against the keypoints, the stream that matters most
+  }
+
+  DaemonConfig config_;
+  OnlineAlignOptions options_;
+  OnlineAligner aligner_;
+  std::optional<MocapSequence> reference_;
+  bool running_ = true;
+  zmq::context_t ctx_{1};  // before the sockets: destroyed after them
+  zmq::socket_t results_, status_, preview_;
+  std::optional<recording::Recorder> recorder_;
+  StreamMonitor mocap_{"mocap"}, keypoints_{"keypoints"}, video_{"video"}, sync_{"sync"};
+  std::map<const StreamMonitor*, ClockWatch> clocks_;
+  LatencySummary align_ms_, ingest_ms_;
+  std::map<std::int64_t, std::int64_t> received_at_;  // video frame -> when its keypoints arrived [ns]
+  std::uint64_t results_seq_ = 0, status_seq_ = 0, control_seq_ = 0, published_ = 0, rejected_total_ = 0;
+  std::int64_t started_ns_ = 0;
+  bool flushed_since_last_keypoints_ = false;
+  std::string last_problem_;
+};
+
+}  // namespace
+
+Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& c) {
+  MVALIGN_RETURN_IF_ERROR(check_config(c));
+  OnlineAlignOptions o;
+  o.lag_frames = c.lag_frames;
+  o.window_s = c.window_s;
+  o.step_frames = c.step_frames;
+  o.acquire_s = c.acquire_s;
+  o.camera_every_s = c.camera_every_s;
+  o.mocap_keep_s = c.mocap_keep_s;
+  o.video_rate_hz = c.video_rate_hz;
+  if (!c.calibration.empty()) {
+    Result<CalibrationSet> set = read_calibration(c.calibration);
+    if (!set) return set.status().with_context("camera.calibration");
+    const CameraCalibration* cam = c.calibration_name.empty() ? &set->cameras.front() : set->find(c.calibration_name);
+    if (!cam) return invalid_argument("camera.name: no camera '" + c.calibration_name + "' in " + c.calibration);
+    o.intrinsics = cam->intrinsics;
+  } else {
+    o.intrinsics.width_px = c.width_px;
+    o.intrinsics.height_px = c.height_px;
+    o.intrinsics.fx_px = o.intrinsics.fy_px = c.focal_px;
+    o.intrinsics.cx_px = 0.5 * c.width_px;
+    o.intrinsics.cy_px = 0.5 * c.height_px;
+  }
+  MVALIGN_RETURN_IF_ERROR(o.check());
+  std::optional<MocapSequence> reference;
+  if (!c.reference.empty()) {
+    Result<MocapSequence> m = load_mocap(c.reference);
+    if (!m) return m.status().with_context("alignment.reference");
+    reference = std::move(*m);
+  }
+  if (c.record && c.recording_path.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(c.recording_dir, ec);
+    if (ec) return Status(ErrorCode::kIo, "recording.directory: " + c.recording_dir + ": " + ec.message());
+  }
+  return std::unique_ptr<Daemon>(new DaemonImpl(c, o, std::move(reference)));
+}
+
+}  // namespace mvalign::daemon

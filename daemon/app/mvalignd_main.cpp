@@ -1,0 +1,93 @@
+// mvalignd: the live daemon (see app/daemon/daemon.hpp).
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "app/daemon/daemon.hpp"
+#include "app/daemon/daemon_config.hpp"
+#include "formats/file_bytes.hpp"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop = true; }
+
+void usage(std::FILE* out) {
+  std::fputs(
+      "usage: mvalignd [--config FILE] [--set section.key=value]... [--check-config] [--print-config]\n"
+      "  --config FILE     TOML configuration (mvalignd --print-config shows every key and its default)\n"
+      "  --set K=V         override one key, e.g. --set alignment.lag_frames=15 (repeatable)\n"
+      "  --check-config    validate the configuration and exit (0: valid)\n"
+      "  --print-config    print the configuration in effect as TOML and exit\n"
+      "SIGTERM or SIGINT: commit what is pending, close the recording, exit 0.\n",
+      out);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace mvalign;
+  std::string config_path;
+  std::vector<std::string> overrides;
+  bool check_only = false, print = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if ((a == "--config" || a == "--set") && i + 1 < argc) {
+      (a == "--config" ? config_path : overrides.emplace_back()) = argv[++i];
+    } else if (a == "--check-config") {
+      check_only = true;
+    } else if (a == "--print-config") {
+      print = true;
+    } else if (a == "--help" || a == "-h") {
+      usage(stdout);
+      return 0;
+    } else {
+      std::fprintf(stderr, "mvalignd: unknown argument '%s'\n", a.c_str());
+      usage(stderr);
+      return 2;
+    }
+  }
+  std::string text;
+  if (!config_path.empty()) {
+    Result<std::string> bytes = read_file_bytes(config_path);
+    if (!bytes) {
+      std::fprintf(stderr, "mvalignd: %s\n", bytes.status().message().c_str());
+      return 2;
+    }
+    text = *bytes;
+  }
+  Result<daemon::DaemonConfig> config = daemon::parse_config(text, config_path.empty() ? "defaults" : config_path, overrides);
+  if (!config) {
+    std::fprintf(stderr, "mvalignd: %s\n", config.status().message().c_str());
+    return 2;
+  }
+  if (print) {
+    std::fputs(daemon::describe_config(*config).c_str(), stdout);
+    return 0;
+  }
+  Result<std::unique_ptr<daemon::Daemon>> d = daemon::Daemon::create(*config);
+  if (!d) {
+    std::fprintf(stderr, "mvalignd: %s\n", d.status().message().c_str());
+    return 2;
+  }
+  if (check_only) {
+    std::printf("mvalignd: configuration is valid\n");
+    return 0;
+  }
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigaction(SIGTERM, &sa, nullptr);
+  sigaction(SIGINT, &sa, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+  std::fprintf(stderr, "mvalignd: subscribing to %zu input(s); results on %s, status on %s, control on %s\n",
+               config->input_endpoints.size(), config->results_endpoint.c_str(), config->status_endpoint.c_str(),
+               config->control_endpoint.c_str());
+  Status st = (*d)->run(g_stop);
+  if (!st) {
+    std::fprintf(stderr, "mvalignd: %s\n", st.message().c_str());
+    return 1;
+  }
+  return 0;
+}
