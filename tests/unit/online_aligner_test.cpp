@@ -2,7 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
+#include <map>
 
 #include "align/online/online_aligner.hpp"
 #include "io/wire/envelope_codec.hpp"
@@ -15,7 +15,7 @@ namespace {
 struct OnlineRun {
   std::vector<AlignmentResult> results;
   sim::Session session;
-  int relocalisations = 0;
+  int relocalisations = 0, reacquisitions = 0;
 };
 
 // Feeds a session's mocap and keypoint messages in log-time order, as the daemon would.
@@ -35,6 +35,7 @@ OnlineRun run_online(const sim::SessionOptions& so, OnlineAlignOptions oo, bool 
   }
   for (AlignmentResult& r : online.flush()) run.results.push_back(std::move(r));
   run.relocalisations = online.relocalisations();
+  run.reacquisitions = online.reacquisitions();
   return run;
 }
 
@@ -60,11 +61,7 @@ Errors errors(const OnlineRun& run) {
 TEST(OnlineAligner, CommitsEveryFrameOnceInOrderAndMatchesTheTruth) {
   sim::SessionOptions so;
   so.mocap.duration_s = 90;
-  OnlineAlignOptions oo;
-  if (const char* e = std::getenv("CAMERA_EVERY")) oo.camera_every_s = std::atof(e);
-  if (const char* e = std::getenv("STEP")) oo.step_frames = std::atoi(e);
-  if (const char* e = std::getenv("WINDOW")) oo.window_s = std::atof(e);
-  const OnlineRun run = run_online(so, oo);
+  const OnlineRun run = run_online(so, {});
   ASSERT_EQ(run.results.size(), run.session.frames.size()) << "one committed result per video frame";
   for (std::size_t i = 0; i < run.results.size(); ++i) {
     EXPECT_EQ(run.results[i].video_frame_index, static_cast<std::int64_t>(i));
@@ -74,8 +71,8 @@ TEST(OnlineAligner, CommitsEveryFrameOnceInOrderAndMatchesTheTruth) {
     }
   }
   const Errors e = errors(run);
-  std::printf("  online simultaneous: spatial mean %.2f px, temporal median %.1f ms over %zu frames, %d relocalisations\n",
-              e.spatial_mean_px, e.temporal_median_ms, e.frames, run.relocalisations);
+  std::printf("  online simultaneous: spatial mean %.2f px, temporal median %.1f ms over %zu frames, camera relocalised %d, warp reacquired %d\n",
+              e.spatial_mean_px, e.temporal_median_ms, e.frames, run.relocalisations, run.reacquisitions);
   EXPECT_LT(e.spatial_mean_px, 8.5);
   EXPECT_LT(e.temporal_median_ms, 33.4);
 }
@@ -113,6 +110,43 @@ TEST(OnlineAligner, MemoryStaysBoundedOnALongStream) {
   EXPECT_LE(max_rows, static_cast<std::size_t>((10 + 10) * 30 + 300 + oo.lag_frames + 1));
 }
 
+// The video jumps back: after frame 1500 it shows what it showed 10 s earlier (an edit, or a
+// performer repeating a passage), with the frame numbers running on. The warp cannot follow a
+// jump beyond its band, the residuals say it is lost, and the video since then is aligned afresh.
+TEST(OnlineAligner, AcquiresAgainWhenLost) {
+  sim::SessionOptions so;
+  so.mocap.duration_s = 120;
+  sim::Session s = *sim::synthesize_session(so);
+  OnlineAlignOptions oo;
+  oo.intrinsics = s.rig.nominal.intrinsics;
+  OnlineAligner online(oo);
+  constexpr std::int64_t kCut = 1500, kSkip = -300;
+  std::vector<AlignmentResult> results;
+  std::map<std::int64_t, KeypointFrame> frames;
+  std::vector<Message> messages;
+  for (const auto& m : sim::session_messages(s))
+    messages.push_back(*wire::decode(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(m.envelope.data()), m.envelope.size())));
+  for (const Message& m : messages)
+    if (const auto* k = std::get_if<KeypointFrame>(&m.payload)) frames[k->video_frame_index] = *k;
+  for (const Message& m : messages) {
+    if (const auto* f = std::get_if<MocapFrame>(&m.payload)) online.feed_mocap(*f);
+    const auto* k = std::get_if<KeypointFrame>(&m.payload);
+    if (!k) continue;
+    KeypointFrame shown = *k;
+    if (k->video_frame_index >= kCut) shown.persons = frames[k->video_frame_index + kSkip].persons;
+    for (AlignmentResult& r : online.feed_keypoints(shown)) results.push_back(std::move(r));
+  }
+  EXPECT_GE(online.reacquisitions(), 1);
+  // Well after the jump, the warp is right again (true time: that of the frame shown).
+  std::vector<double> late;
+  for (const AlignmentResult& r : results)
+    if (r.video_frame_index > kCut + 600)
+      late.push_back(std::abs(r.mocap_time_s - s.true_mocap_time_s[static_cast<std::size_t>(r.video_frame_index + kSkip)]));
+  ASSERT_GT(late.size(), 300u);
+  std::sort(late.begin(), late.end());
+  EXPECT_LT(late[late.size() / 2], 0.05) << "[s]";
+}
+
 TEST(OnlineAligner, BadOptionsAreRefused) {
   OnlineAlignOptions o;
   EXPECT_FALSE(o.check()) << "no image size";
@@ -124,26 +158,4 @@ TEST(OnlineAligner, BadOptionsAreRefused) {
 }
 
 }  // namespace
-}  // namespace mvalign
-namespace mvalign {
-TEST(OnlineAlignerDebug, Blocks) {
-  if (!std::getenv("DEBUG_BLOCKS")) GTEST_SKIP();
-  sim::SessionOptions so;
-  so.mocap.duration_s = 90;
-  OnlineAlignOptions oo;
-  oo.window_s = std::atof(std::getenv("DEBUG_BLOCKS"));
-  const auto run = run_online(so, oo);
-  for (std::size_t b = 0; b < run.results.size(); b += 150) {
-    double sum = 0, dt = 0; int n = 0;
-    for (std::size_t i = b; i < std::min(b + 150, run.results.size()); ++i) {
-      const auto& r = run.results[i];
-      dt += std::abs(r.mocap_time_s - run.session.true_mocap_time_s[i]);
-      for (int j = 0; j < kJointCount; ++j) {
-        const Keypoint2& t = run.session.seen.truth.keypoints[KeypointSequence::at(static_cast<int>(i), joint_at(j))];
-        sum += (r.joints[static_cast<std::size_t>(j)].projected_px - Eigen::Vector2f(t.x_px, t.y_px)).norm(); ++n;
-      }
-    }
-    std::printf("%5zu: %.1f px, |dt| %.3f s, offset %.1f %.1f\n", b, sum / n, dt / 150, run.results[b].offset_px.x(), run.results[b].offset_px.y());
-  }
-}
 }  // namespace mvalign

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 
 #include "align/pipeline/warp_tools.hpp"
 
@@ -69,6 +68,9 @@ void OnlineAligner::reset() {
   camera_.reset();
   camera_level_px_ = 0;
   high_residuals_ = 0;
+  recent_residual_px_.clear();
+  acquired_level_px_ = 0;
+  lost_since_.reset();
   confidence_ = 0;
   state_ = OnlineState::kAcquiring;
 }
@@ -158,6 +160,10 @@ std::vector<AlignmentResult> OnlineAligner::feed_keypoints(const KeypointFrame& 
     if (!acquire()) return {};
     last_step_ = last_camera_ = newest;
   } else {
+    if (lost_since_ && newest - *lost_since_ >= static_cast<std::int64_t>(options_.reacquire_s * options_.video_rate_hz)) {
+      reacquire(newest);
+      last_step_ = newest;
+    }
     if (newest - last_step_ >= options_.step_frames) track(newest);
     if (newest - last_camera_ >= static_cast<std::int64_t>(options_.camera_every_s * options_.video_rate_hz)) {
       refresh_camera();
@@ -361,9 +367,48 @@ std::vector<AlignmentResult> OnlineAligner::commit_until(std::int64_t last) {
                                    : mocap_.start_time_s;
     if (r > 0 && std::isfinite(warp_s_[static_cast<std::size_t>(r - 1)])) w = std::max(w, warp_s_[static_cast<std::size_t>(r - 1)]);
     out.push_back(result_for(r));
+    watch_residual(out.back().mean_residual_px, newest);
   }
   trim();
   return out;
+}
+
+void OnlineAligner::watch_residual(double residual_px, std::int64_t newest) {
+  if (!(residual_px >= 0)) return;
+  recent_residual_px_.push_back(residual_px);
+  const std::size_t window = static_cast<std::size_t>(5 * options_.video_rate_hz);
+  if (recent_residual_px_.size() > window) recent_residual_px_.pop_front();
+  if (recent_residual_px_.size() < window) return;
+  const double level = median_of(std::vector<double>(recent_residual_px_.begin(), recent_residual_px_.end()));
+  if (acquired_level_px_ <= 0) {
+    acquired_level_px_ = level;
+    return;
+  }
+  // A warp that lost its way (a repeated movement taken for the next one, a cut in the video)
+  // does not come back by itself: the residuals say so, and the video since then is aligned
+  // afresh once there is enough of it (feed_keypoints).
+  if (!lost_since_ && level > std::max(options_.lost_ratio * acquired_level_px_, options_.lost_floor_px))
+    lost_since_ = newest - options_.lag_frames - static_cast<std::int64_t>(recent_residual_px_.size() / 2);  // where the median crossed
+}
+
+bool OnlineAligner::reacquire(std::int64_t newest) {
+  const int rows = static_cast<int>(newest - std::max(first_index_, *lost_since_) + 1);
+  lost_since_.reset();
+  recent_residual_px_.clear();
+  acquired_level_px_ = 0;
+  const int first = row_of(newest) - rows + 1;
+  const KeypointSequence recent = rows_of(video_, first, rows);
+  AlignInput in{&mocap_, &recent, options_.video_rate_hz, options_.intrinsics, std::optional(camera_->camera.cam_from_world)};
+  Result<AlignmentRecord> rec = align_offline(in, options_.acquire);
+  if (!rec) return false;
+  ++reacquisitions_;
+  camera_ = rec->camera;
+  camera_level_px_ = rec->camera.mean_distance_px;
+  for (int i = 0; i < rows; ++i)
+    if (first_index_ + first + i >= committed_until_) warp_s_[static_cast<std::size_t>(first + i)] = rec->frames[static_cast<std::size_t>(i)].mocap_time_s;
+  cleaned_ = std::move(rec->cleaned);
+  cleaned_first_ = first_index_ + first;
+  return true;
 }
 
 std::vector<AlignmentResult> OnlineAligner::flush() {
@@ -399,7 +444,7 @@ void OnlineAligner::trim() {
   const std::int64_t keep_from = committed_until_ - static_cast<std::int64_t>(options_.window_s * options_.video_rate_hz) -
                                  static_cast<std::int64_t>(options_.camera_history_s * options_.video_rate_hz);
   const std::int64_t excess = keep_from - first_index_;
-  if (excess < 300 || std::getenv("NO_TRIM")) return;
+  if (excess < 300) return;
   const auto n = static_cast<std::size_t>(excess);
   erase_front(video_.frame_index, n);
   erase_front(video_.person_count, n);

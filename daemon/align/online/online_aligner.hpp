@@ -41,6 +41,9 @@ struct OnlineAlignOptions {
   double camera_every_s = 5;        // camera refresh period [s of video]
   double camera_history_s = 30;     // committed frames it uses [s]
   double relocalise_ratio = 2.5;    // residual over its running level that means a moved camera
+  double lost_ratio = 3.0;          // committed residuals this far above their level after acquisition: lost, acquire again
+  double lost_floor_px = 15;        // ... and above this [px]
+  double reacquire_s = 20;          // video since the loss that the new alignment uses [s]
   double mocap_keep_s = 120;        // live mocap kept [s]
   int max_video_gap_frames = 60;    // a longer gap in frame numbers restarts acquisition
   double video_rate_hz = 30;
@@ -67,6 +70,7 @@ class OnlineAligner {
   const std::optional<CameraPoseEstimate>& camera() const { return camera_; }
   int lag_frames() const { return options_.lag_frames; }
   int relocalisations() const { return relocalisations_; }
+  int reacquisitions() const { return reacquisitions_; }
   std::int64_t committed_until() const { return committed_until_; }  // next frame to commit
   std::size_t mocap_frames() const { return static_cast<std::size_t>(mocap_.frame_count); }
   std::size_t video_rows() const { return static_cast<std::size_t>(video_.frame_count()); }
@@ -80,6 +84,9 @@ class OnlineAligner {
   int row_of(std::int64_t index) const { return static_cast<int>(index - first_index_); }
   double mocap_frame_of(double mocap_time_s) const { return (mocap_time_s - mocap_.start_time_s) * mocap_.rate_hz; }
   void trim();
+  void watch_residual(double mean_residual_px, std::int64_t newest);
+  bool reacquire(std::int64_t newest);
+  std::optional<std::int64_t> lost_since_;  // first frame of the residuals that said we are lost
 
   OnlineAlignOptions options_;
   bool fixed_reference_ = false;
@@ -94,7 +101,9 @@ class OnlineAligner {
   std::int64_t last_step_ = 0, last_camera_ = 0;
   std::optional<CameraPoseEstimate> camera_;
   double camera_level_px_ = 0;
-  int high_residuals_ = 0, relocalisations_ = 0;
+  int high_residuals_ = 0, relocalisations_ = 0, reacquisitions_ = 0;
+  std::deque<double> recent_residual_px_;  // of the latest committed frames
+  double acquired_level_px_ = 0;           // their median soon after (re)acquisition
   double confidence_ = 0;
   OnlineState state_ = OnlineState::kAcquiring;
 };
