@@ -175,16 +175,15 @@ class DaemonImpl final : public Daemon {
       const std::string topic = parts.size() == 2 ? parts[0].to_string() : "";
       monitor_for_topic(topic).on_rejected();
       ++rejected_total_;
-      last_problem_ = "rejected a buffer on '" + topic + "': " + m.status().message();
+      note("rejected buffers", "on '" + topic + "': " + m.status().message());
       return;
     }
     StreamMonitor* monitor = monitor_for(m->payload);
     if (!monitor) return;  // results, status, truth ...: not inputs
     const Arrival a = monitor->on_message(m->header.source, m->header.seq, now);
     if (a == Arrival::kDuplicate) return;
-    if (a == Arrival::kRestart) last_problem_ = "publisher '" + m->header.source + "' restarted (sequence back to " + std::to_string(m->header.seq) + ")";
-    if (auto jump = clocks_[monitor].on(m->header.t_ns))
-      last_problem_ = "clock of '" + m->header.source + "' jumped by " + std::to_string(*jump) + " s";
+    if (a == Arrival::kRestart) note("publisher restarted", "'" + m->header.source + "', sequence back to " + std::to_string(m->header.seq));
+    if (auto jump = clocks_[monitor].on(m->header.t_ns)) note("sender clock jumped", "'" + m->header.source + "' by " + std::to_string(*jump) + " s");
     const bool is_video = std::holds_alternative<VideoFrame>(m->payload);
     if (recorder_ && (!is_video || config_.record_video)) record(recording::topic_of(m->payload), bytes_of(body));
     if (is_video) {
@@ -246,7 +245,8 @@ class DaemonImpl final : public Daemon {
     if (aligner_.relocalisations() > 0) msg += ", camera relocalised " + std::to_string(aligner_.relocalisations()) + " times";
     for (const StreamMonitor* m : {&mocap_, &keypoints_})
       if (m->stalled(now, config_.stall_s)) msg += ", " + m->stats(now, config_.stall_s).name + " stalled";
-    if (!last_problem_.empty()) msg += "; last problem: " + last_problem_;
+    if (aligner_.reacquisitions() > 0) msg += ", warp reacquired " + std::to_string(aligner_.reacquisitions()) + " times";
+    for (const auto& [kind, seen] : problems_) msg += "; " + kind + " x" + std::to_string(seen.first) + " (last: " + seen.second + ")";
     s.message = msg;
     const std::string bytes = wire::encode(Message{{status_seq_++, wall_ns(), ClockSource::kHostRealtime, config_.source_name}, s});
     status_.send(zmq::buffer(std::string("/status")), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
@@ -335,9 +335,16 @@ class DaemonImpl final : public Daemon {
   void record(const char* topic, std::span<const std::uint8_t> bytes) {
     Status st = recorder_->record(topic, static_cast<std::uint64_t>(wall_ns()), bytes);
     if (!st) {  // a full disk must not stop alignment: say so, stop recording
-      last_problem_ = "recording stopped: " + st.message();
+      note("recording stopped", st.message());
       recorder_.reset();
     }
+  }
+
+  // Problems seen, by kind: how often, and the latest detail (reported in every Status).
+  void note(const std::string& kind, const std::string& detail) {
+    auto& [count, last] = problems_[kind];
+    ++count;
+    last = detail;
   }
 
   void close_recording() {
@@ -376,7 +383,7 @@ class DaemonImpl final : public Daemon {
   std::uint64_t results_seq_ = 0, status_seq_ = 0, control_seq_ = 0, published_ = 0, rejected_total_ = 0;
   std::int64_t started_ns_ = 0;
   bool flushed_since_last_keypoints_ = false;
-  std::string last_problem_;
+  std::map<std::string, std::pair<std::uint64_t, std::string>> problems_;
 };
 
 }  // namespace
