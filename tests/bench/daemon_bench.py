@@ -1,0 +1,113 @@
+"""Benchmark of mvalignd with the simulator (figures go to the README's performance table).
+
+    .venv/bin/python tests/bench/daemon_bench.py [--minutes M] [--fps F] [--speed S]
+
+Synthesises a session (default 5 minutes, 60 fps video, 100 Hz mocap), starts mvalignd, replays
+mocap and keypoints into it at S x real time, and reports: per-frame processing p50/p99 and
+ingest-to-publish p99 beyond the lag (from the daemon's own Status), whether every video frame
+got its result (no loss), and the daemon's resident memory over the run (sampled from /proc).
+"""
+
+import argparse
+import json
+import pathlib
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+import zmq
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "client"))
+sys.path.insert(0, str(ROOT / "client" / "tests"))
+import mvalign  # noqa: E402
+from sim_tools import free_port  # noqa: E402
+
+BUILD = ROOT / "build"
+
+
+def rss_mb(pid):
+    for line in open(f"/proc/{pid}/status"):
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+    return 0.0
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--minutes", type=float, default=5)
+    ap.add_argument("--fps", type=float, default=60)
+    ap.add_argument("--speed", default="20")
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = pathlib.Path(tmp)
+        t0 = time.time()
+        subprocess.run([BUILD / "sim/mvalign-sim", "synth", "--duration", str(args.minutes * 60), "--fps", str(args.fps),
+                        "--no-openpose", "--out", tmp / "s"], check=True, stdout=subprocess.DEVNULL)
+        synth_s = time.time() - t0
+        inp, res, st, ctl, pre = (free_port() for _ in range(5))
+        daemon = subprocess.Popen([BUILD / "daemon/app/mvalignd", "--set", f"camera.calibration={tmp / 's/camera.yml'}",
+                                   "--set", f"camera.video_rate_hz={args.fps}", "--set", "alignment.lag_frames=30",
+                                   "--set", f'inputs.endpoints=["tcp://127.0.0.1:{inp}"]', "--set", f"recording.path={tmp / 'd.mcap'}",
+                                   "--set", f"outputs.results=tcp://127.0.0.1:{res}", "--set", f"outputs.status=tcp://127.0.0.1:{st}",
+                                   "--set", f"outputs.control=tcp://127.0.0.1:{ctl}", "--set", f"outputs.preview=tcp://127.0.0.1:{pre}"],
+                                  stderr=subprocess.DEVNULL)
+        ctx = zmq.Context()
+        results = ctx.socket(zmq.SUB)
+        results.setsockopt(zmq.RCVHWM, 0)
+        results.connect(f"tcp://127.0.0.1:{res}")
+        results.setsockopt(zmq.SUBSCRIBE, b"")
+        status = ctx.socket(zmq.SUB)
+        status.connect(f"tcp://127.0.0.1:{st}")
+        status.setsockopt(zmq.SUBSCRIBE, b"")
+        memory, got, last = [], set(), [None]
+        done = threading.Event()
+
+        def watch():
+            while not done.is_set():
+                memory.append(rss_mb(daemon.pid))
+                time.sleep(0.5)
+
+        def listen():
+            poller = zmq.Poller()
+            poller.register(results, zmq.POLLIN)
+            poller.register(status, zmq.POLLIN)
+            while not done.is_set():
+                for sock, _ in poller.poll(100):
+                    _, buf = sock.recv_multipart()
+                    m = mvalign.decode(buf).payload
+                    if sock is results:
+                        got.add(m.video_frame_index)
+                    else:
+                        last[0] = m
+
+        threads = [threading.Thread(target=watch), threading.Thread(target=listen)]
+        for t in threads:
+            t.start()
+        time.sleep(1.0)
+        t0 = time.time()
+        out = subprocess.run([BUILD / "sim/mvalign-sim", "replay", tmp / "s/session.mcap", "--endpoint", f"tcp://127.0.0.1:{inp}",
+                              "--speed", args.speed, "--topics", "/mocap,/keypoints"], capture_output=True, text=True, check=True)
+        replay_s = time.time() - t0
+        time.sleep(3.0)
+        done.set()
+        for t in threads:
+            t.join()
+        daemon.terminate()
+        daemon.wait(timeout=30)
+        report = json.loads(out.stdout)
+        frames = report["sent"]["/keypoints"]
+        lat = {x["name"]: x for x in last[0].latencies}
+        print(f"mvalignd, {args.minutes:g}-minute session, video {args.fps:g} fps + mocap 100 Hz, replayed at {args.speed} x "
+              f"({report['log_span_s'] / replay_s:.1f} x real time achieved; synth {synth_s:.1f} s):")
+        print(f"  per-frame processing p50 {lat['align']['p50_ms']:.3f} ms, p99 {lat['align']['p99_ms']:.3f} ms")
+        print(f"  ingest-to-publish beyond the lag p50 {lat['ingest_to_publish']['p50_ms']:.3f} ms, p99 {lat['ingest_to_publish']['p99_ms']:.3f} ms")
+        print(f"  results {len(got)} of {frames} video frames ({'no loss' if len(got) == frames else 'LOSS'}), "
+              f"not taken by the daemon {report['not_taken']}")
+        print(f"  resident memory: start {memory[1]:.0f} MB, peak {max(memory):.0f} MB, end {memory[-1]:.0f} MB")
+
+
+if __name__ == "__main__":
+    main()
