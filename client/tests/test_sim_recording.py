@@ -15,6 +15,17 @@ import mvalign
 from sim_tools import free_port, program
 
 
+def subscriber(*topics):
+    """A SUB socket on a free loopback port (the replay binds it), keeping everything it gets."""
+    port = free_port()
+    sub = zmq.Context.instance().socket(zmq.SUB)
+    sub.setsockopt(zmq.RCVHWM, 0)
+    sub.connect(f"tcp://127.0.0.1:{port}")
+    for t in topics:
+        sub.setsockopt(zmq.SUBSCRIBE, t)
+    return port, sub
+
+
 @pytest.fixture(scope="module")
 def session(tmp_path_factory):
     out = tmp_path_factory.mktemp("session")
@@ -67,12 +78,7 @@ def test_a_cut_off_recording_keeps_its_complete_records(session, tmp_path):
     assert seen > 1000
     # Our own reader says where it stopped, and replays the rest.
     sim = program("mvalign-sim", "sim/mvalign-sim")
-    port = free_port()
-    ctx = zmq.Context.instance()
-    sub = ctx.socket(zmq.SUB)
-    sub.setsockopt(zmq.RCVHWM, 0)
-    sub.connect(f"tcp://127.0.0.1:{port}")
-    sub.setsockopt(zmq.SUBSCRIBE, b"")
+    port, sub = subscriber(b"")
     proc = subprocess.run([sim, "replay", str(cut), "--endpoint", f"tcp://127.0.0.1:{port}", "--speed", "max", "--wait-s", "10"],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
@@ -89,13 +95,7 @@ def test_a_cut_off_recording_keeps_its_complete_records(session, tmp_path):
 
 def test_replay_with_faults_reports_what_it_did(session):
     sim = program("mvalign-sim", "sim/mvalign-sim")
-    port = free_port()
-    ctx = zmq.Context.instance()
-    sub = ctx.socket(zmq.SUB)
-    sub.setsockopt(zmq.RCVHWM, 0)
-    sub.connect(f"tcp://127.0.0.1:{port}")
-    sub.setsockopt(zmq.SUBSCRIBE, b"/keypoints")
-    sub.setsockopt(zmq.SUBSCRIBE, b"/mocap")
+    port, sub = subscriber(b"/keypoints", b"/mocap")
     proc = subprocess.Popen([sim, "replay", str(session / "session.mcap"), "--endpoint", f"tcp://127.0.0.1:{port}", "--speed", "max",
                              "--fault", "drop=0.02", "--fault", "malformed=0.01@/keypoints", "--fault", "duplicate=0.01",
                              "--fault", "reorder=0.01", "--seed", "4", "--topics", "/mocap,/keypoints"],

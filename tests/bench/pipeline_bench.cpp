@@ -5,8 +5,6 @@
 //   clean     Kalman + RTS cleaning of 9,000 frames x 14 joints
 //   ctw       one CCA + DTW iteration at 9,000 frames (peer: tslearn.metrics.ctw_path)
 // Usage: mvalign_bench [pipeline|dtw|clean|ctw|all] | dtw-file PATH. Single-threaded by construction.
-#include <sys/resource.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -21,18 +19,15 @@
 #include "sim/camera/observe.hpp"
 #include "sim/performer/procedural_performer.hpp"
 
+#include "bench_util.hpp"
+
 using namespace mvalign;
-using Clock = std::chrono::steady_clock;
+using bench::Clock;
+using bench::peak_rss_mb;
+using bench::seconds_since;
 
 namespace {
 
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-double peak_rss_mb() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return static_cast<double>(u.ru_maxrss) / 1024.0;  // Linux reports kB
-}
 
 struct Session {
   MocapSequence mocap;

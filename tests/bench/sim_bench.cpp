@@ -4,8 +4,6 @@
 //   replay  mocap and keypoints over ZeroMQ on loopback at 50x real time and as fast as
 //           taken, into a subscriber in this process (issue: >= 50x without loss)
 // Usage: mvalign_sim_bench [synth|render|replay|all]
-#include <sys/resource.h>
-
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -19,18 +17,15 @@
 #include "sim/session/session.hpp"
 #include "sim/session/session_files.hpp"
 
+#include "bench_util.hpp"
+
 using namespace mvalign;
-using Clock = std::chrono::steady_clock;
+using bench::Clock;
+using bench::peak_rss_mb;
+using bench::seconds_since;
 
 namespace {
 
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-double peak_rss_mb() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return static_cast<double>(u.ru_maxrss) / 1024.0;
-}
 
 sim::Session five_minutes() {
   sim::SessionOptions o;
