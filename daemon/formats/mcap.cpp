@@ -5,6 +5,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <sstream>
 #include <string_view>
 
 namespace mvalign::mcap {
@@ -246,16 +247,27 @@ Status Writer::close() {
 // ---- Reader ---------------------------------------------------------------------------------
 
 Result<Reader> Reader::open(const std::filesystem::path& path) {
-  Reader r;
-  r.path_ = path;
   std::error_code ec;
-  r.size_ = std::filesystem::file_size(path, ec);
+  const std::uint64_t size = std::filesystem::file_size(path, ec);
   if (ec) return Status(ErrorCode::kIo, path.string() + ": cannot read: " + ec.message());
-  r.in_.open(path, std::ios::binary);
-  if (!r.in_) return Status(ErrorCode::kIo, path.string() + ": cannot open");
+  auto in = std::make_unique<std::ifstream>(path, std::ios::binary);
+  if (!*in) return Status(ErrorCode::kIo, path.string() + ": cannot open");
+  return start(std::move(in), size, path);
+}
+
+Result<Reader> Reader::from_bytes(std::string bytes, const std::string& name) {
+  const std::uint64_t size = bytes.size();
+  return start(std::make_unique<std::istringstream>(std::move(bytes)), size, name);
+}
+
+Result<Reader> Reader::start(std::unique_ptr<std::istream> in, std::uint64_t size, const std::filesystem::path& name) {
+  Reader r;
+  r.path_ = name;
+  r.size_ = size;
+  r.in_ = std::move(in);
   char magic[kMagicSize];
-  if (!r.in_.read(magic, kMagicSize) || std::memcmp(magic, kMagic, kMagicSize) != 0)
-    return parse_error(path.string() + ": not an MCAP file (no \\x89MCAP0 magic at byte 0)");
+  if (size < kMagicSize || !r.in_->read(magic, kMagicSize) || std::memcmp(magic, kMagic, kMagicSize) != 0)
+    return parse_error(name.string() + ": not an MCAP file (no \\x89MCAP0 magic at byte 0)");
   r.offset_ = kMagicSize;
   return r;
 }
@@ -276,7 +288,7 @@ Result<std::optional<Message>> Reader::next() {
       truncated_ = offset_ < size_;  // cut off inside a record header
       return std::optional<Message>();
     }
-    if (!in_.read(head, 9)) return Status(ErrorCode::kIo, path_.string() + ": read failed at byte " + std::to_string(offset_));
+    if (!in_->read(head, 9)) return Status(ErrorCode::kIo, path_.string() + ": read failed at byte " + std::to_string(offset_));
     const std::uint8_t opcode = static_cast<std::uint8_t>(head[0]);
     std::uint64_t length = 0;
     for (int i = 0; i < 8; ++i) length |= static_cast<std::uint64_t>(static_cast<std::uint8_t>(head[1 + i])) << (8 * i);
@@ -287,7 +299,7 @@ Result<std::optional<Message>> Reader::next() {
       return std::optional<Message>();
     }
     std::string body(length, '\0');
-    if (!in_.read(body.data(), static_cast<std::streamsize>(length)))
+    if (!in_->read(body.data(), static_cast<std::streamsize>(length)))
       return Status(ErrorCode::kIo, path_.string() + ": read failed at byte " + std::to_string(offset_));
     const std::uint64_t at = offset_;
     offset_ += 9 + length;

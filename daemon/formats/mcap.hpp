@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -79,6 +80,8 @@ class Writer {
 class Reader {
  public:
   static Result<Reader> open(const std::filesystem::path& path);
+  // The same over bytes in memory (`name` in messages).
+  static Result<Reader> from_bytes(std::string bytes, const std::string& name);
   // The next message, or nullopt at the end (or at a cut-off record: see truncated()).
   Result<std::optional<Message>> next();
   const std::map<std::uint16_t, Schema>& schemas() const { return schemas_; }
@@ -91,8 +94,9 @@ class Reader {
 
  private:
   Result<std::optional<Message>> handle(std::uint8_t opcode, const std::string& body);
+  static Result<Reader> start(std::unique_ptr<std::istream> in, std::uint64_t size, const std::filesystem::path& name);
   std::filesystem::path path_;
-  std::ifstream in_;
+  std::unique_ptr<std::istream> in_;
   std::uint64_t offset_ = 0, size_ = 0;
   bool footer_seen_ = false, truncated_ = false, in_summary_ = false;
   std::map<std::uint16_t, Schema> schemas_;

@@ -4,7 +4,11 @@
 //   dtw       the banded DTW kernel on 24-dimensional frames [cells/s]
 //   clean     Kalman + RTS cleaning of 9,000 frames x 14 joints
 //   ctw       one CCA + DTW iteration at 9,000 frames (peer: tslearn.metrics.ctw_path)
-// Usage: mvalign_bench [pipeline|dtw|clean|ctw|all] | dtw-file PATH. Single-threaded by construction.
+//   camera    MCMC against cv::solvePnPRansac (and EPnP) on inter-subject pairs: the mocap of one
+//             performer at the true warp, the CPM-like detections of another, 10 seeded sessions;
+//             judged by how far the projected mocap (with the per-frame offset) lands from the
+//             video performer's true joints
+// Usage: mvalign_bench [pipeline|dtw|clean|ctw|camera|all] | dtw-file PATH. Single-threaded by construction.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -18,6 +22,8 @@
 #include "align/temporal/dtw.hpp"
 #include "sim/camera/observe.hpp"
 #include "sim/performer/procedural_performer.hpp"
+#include "sim/session/session.hpp"
+#include "align/spatial/camera_pose.hpp"
 
 #include "bench_util.hpp"
 
@@ -177,12 +183,95 @@ void bench_clean() {
 
 }  // namespace
 
+// Mean distance [px] of the projected mocap joints, shifted by each frame's median offset to the
+// detections, from the video performer's true joints.
+double corrected_error(const sim::Session& s, const CameraCalibration& cam, const std::vector<int>& rows) {
+  double sum = 0;
+  int n = 0;
+  for (int r : rows) {
+    std::array<Eigen::Vector3d, kJointCount> joints;
+    sim::joints_at(s.mocap.mocap, s.true_mocap_time_s[static_cast<std::size_t>(r)], &joints);
+    std::array<Eigen::Vector2d, kJointCount> px;
+    std::array<bool, kJointCount> ok{};
+    std::vector<double> dx, dy;
+    for (int j = 0; j < kJointCount; ++j) {
+      const auto k = static_cast<std::size_t>(j);
+      ok[k] = project(cam, joints[k], &px[k]);
+      const Keypoint2& d = s.seen.detected.keypoints[KeypointSequence::at(r, joint_at(j))];
+      if (ok[k] && d.confidence > 0.3) dx.push_back(d.x_px - px[k].x()), dy.push_back(d.y_px - px[k].y());
+    }
+    if (dx.size() < 3) continue;
+    std::nth_element(dx.begin(), dx.begin() + static_cast<long>(dx.size() / 2), dx.end());
+    std::nth_element(dy.begin(), dy.begin() + static_cast<long>(dy.size() / 2), dy.end());
+    const Eigen::Vector2d offset(dx[dx.size() / 2], dy[dy.size() / 2]);
+    for (int j = 0; j < kJointCount; ++j) {
+      const auto k = static_cast<std::size_t>(j);
+      const Keypoint2& t = s.seen.truth.keypoints[KeypointSequence::at(r, joint_at(j))];
+      if (!ok[k] || t.confidence <= 0) continue;
+      sum += std::min((px[k] + offset - Eigen::Vector2d(t.x_px, t.y_px)).norm(), 500.0);
+      ++n;
+    }
+  }
+  return n ? sum / n : 1e9;
+}
+
+void bench_camera() {
+  int wins[3] = {0, 0, 0};
+  double totals[3] = {0, 0, 0}, seconds[3] = {0, 0, 0};
+  const char* names[3] = {"MCMC", "solvePnPRansac", "EPnP"};
+  constexpr int kTrials = 10;
+  for (int trial = 0; trial < kTrials; ++trial) {
+    sim::SessionOptions so;
+    so.pairing = sim::Pairing::kInterSubject;
+    so.mocap.duration_s = 60;
+    so.seed = so.mocap.seed = 100 + static_cast<std::uint32_t>(trial);
+    so.camera.azimuth_deg = -40 + 10 * trial;
+    const sim::Session s = *sim::synthesize_session(so);
+    std::vector<Correspondence> corr;
+    std::vector<int> rows;
+    for (int r = 0; r < static_cast<int>(s.frames.size()); r += std::max<int>(1, static_cast<int>(s.frames.size()) / 60)) {
+      rows.push_back(r);
+      std::array<Eigen::Vector3d, kJointCount> joints;
+      sim::joints_at(s.mocap.mocap, s.true_mocap_time_s[static_cast<std::size_t>(r)], &joints);
+      for (int j = 0; j < kJointCount; ++j) {
+        const Keypoint2& d = s.seen.detected.keypoints[KeypointSequence::at(r, joint_at(j))];
+        if (d.confidence > 0.3) corr.push_back({joints[static_cast<std::size_t>(j)], {d.x_px, d.y_px}, 1.0});
+      }
+    }
+    const Intrinsics& in = s.rig.nominal.intrinsics;
+    double err[3];
+    auto t0 = Clock::now();
+    Result<CameraPoseEstimate> mcmc = estimate_camera_mcmc(corr, in, poses_around(corr, {2.5, 4.0, 6.0, 9.0}, 8, 1.2));
+    seconds[0] += seconds_since(t0);
+    err[0] = mcmc ? corrected_error(s, mcmc->camera, rows) : 1e9;
+    t0 = Clock::now();
+    Result<CameraCalibration> ransac = estimate_camera_pnp(corr, in, PnpMethod::kRansac);
+    seconds[1] += seconds_since(t0);
+    err[1] = ransac ? corrected_error(s, *ransac, rows) : 1e9;
+    t0 = Clock::now();
+    Result<CameraCalibration> epnp = estimate_camera_pnp(corr, in, PnpMethod::kEpnp);
+    seconds[2] += seconds_since(t0);
+    err[2] = epnp ? corrected_error(s, *epnp, rows) : 1e9;
+    const double oracle = corrected_error(s, s.rig.nominal, rows);
+    for (int k = 0; k < 3; ++k) {
+      totals[k] += std::min(err[k], 500.0);
+      wins[k] += err[k] < oracle * 1.25;  // within 25% of what the true camera gives
+    }
+    std::printf("camera trial %d (azimuth %+.0f deg): true camera %.1f px; MCMC %.1f, RANSAC %.1f, EPnP %.1f px\n", trial,
+                so.camera.azimuth_deg, oracle, err[0], err[1], err[2]);
+  }
+  for (int k = 0; k < 3; ++k)
+    std::printf("camera %s: %d/%d within 25%% of the true camera's error, mean %.1f px, %.3f s per pose\n", names[k], wins[k], kTrials,
+                totals[k] / kTrials, seconds[k] / kTrials);
+}
+
 int main(int argc, char** argv) {
   const std::string what = argc > 1 ? argv[1] : "all";
   if (what == "pipeline" || what == "all") bench_pipeline();
   if (what == "dtw" || what == "all") bench_dtw();
   if (what == "clean" || what == "all") bench_clean();
   if (what == "ctw" || what == "all") bench_ctw();
+  if (what == "camera" || what == "all") bench_camera();
   if (what == "dtw-file" && argc > 2) bench_dtw_file(argv[2]);
   return 0;
 }

@@ -1,6 +1,6 @@
 # libFuzzer targets (clang only): cmake -DMVALIGN_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++ ...
 # tests/fuzz/run.sh builds and runs each for a bounded time from the committed seed inputs.
-foreach(target C3D BVH TRC POINT_CSV KEYPOINTS_CSV OPENPOSE JSON TOML CALIBRATION ENVELOPE)
+foreach(target C3D BVH TRC POINT_CSV KEYPOINTS_CSV OPENPOSE JSON TOML CALIBRATION ENVELOPE MCAP)
   string(TOLOWER ${target} name)
   add_executable(fuzz_${name} fuzz_target.cpp)
   target_compile_definitions(fuzz_${name} PRIVATE MVALIGN_FUZZ_${target})

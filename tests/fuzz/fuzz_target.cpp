@@ -8,6 +8,7 @@
 #include "formats/c3d.hpp"
 #include "formats/calibration.hpp"
 #include "formats/keypoints_csv.hpp"
+#include "formats/mcap.hpp"
 #include "formats/openpose_json.hpp"
 #include "formats/plugin_gait.hpp"
 #include "formats/point_csv.hpp"
@@ -41,6 +42,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   (void)parse_qualisys_qca(bytes, "fuzz.qca.txt");
   (void)parse_panoptic_calibration(bytes, "fuzz.json");
   (void)parse_opencv_calibration(bytes, "fuzz.yml");
+#elif defined(MVALIGN_FUZZ_MCAP)
+  if (Result<mcap::Reader> r = mcap::Reader::from_bytes(std::string(bytes), "fuzz.mcap"))
+    for (int n = 0; n < 100000; ++n) {
+      Result<std::optional<mcap::Message>> m = r->next();
+      if (!m || !m->has_value()) break;
+    }
 #elif defined(MVALIGN_FUZZ_ENVELOPE)
   if (Result<Message> m = wire::decode(std::span(data, size))) (void)wire::encode(*m);
 #else

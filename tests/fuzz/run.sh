@@ -14,9 +14,9 @@ rm -rf "$seeds"
 declare -A globs=(
   [c3d]="*.c3d" [bvh]="*.bvh" [trc]="*.trc" [point_csv]="*_points.csv" [keypoints_csv]="*keypoints*.csv"
   [openpose]="*openpose*.json" [json]="*.json" [toml]="*.toml" [calibration]="*.qca.txt *.yml *_panoptic.json"
-  [envelope]="*.mva")
+  [envelope]="*.mva" [mcap]="*.mcap")
 status=0
-for name in c3d bvh trc point_csv keypoints_csv openpose json toml calibration envelope; do
+for name in c3d bvh trc point_csv keypoints_csv openpose json toml calibration envelope mcap; do
   mkdir -p "$seeds/$name" "$build/fuzz-corpus/$name"
   for g in ${globs[$name]}; do
     find "$top/tests/data" "$top/build/tests/sample" -name "$g" -size -200k -exec cp {} "$seeds/$name/" \; 2>/dev/null || true

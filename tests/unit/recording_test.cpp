@@ -105,3 +105,22 @@ TEST(Recording, AnAbsurdRecordLengthIsAnErrorWithItsOffset) {
 
 }  // namespace
 }  // namespace mvalign
+
+namespace mvalign {
+namespace {
+
+// Written by the `mcap` Python package (chunked, uncompressed): our reader takes other writers' files.
+TEST(Recording, ReadsAnMcapFileOfAnotherWriter) {
+  bool complete = false, truncated = true;
+  const auto back = read_all(std::filesystem::path(MVALIGN_TEST_DATA) / "golden" / "three_messages.mcap", &complete, &truncated);
+  EXPECT_TRUE(complete);
+  ASSERT_EQ(back.size(), 3u);
+  EXPECT_EQ(back[0].topic, "/mocap");
+  EXPECT_EQ(back[1].topic, "/keypoints");
+  EXPECT_EQ(back[2].log_time_ns, 1002u);
+  for (const auto& m : back)
+    EXPECT_TRUE(wire::decode(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(m.envelope.data()), m.envelope.size())));
+}
+
+}  // namespace
+}  // namespace mvalign

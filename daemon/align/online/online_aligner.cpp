@@ -249,6 +249,7 @@ void OnlineAligner::track(std::int64_t newest) {
   CtwOptions c = options_.acquire.ctw;
   c.ends = {false, true};  // anchored where the warp is final, open at the newest frame
   c.band_radius = band;
+  c.max_iterations = options_.window_ctw_iterations;  // it starts from the last warp: a few alternations settle it
   std::vector<double> clipped = predicted;
   for (double& w : clipped) w = std::clamp(w, 0.0, m - 1.0);
   const WarpPath initial = path_from_warp(clipped, m);

@@ -38,6 +38,7 @@ struct OnlineAlignOptions {
   double window_s = 10;             // sliding CTW window [s of video]
   int step_frames = 10;             // a CTW step every this many new video frames
   double band_s = 1.5;              // DTW band around the predicted warp [s]
+  int window_ctw_iterations = 3;    // CCA + DTW alternations per window step
   double camera_every_s = 5;        // camera refresh period [s of video]
   double camera_history_s = 30;     // committed frames it uses [s]
   double relocalise_ratio = 2.5;    // residual over its running level that means a moved camera
