@@ -106,6 +106,9 @@ def main():
         print(f"  ingest-to-publish beyond the lag p50 {lat['ingest_to_publish']['p50_ms']:.3f} ms, p99 {lat['ingest_to_publish']['p99_ms']:.3f} ms")
         print(f"  results {len(got)} of {frames} video frames ({'no loss' if len(got) == frames else 'LOSS'}), "
               f"not taken by the daemon {report['not_taken']}")
+        missing = sorted(set(range(frames)) - got)
+        if missing:
+            print(f"  missing frames: {len(missing)}, first {missing[:5]}, last {missing[-5:]}")
         print(f"  resident memory: start {memory[1]:.0f} MB, peak {max(memory):.0f} MB, end {memory[-1]:.0f} MB")
 
 

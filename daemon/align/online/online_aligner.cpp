@@ -64,7 +64,7 @@ void OnlineAligner::reset() {
   video_ = KeypointSequence{};
   cleaned_ = CleanedKeypoints{};
   warp_s_.clear();
-  first_index_ = committed_until_ = last_step_ = last_camera_ = cleaned_first_ = 0;
+  first_index_ = committed_until_ = last_step_ = last_camera_ = cleaned_first_ = covered_until_ = 0;
   camera_.reset();
   camera_level_px_ = 0;
   high_residuals_ = 0;
@@ -133,7 +133,7 @@ void OnlineAligner::feed_mocap(const MocapFrame& frame) {
 std::vector<AlignmentResult> OnlineAligner::feed_keypoints(const KeypointFrame& frame) {
   const std::int64_t index = frame.video_frame_index;
   if (video_.frame_count() == 0) {
-    first_index_ = committed_until_ = last_step_ = last_camera_ = index;
+    first_index_ = committed_until_ = last_step_ = last_camera_ = covered_until_ = index;
     video_.rate_hz = options_.video_rate_hz;
     video_.layout = "canonical";
     video_.image_width_px = options_.intrinsics.width_px;
@@ -164,13 +164,21 @@ std::vector<AlignmentResult> OnlineAligner::feed_keypoints(const KeypointFrame& 
       reacquire(newest);
       last_step_ = newest;
     }
-    if (newest - last_step_ >= options_.step_frames) track(newest);
+    if (!options_.external_windows && newest - last_step_ >= options_.step_frames) track(newest);
     if (newest - last_camera_ >= static_cast<std::int64_t>(options_.camera_every_s * options_.video_rate_hz)) {
       refresh_camera();
       last_camera_ = newest;
     }
   }
-  return commit_until(newest - options_.lag_frames);
+  return commit_ready();
+}
+
+std::vector<AlignmentResult> OnlineAligner::commit_ready() {
+  const std::int64_t newest = newest_frame();
+  std::int64_t last = newest - options_.lag_frames;
+  // Window steps on another thread: wait for them to cover a frame, up to twice the lag.
+  if (options_.external_windows) last = std::min(last, std::max(covered_until_, newest - 2 * options_.lag_frames));
+  return commit_until(last);
 }
 
 bool OnlineAligner::acquire() {
@@ -192,13 +200,18 @@ bool OnlineAligner::acquire() {
     warp_s_[static_cast<std::size_t>(r)] = rec->frames[static_cast<std::size_t>(r)].mocap_time_s;
   cleaned_ = std::move(rec->cleaned);
   cleaned_first_ = first_index_;
+  covered_until_ = first_index_ + rows - 1;
   state_ = OnlineState::kTracking;
   return true;
 }
 
 void OnlineAligner::track(std::int64_t newest) {
+  if (std::optional<WindowJob> job = prepare_window(newest)) apply_window(solve_window(*job));
+}
+
+std::optional<WindowJob> OnlineAligner::prepare_window(std::int64_t newest) {
   last_step_ = newest;
-  if (!camera_) return;
+  if (!camera_ || state_ == OnlineState::kAcquiring) return std::nullopt;
   const CameraCalibration& cam = camera_->camera;
   const double rate = options_.video_rate_hz, per_video = mocap_.rate_hz / rate;
   const int window = static_cast<int>(options_.window_s * rate);
@@ -207,65 +220,98 @@ void OnlineAligner::track(std::int64_t newest) {
   if (committed_until_ > first_index_) anchor = std::min(anchor, committed_until_ - 1);
   while (anchor < newest && !std::isfinite(warp_s_[static_cast<std::size_t>(row_of(anchor))])) ++anchor;
   const int a = row_of(anchor), n = static_cast<int>(newest - anchor + 1);
-  if (n < 10) return;
-  const double f0 = mocap_frame_of(warp_s_[static_cast<std::size_t>(a)]);
+  if (n < 10) return std::nullopt;
+  WindowJob job;
+  job.anchor = anchor;
+  job.per_video = per_video;
+  job.f0 = mocap_frame_of(warp_s_[static_cast<std::size_t>(a)]);
+  job.mocap_start_s = mocap_.start_time_s;
+  job.mocap_rate_hz = mocap_.rate_hz;
   // Predicted warp: known rows as they are, then on at the recent slope.
-  std::vector<double> predicted(static_cast<std::size_t>(n));
+  job.predicted.assign(static_cast<std::size_t>(n), 0.0);
   double slope = 1.0, last_known = 0;
   int known = 0;
   for (int i = 0; i < n; ++i) {
     const double w = warp_s_[static_cast<std::size_t>(a + i)];
     if (std::isfinite(w)) {
-      predicted[static_cast<std::size_t>(i)] = (mocap_frame_of(w) - f0) / per_video;
+      job.predicted[static_cast<std::size_t>(i)] = (mocap_frame_of(w) - job.f0) / per_video;
       known = i;
-      last_known = predicted[static_cast<std::size_t>(i)];
+      last_known = job.predicted[static_cast<std::size_t>(i)];
     }
   }
-  if (known >= 30) slope = std::clamp((last_known - predicted[static_cast<std::size_t>(known - 30)]) / 30.0, 0.5, 2.0);
-  for (int i = known + 1; i < n; ++i) predicted[static_cast<std::size_t>(i)] = last_known + slope * (i - known);
+  if (known >= 30) slope = std::clamp((last_known - job.predicted[static_cast<std::size_t>(known - 30)]) / 30.0, 0.5, 2.0);
+  for (int i = known + 1; i < n; ++i) job.predicted[static_cast<std::size_t>(i)] = last_known + slope * (i - known);
   const int band = std::max(2, static_cast<int>(options_.band_s * rate));
-  int m = static_cast<int>(std::ceil(predicted.back())) + band + 1;
-  m = std::min(m, static_cast<int>(std::floor((mocap_.frame_count - 1 - f0) / per_video)) + 1);
-  if (m < n / 2 || m < 10) return;  // the mocap is not there yet
-
-  KeypointSequence sub = rows_of(video_, a, n);
-  Result<CleanedKeypoints> cleaned = clean_keypoints(sub, options_.acquire.clean);
-  if (!cleaned) return;
-  RowMatrixXd X(n, 2 * kJointCount), Y(m, 2 * kJointCount);
+  int m = static_cast<int>(std::ceil(job.predicted.back())) + band + 1;
+  m = std::min(m, static_cast<int>(std::floor((mocap_.frame_count - 1 - job.f0) / per_video)) + 1);
+  if (m < n / 2 || m < 10) return std::nullopt;  // the mocap is not there yet
+  // The mocap projected along the window, and at the predicted warp (for undetected joints).
   const Eigen::Vector2d centre(options_.intrinsics.cx_px, options_.intrinsics.cy_px);
+  job.Y.resize(m, 2 * kJointCount);
   for (int y = 0; y < m; ++y) {
-    const Projected p = project_at(mocap_, cam, f0 + y * per_video);
-    for (int j = 0; j < kJointCount; ++j) Y.row(y).segment<2>(2 * j) = p.ok[static_cast<std::size_t>(j)] ? p.px[static_cast<std::size_t>(j)] : centre;
+    const Projected p = project_at(mocap_, cam, job.f0 + y * per_video);
+    for (int j = 0; j < kJointCount; ++j) job.Y.row(y).segment<2>(2 * j) = p.ok[static_cast<std::size_t>(j)] ? p.px[static_cast<std::size_t>(j)] : centre;
   }
+  job.fallback.resize(n, 2 * kJointCount);
   for (int i = 0; i < n; ++i) {
-    const Projected p = project_at(mocap_, cam, f0 + predicted[static_cast<std::size_t>(i)] * per_video);
+    const Projected p = project_at(mocap_, cam, job.f0 + job.predicted[static_cast<std::size_t>(i)] * per_video);
+    for (int j = 0; j < kJointCount; ++j) {
+      const Eigen::Vector2d v = p.px[static_cast<std::size_t>(j)];
+      job.fallback.row(i).segment<2>(2 * j) = v.allFinite() ? v : centre;
+    }
+  }
+  job.rows = rows_of(video_, a, n);
+  job.clean = options_.acquire.clean;
+  job.ctw = options_.acquire.ctw;
+  job.ctw.ends = {false, true};  // anchored where the warp is final, open at the newest frame
+  job.ctw.band_radius = band;
+  job.ctw.max_iterations = options_.window_ctw_iterations;  // it starts from the last warp: a few alternations settle it
+  job.smoothing_frames = options_.acquire.warp_smoothing_frames;
+  return job;
+}
+
+WindowSolution OnlineAligner::solve_window(const WindowJob& job) {
+  WindowSolution out;
+  out.anchor = job.anchor;
+  const int n = job.rows.frame_count(), m = static_cast<int>(job.Y.rows());
+  Result<CleanedKeypoints> cleaned = clean_keypoints(job.rows, job.clean);
+  if (!cleaned) return out;
+  RowMatrixXd X(n, 2 * kJointCount);
+  for (int i = 0; i < n; ++i)
     for (int j = 0; j < kJointCount; ++j) {
       const Keypoint2& k = cleaned->keypoints.keypoints[KeypointSequence::at(i, joint_at(j))];
-      Eigen::Vector2d v = k.confidence > 0 ? Eigen::Vector2d(k.x_px, k.y_px) : p.px[static_cast<std::size_t>(j)];
-      if (!v.allFinite()) v = centre;
-      X.row(i).segment<2>(2 * j) = v;
+      X.row(i).segment<2>(2 * j) = k.confidence > 0 ? Eigen::Vector2d(k.x_px, k.y_px) : Eigen::Vector2d(job.fallback.row(i).segment<2>(2 * j));
     }
-  }
-  CtwOptions c = options_.acquire.ctw;
-  c.ends = {false, true};  // anchored where the warp is final, open at the newest frame
-  c.band_radius = band;
-  c.max_iterations = options_.window_ctw_iterations;  // it starts from the last warp: a few alternations settle it
-  std::vector<double> clipped = predicted;
+  std::vector<double> clipped = job.predicted;
   for (double& w : clipped) w = std::clamp(w, 0.0, m - 1.0);
   const WarpPath initial = path_from_warp(clipped, m);
-  Result<CtwResult> w = ctw(X, Y, c, &initial);
-  if (!w) return;
-  const std::vector<double> centre_rows = smooth_warp(warp_centre(w->path, n), options_.acquire.warp_smoothing_frames);
+  Result<CtwResult> w = ctw(X, job.Y, job.ctw, &initial);
+  if (!w) return out;
+  const std::vector<double> rows = smooth_warp(warp_centre(w->path, n), job.smoothing_frames);
+  for (double r : rows) out.mocap_time_s.push_back(job.mocap_start_s + (job.f0 + r * job.per_video) / job.mocap_rate_hz);
+  out.cleaned = std::move(*cleaned);
+  out.ok = true;
+  return out;
+}
+
+void OnlineAligner::apply_window(const WindowSolution& w) {
+  if (!w.ok || w.anchor < first_index_ || state_ != OnlineState::kTracking) return;  // stale (reset, trimmed away)
   double floor_s = committed_until_ > first_index_ ? warp_s_[static_cast<std::size_t>(row_of(committed_until_ - 1))] : -1e300;
-  for (int i = 0; i < n; ++i) {
-    const std::int64_t index = anchor + i;
+  for (std::size_t i = 0; i < w.mocap_time_s.size(); ++i) {
+    const std::int64_t index = w.anchor + static_cast<std::int64_t>(i);
     if (index < committed_until_) continue;  // final
-    const double t = mocap_.start_time_s + (f0 + centre_rows[static_cast<std::size_t>(i)] * per_video) / mocap_.rate_hz;
-    floor_s = std::max(floor_s, t);
-    warp_s_[static_cast<std::size_t>(a + i)] = floor_s;
+    if (row_of(index) >= video_.frame_count()) break;
+    floor_s = std::max(floor_s, w.mocap_time_s[i]);
+    warp_s_[static_cast<std::size_t>(row_of(index))] = floor_s;
   }
-  cleaned_ = std::move(*cleaned);
-  cleaned_first_ = anchor;
+  cleaned_ = w.cleaned;
+  cleaned_first_ = w.anchor;
+  covered_until_ = std::max(covered_until_, w.anchor + static_cast<std::int64_t>(w.mocap_time_s.size()) - 1);
+}
+
+bool OnlineAligner::wants_window() const {
+  const std::int64_t newest = first_index_ + video_.frame_count() - 1;
+  return state_ == OnlineState::kTracking && newest - last_step_ >= options_.step_frames;
 }
 
 void OnlineAligner::refresh_camera() {
@@ -409,6 +455,7 @@ bool OnlineAligner::reacquire(std::int64_t newest) {
     if (first_index_ + first + i >= committed_until_) warp_s_[static_cast<std::size_t>(first + i)] = rec->frames[static_cast<std::size_t>(i)].mocap_time_s;
   cleaned_ = std::move(rec->cleaned);
   cleaned_first_ = first_index_ + first;
+  covered_until_ = std::max(covered_until_, newest);
   return true;
 }
 

@@ -39,6 +39,7 @@ struct OnlineAlignOptions {
   int step_frames = 10;             // a CTW step every this many new video frames
   double band_s = 1.5;              // DTW band around the predicted warp [s]
   int window_ctw_iterations = 3;    // CCA + DTW alternations per window step
+  bool external_windows = false;    // true: the caller runs the window steps (wants_window, prepare, solve, apply)
   double camera_every_s = 5;        // camera refresh period [s of video]
   double camera_history_s = 30;     // committed frames it uses [s]
   double relocalise_ratio = 2.5;    // residual over its running level that means a moved camera
@@ -54,6 +55,27 @@ struct OnlineAlignOptions {
 
 enum class OnlineState { kAcquiring, kTracking, kRelocalising };
 
+// One sliding-window CTW step, as data: prepared from the aligner's state, solved anywhere (a
+// worker thread: it reads nothing else), applied back. Frames committed meanwhile stay as they are.
+struct WindowJob {
+  std::int64_t anchor = 0;          // video frame of row 0 (its warp is final or known)
+  double f0 = 0, per_video = 1;     // mocap frame of Y row 0, mocap frames per video frame
+  double mocap_start_s = 0, mocap_rate_hz = 100;
+  KeypointSequence rows;            // raw detections of the window
+  RowMatrixXd Y;                    // projected mocap along the window
+  RowMatrixXd fallback;             // projected mocap at the predicted warp, for undetected joints
+  std::vector<double> predicted;    // predicted warp [Y rows]
+  KeypointCleanerOptions clean;
+  CtwOptions ctw;
+  int smoothing_frames = 7;
+};
+struct WindowSolution {
+  std::int64_t anchor = 0;
+  std::vector<double> mocap_time_s; // per window row
+  CleanedKeypoints cleaned;
+  bool ok = false;
+};
+
 class OnlineAligner {
  public:
   explicit OnlineAligner(const OnlineAlignOptions& options);
@@ -65,6 +87,16 @@ class OnlineAligner {
   std::vector<AlignmentResult> feed_keypoints(const KeypointFrame& frame);
   std::vector<AlignmentResult> flush();  // end of input: commit what is left
   void reset();
+
+  // Window steps run by the caller (options.external_windows), e.g. on a worker thread.
+  bool wants_window() const;
+  std::optional<WindowJob> prepare_window(std::int64_t newest);
+  static WindowSolution solve_window(const WindowJob& job);
+  void apply_window(const WindowSolution& solution);
+  // Commits what is ready: frames lag_frames behind the newest (with external windows, once a
+  // window step has covered them, or at twice the lag at the latest).
+  std::vector<AlignmentResult> commit_ready();
+  std::int64_t newest_frame() const { return first_index_ + video_.frame_count() - 1; }
 
   OnlineState state() const { return state_; }
   double temporal_confidence() const { return confidence_; }
@@ -99,6 +131,7 @@ class OnlineAligner {
   std::int64_t first_index_ = 0;
   std::deque<double> warp_s_;       // mocap time per video row [s]; NaN where not yet estimated
   std::int64_t committed_until_ = 0;
+  std::int64_t covered_until_ = 0;  // the last frame a window step (or acquisition) has aligned
   std::int64_t last_step_ = 0, last_camera_ = 0;
   std::optional<CameraPoseEstimate> camera_;
   double camera_level_px_ = 0;

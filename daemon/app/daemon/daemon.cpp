@@ -3,10 +3,13 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
 #include <ctime>
 #include <map>
+#include <mutex>
 #include <optional>
+#include <thread>
 #include <zmq.hpp>
 
 #include "align/online/online_aligner.hpp"
@@ -67,6 +70,16 @@ class DaemonImpl final : public Daemon {
       : config_(std::move(c)), options_(o), aligner_(o), reference_(std::move(reference)) {
     if (reference_) aligner_.set_reference(*reference_);
     running_ = config_.start_running;
+    worker_ = std::thread([this] { solve_windows(); });
+  }
+
+  ~DaemonImpl() override {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      quit_ = true;
+    }
+    wake_.notify_all();
+    worker_.join();
   }
 
   Status run(const std::atomic<bool>& stop) override {
@@ -100,7 +113,9 @@ class DaemonImpl final : public Daemon {
       s.bind(endpoint);
       return s;
     };
-    results_ = bind_pub(config_.results_endpoint, config_.send_hwm);
+    // The acquisition commits its whole window at once: the queue must hold that burst.
+    const int burst = static_cast<int>(2 * (config_.acquire_s + 5) * config_.video_rate_hz);
+    results_ = bind_pub(config_.results_endpoint, std::max(config_.send_hwm, burst));
     status_ = bind_pub(config_.status_endpoint, 100);
     preview_ = bind_pub(config_.preview_endpoint, 2);  // latest-frame semantics: a slow viewer skips
     zmq::socket_t control(ctx, zmq::socket_type::router);
@@ -130,6 +145,7 @@ class DaemonImpl final : public Daemon {
         }
       }
       if (items.back().revents & ZMQ_POLLIN) on_control(control);
+      drive_windows();
       const std::int64_t now = monotonic_ns();
       // The end of the keypoint stream (or a stall): commit what is pending instead of waiting.
       if (keypoints_.stalled(now, config_.stall_s) && aligner_.video_rows() > 0 && !flushed_since_last_keypoints_) {
@@ -152,6 +168,50 @@ class DaemonImpl final : public Daemon {
     status_.close();
     preview_.close();
     return Status::ok();
+  }
+
+  // The worker: solves one window step at a time, so that the sliding CTW never holds up the
+  // per-frame path (ingest, commit, publish) on this thread.
+  void solve_windows() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    for (;;) {
+      wake_.wait(lock, [this] { return quit_ || job_.has_value(); });
+      if (quit_) return;
+      const WindowJob job = std::move(*job_);
+      const std::uint64_t generation = job_generation_;
+      job_.reset();
+      lock.unlock();
+      WindowSolution solution = OnlineAligner::solve_window(job);
+      lock.lock();
+      solution_ = std::move(solution);
+      solution_generation_ = generation;
+      busy_ = false;
+    }
+  }
+
+  // On this thread: apply a finished window step, and hand the next one to the worker.
+  void drive_windows() {
+    std::optional<WindowSolution> done;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (solution_ && solution_generation_ == generation_) done = std::move(solution_);
+      solution_.reset();
+      if (busy_ || !aligner_.wants_window()) {
+        if (!done) return;
+      }
+    }
+    if (done) {
+      aligner_.apply_window(*done);
+      publish_results(aligner_.commit_ready(), monotonic_ns());
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (busy_ || !aligner_.wants_window()) return;
+    if (std::optional<WindowJob> job = aligner_.prepare_window(aligner_.newest_frame())) {
+      job_ = std::move(job);
+      job_generation_ = generation_;
+      busy_ = true;
+      wake_.notify_one();
+    }
   }
 
   static bool recv_multipart(zmq::socket_t& s, std::vector<zmq::message_t>* parts) {
@@ -198,9 +258,9 @@ class DaemonImpl final : public Daemon {
       flushed_since_last_keypoints_ = false;
       received_at_[k->video_frame_index] = now;
       const std::int64_t t0 = monotonic_ns();
-      std::vector<AlignmentResult> results = aligner_.feed_keypoints(*k);
+      publish_results(aligner_.feed_keypoints(*k), now);
+      drive_windows();
       align_ms_.add((monotonic_ns() - t0) * 1e-6);
-      publish_results(std::move(results), now);
     }
   }
 
@@ -285,6 +345,7 @@ class DaemonImpl final : public Daemon {
       case ControlCommand::kStart: running_ = true; reply.message = "running"; break;
       case ControlCommand::kStop: running_ = false; reply.message = "stopped: inputs are counted and recorded, not aligned"; break;
       case ControlCommand::kReset:
+        ++generation_;  // a window step in flight belongs to the old state
         aligner_.reset();
         received_at_.clear();
         reply.message = "reset: acquiring again";
@@ -296,6 +357,7 @@ class DaemonImpl final : public Daemon {
           reply.message = m.status().message();
         } else {
           reference_ = *m;
+          ++generation_;
           aligner_.set_reference(std::move(*m));
           reply.message = "reference " + r.argument + " loaded (" + std::to_string(reference_->frame_count) + " frames)";
         }
@@ -384,6 +446,14 @@ class DaemonImpl final : public Daemon {
   std::int64_t started_ns_ = 0;
   bool flushed_since_last_keypoints_ = false;
   std::map<std::string, std::pair<std::uint64_t, std::string>> problems_;
+  // The window worker and its one-job mailbox (mutex_ guards job_, solution_, busy_, quit_).
+  std::thread worker_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::optional<WindowJob> job_;
+  std::optional<WindowSolution> solution_;
+  std::uint64_t generation_ = 0, job_generation_ = 0, solution_generation_ = 0;
+  bool busy_ = false, quit_ = false;
 };
 
 }  // namespace
@@ -398,6 +468,7 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& c) {
   o.camera_every_s = c.camera_every_s;
   o.mocap_keep_s = c.mocap_keep_s;
   o.video_rate_hz = c.video_rate_hz;
+  o.external_windows = true;  // window steps on the daemon's worker thread
   if (!c.calibration.empty()) {
     Result<CalibrationSet> set = read_calibration(c.calibration);
     if (!set) return set.status().with_context("camera.calibration");

@@ -1,7 +1,9 @@
 // mvalignd's event loop: subscribes to the input publishers, verifies and counts every buffer,
 // feeds the online aligner, publishes results (every video frame), status (every period) and
 // the latest preview frame, answers the control channel, and records inputs and outputs.
-// One thread owns every socket. PUB sockets drop for a slow subscriber at its high-water mark,
+// One thread owns every socket; the sliding-window CTW steps run on a worker thread (the
+// aligner prepares a step as data, the worker solves it, this thread applies it), so that they
+// never hold up ingest, commit and publish. PUB sockets drop for a slow subscriber at its high-water mark,
 // so no subscriber can slow processing; nothing read from the network can crash it.
 #pragma once
 
