@@ -147,6 +147,13 @@ TEST(OnlineAligner, AcquiresAgainWhenLost) {
   EXPECT_LT(late[late.size() / 2], 0.05) << "[s]";
 }
 
+TEST(OnlineAligner, AnInputShorterThanTheAcquisitionIsAlignedAtItsEnd) {
+  sim::SessionOptions so;
+  so.mocap.duration_s = 12;  // about 9 s of video: less than acquire_s
+  const OnlineRun run = run_online(so, {});
+  EXPECT_EQ(run.results.size(), run.session.frames.size()) << "flush aligns what arrived";
+}
+
 TEST(OnlineAligner, BadOptionsAreRefused) {
   OnlineAlignOptions o;
   EXPECT_FALSE(o.check()) << "no image size";

@@ -157,7 +157,7 @@ std::vector<AlignmentResult> OnlineAligner::feed_keypoints(const KeypointFrame& 
   }
   const std::int64_t newest = first_index_ + video_.frame_count() - 1;
   if (state_ == OnlineState::kAcquiring) {
-    if (!acquire()) return {};
+    if (!acquire(false)) return {};
     last_step_ = last_camera_ = newest;
   } else {
     if (lost_since_ && newest - *lost_since_ >= static_cast<std::int64_t>(options_.reacquire_s * options_.video_rate_hz)) {
@@ -181,17 +181,19 @@ std::vector<AlignmentResult> OnlineAligner::commit_ready() {
   return commit_until(last);
 }
 
-bool OnlineAligner::acquire() {
+bool OnlineAligner::acquire(bool force) {
   const int rows = video_.frame_count();
-  if (rows < options_.acquire_s * options_.video_rate_hz || mocap_.frame_count < 0.5 * options_.acquire_s * mocap_.rate_hz) return false;
-  // Retry every `acquire_retry_s` of video, not every frame.
-  const int retry = std::max(1, static_cast<int>(options_.acquire_retry_s * options_.video_rate_hz));
-  if ((rows - static_cast<int>(options_.acquire_s * options_.video_rate_hz)) % retry != 0) return false;
+  if (!force) {
+    if (rows < options_.acquire_s * options_.video_rate_hz || mocap_.frame_count < 0.5 * options_.acquire_s * mocap_.rate_hz) return false;
+    // Retry every `acquire_retry_s` of video, not every frame.
+    const int retry = std::max(1, static_cast<int>(options_.acquire_retry_s * options_.video_rate_hz));
+    if ((rows - static_cast<int>(options_.acquire_s * options_.video_rate_hz)) % retry != 0) return false;
+  }
   AlignInput in{&mocap_, &video_, options_.video_rate_hz, options_.intrinsics, camera_ ? std::optional(camera_->camera.cam_from_world) : std::nullopt};
   Result<AlignmentRecord> rec = align_offline(in, options_.acquire);
   if (!rec) return false;
   const bool patient = rows < 3 * options_.acquire_s * options_.video_rate_hz;
-  if (rec->global.confidence < options_.min_confidence && patient && rec->start.rfind("head-height", 0) == 0) return false;
+  if (!force && rec->global.confidence < options_.min_confidence && patient && rec->start.rfind("head-height", 0) == 0) return false;
   confidence_ = rec->global.confidence;
   camera_ = rec->camera;
   options_.intrinsics = rec->camera.camera.intrinsics;  // with the focal length if it was estimated
@@ -461,26 +463,10 @@ bool OnlineAligner::reacquire(std::int64_t newest) {
 
 std::vector<AlignmentResult> OnlineAligner::flush() {
   if (video_.frame_count() == 0) return {};
-  const std::int64_t newest = first_index_ + video_.frame_count() - 1;
+  const std::int64_t newest = newest_frame();
   if (state_ == OnlineState::kAcquiring) {
-    // Whatever arrived: acquisition on all of it.
-    const double acquire_s = options_.acquire_s;
-    options_.acquire_s = std::max(2.0, video_.frame_count() / options_.video_rate_hz);
-    const int rows = video_.frame_count();
-    if (rows >= 2 * options_.video_rate_hz) {
-      // acquire() retries only on whole seconds; force it here.
-      AlignInput in{&mocap_, &video_, options_.video_rate_hz, options_.intrinsics, std::nullopt};
-      Result<AlignmentRecord> rec = align_offline(in, options_.acquire);
-      if (rec) {
-        confidence_ = rec->global.confidence;
-        camera_ = rec->camera;
-        for (int r = 0; r < rows; ++r) warp_s_[static_cast<std::size_t>(r)] = rec->frames[static_cast<std::size_t>(r)].mocap_time_s;
-        cleaned_ = std::move(rec->cleaned);
-        cleaned_first_ = first_index_;
-        state_ = OnlineState::kTracking;
-      }
-    }
-    options_.acquire_s = acquire_s;
+    // The input ended before acquisition: align whatever arrived (two seconds at least).
+    if (video_.frame_count() < 2 * options_.video_rate_hz || !acquire(true)) return {};
   } else {
     track(newest);
   }

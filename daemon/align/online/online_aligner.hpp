@@ -109,7 +109,7 @@ class OnlineAligner {
   std::size_t video_rows() const { return static_cast<std::size_t>(video_.frame_count()); }
 
  private:
-  bool acquire();
+  bool acquire(bool force);  // force: now, on whatever there is (end of input)
   void track(std::int64_t newest);
   void refresh_camera();
   std::vector<AlignmentResult> commit_until(std::int64_t last_index);

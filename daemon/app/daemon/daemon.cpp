@@ -196,9 +196,6 @@ class DaemonImpl final : public Daemon {
       std::lock_guard<std::mutex> lock(mutex_);
       if (solution_ && solution_generation_ == generation_) done = std::move(solution_);
       solution_.reset();
-      if (busy_ || !aligner_.wants_window()) {
-        if (!done) return;
-      }
     }
     if (done) {
       aligner_.apply_window(*done);
