@@ -231,7 +231,6 @@ class DaemonImpl final : public Daemon {
     if (!m) {
       const std::string topic = parts.size() == 2 ? parts[0].to_string() : "";
       monitor_for_topic(topic).on_rejected();
-      ++rejected_total_;
       note("rejected buffers", "on '" + topic + "': " + m.status().message());
       return;
     }
@@ -439,7 +438,7 @@ class DaemonImpl final : public Daemon {
   std::map<const StreamMonitor*, ClockWatch> clocks_;
   LatencySummary align_ms_, ingest_ms_;
   std::map<std::int64_t, std::int64_t> received_at_;  // video frame -> when its keypoints arrived [ns]
-  std::uint64_t results_seq_ = 0, status_seq_ = 0, control_seq_ = 0, published_ = 0, rejected_total_ = 0;
+  std::uint64_t results_seq_ = 0, status_seq_ = 0, control_seq_ = 0, published_ = 0;
   std::int64_t started_ns_ = 0;
   bool flushed_since_last_keypoints_ = false;
   std::map<std::string, std::pair<std::uint64_t, std::string>> problems_;
