@@ -149,7 +149,7 @@ class DaemonImpl final : public Daemon {
       const std::int64_t now = monotonic_ns();
       // The end of the keypoint stream (or a stall): commit what is pending instead of waiting.
       if (keypoints_.stalled(now, config_.stall_s) && aligner_.video_rows() > 0 && !flushed_since_last_keypoints_) {
-        publish_results(aligner_.flush(), now, false);
+        publish_results(aligner_.flush(), false);
         flushed_since_last_keypoints_ = true;
       }
       if (now >= next_status) {
@@ -158,7 +158,7 @@ class DaemonImpl final : public Daemon {
         if (next_status < now) next_status = now + static_cast<std::int64_t>(config_.status_period_s * 1e9);
       }
     }
-    publish_results(aligner_.flush(), monotonic_ns(), false);
+    publish_results(aligner_.flush(), false);
     publish_status(monotonic_ns());
     close_recording();
     // The context waits for every socket: close ours before it goes.
@@ -199,7 +199,7 @@ class DaemonImpl final : public Daemon {
     }
     if (done) {
       aligner_.apply_window(*done);
-      publish_results(aligner_.commit_ready(), monotonic_ns());
+      publish_results(aligner_.commit_ready());
     }
     std::lock_guard<std::mutex> lock(mutex_);
     if (busy_ || !aligner_.wants_window()) return;
@@ -254,17 +254,17 @@ class DaemonImpl final : public Daemon {
       flushed_since_last_keypoints_ = false;
       received_at_[k->video_frame_index] = now;
       const std::int64_t t0 = monotonic_ns();
-      publish_results(aligner_.feed_keypoints(*k), now);
+      const bool acquiring = aligner_.state() == OnlineState::kAcquiring;
+      publish_results(aligner_.feed_keypoints(*k), !acquiring);
       drive_windows();
       align_ms_.add((monotonic_ns() - t0) * 1e-6);
     }
   }
 
-  // `trigger_ns`: arrival of the message that let these frames commit. Ingest-to-publish beyond
-  // the lag is the time from there to each result going out (frames committed in a burst at
-  // acquisition, or at the end of a stream, are not counted).
-  void publish_results(std::vector<AlignmentResult> results, std::int64_t trigger_ns, bool count_latency = true) {
-    count_latency = count_latency && results.size() <= 2;
+  // Ingest-to-publish beyond the lag: from the arrival of frame v + lag_frames (which makes frame
+  // v due) to v's result going out; waiting for a window step counts. Frames committed in a burst
+  // (at acquisition, or at the end of a stream) are not counted.
+  void publish_results(std::vector<AlignmentResult> results, bool count_latency = true) {
     for (AlignmentResult& r : results) {
       const std::int64_t now = monotonic_ns();
       auto it = received_at_.find(r.video_frame_index);
@@ -275,7 +275,9 @@ class DaemonImpl final : public Daemon {
       results_.send(zmq::buffer(std::string("/results")), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
       results_.send(zmq::buffer(bytes), zmq::send_flags::dontwait);
       if (recorder_) record(recording::kResultsTopic, bytes_of(bytes));
-      if (count_latency) ingest_ms_.add((now - trigger_ns) * 1e-6);
+      if (count_latency)
+        if (auto due = received_at_.find(r.video_frame_index + options_.lag_frames); due != received_at_.end())
+          ingest_ms_.add((now - due->second) * 1e-6);
       if (it != received_at_.end()) received_at_.erase(received_at_.begin(), std::next(it));
       ++published_;
     }
