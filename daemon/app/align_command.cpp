@@ -158,9 +158,20 @@ int run_eval(const std::vector<std::string>& argv) {
   if (!ours) return fail(ours.status().message());
   // The raw detections, for the side-by-side column.
   std::optional<ErrorTable> raw;
-  if (Result<KeypointSequence> det = read_keypoints_csv(dir / "detected.csv")) raw = error_table(*truth, joint_table(*det, {}));
+  JointTable detected;
+  if (Result<KeypointSequence> det = read_keypoints_csv(dir / "detected.csv")) {
+    detected = joint_table(*det, {});
+    raw = error_table(*truth, detected);
+  }
   const ErrorTable table = error_table(*truth, *ours);
   std::printf("Spatial error against ground truth [px]\n\n%s\n", format_error_tables(table, raw ? &*raw : nullptr).c_str());
+  if (Result<std::vector<std::string>> plots = write_truth_plots(dir, *truth, *ours, detected)) {
+    std::string names;
+    for (const std::string& p : *plots) names += (names.empty() ? "" : ", ") + p;
+    std::printf("plots against the truth: %s/{%s}\n\n", dir.string().c_str(), names.c_str());
+  } else {
+    std::fprintf(stderr, "mvalign eval: %s\n", plots.status().message().c_str());
+  }
   // Temporal error of the warp [ms].
   std::map<std::int64_t, double> truth_time;
   for (std::size_t i = 0; i < truth->video_frame.size(); ++i) truth_time[truth->video_frame[i]] = truth->mocap_time_s[i];

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -160,6 +162,82 @@ Result<std::vector<std::string>> write_alignment_plots(const std::filesystem::pa
   }
   MVALIGN_RETURN_IF_ERROR(write_bar_plot(dir / "per_joint.png", "Mean residual per joint", "[px]", names, means));
   written.push_back("per_joint.png");
+  return written;
+}
+
+namespace {
+
+// Per video frame of `truth`: the mean error of `estimate`'s joints (NaN where none), and every
+// joint error into `all` (a missing joint counts as not located: infinite).
+std::vector<double> frame_errors(const JointTable& truth, const JointTable& estimate, std::vector<double>* all) {
+  std::map<std::int64_t, std::size_t> row;
+  for (std::size_t i = 0; i < estimate.video_frame.size(); ++i) row[estimate.video_frame[i]] = i;
+  std::vector<double> per_frame;
+  for (std::size_t i = 0; i < truth.video_frame.size(); ++i) {
+    auto it = row.find(truth.video_frame[i]);
+    double sum = 0;
+    int n = 0;
+    for (int j = 0; j < kJointCount; ++j) {
+      const Eigen::Vector2d& t = truth.joints[i][static_cast<std::size_t>(j)];
+      if (!t.allFinite()) continue;
+      const Eigen::Vector2d* e = it != row.end() ? &estimate.joints[it->second][static_cast<std::size_t>(j)] : nullptr;
+      const double d = e && e->allFinite() ? (*e - t).norm() : std::numeric_limits<double>::infinity();
+      all->push_back(d);
+      if (std::isfinite(d)) sum += d, ++n;
+    }
+    per_frame.push_back(n ? sum / n : std::nan(""));
+  }
+  return per_frame;
+}
+
+Series within_d(const std::string& label, std::vector<double> errors, std::array<int, 3> bgr) {
+  std::sort(errors.begin(), errors.end());
+  Series s{label, {}, {}, bgr};
+  for (int d = 0; d <= 60; ++d) {
+    const auto below = std::upper_bound(errors.begin(), errors.end(), static_cast<double>(d)) - errors.begin();
+    s.x.push_back(d);
+    s.y.push_back(errors.empty() ? 0 : 100.0 * static_cast<double>(below) / static_cast<double>(errors.size()));
+  }
+  return s;
+}
+
+}  // namespace
+
+Result<std::vector<std::string>> write_truth_plots(const std::filesystem::path& dir, const JointTable& truth, const JointTable& ours,
+                                                   const JointTable& raw) {
+  std::vector<std::string> written;
+  std::map<std::int64_t, double> ours_time;
+  for (std::size_t i = 0; i < ours.video_frame.size(); ++i) ours_time[ours.video_frame[i]] = ours.mocap_time_s[i];
+  Series true_warp{"true", {}, {}, {60, 160, 60}}, our_warp{"aligned", {}, {}, {200, 80, 30}};
+  for (std::size_t i = 0; i < truth.video_frame.size(); ++i) {
+    const double x = static_cast<double>(truth.video_frame[i]);
+    true_warp.x.push_back(x);
+    true_warp.y.push_back(truth.mocap_time_s[i]);
+    if (auto it = ours_time.find(truth.video_frame[i]); it != ours_time.end()) our_warp.x.push_back(x), our_warp.y.push_back(it->second);
+  }
+  MVALIGN_RETURN_IF_ERROR(write_line_plot(dir / "eval_warp.png", "Warp against the truth", "video frame", "mocap time [s]", {true_warp, our_warp}));
+  written.push_back("eval_warp.png");
+  std::vector<double> ours_all, raw_all;
+  const std::vector<double> ours_frames = frame_errors(truth, ours, &ours_all);
+  std::vector<Series> over_time, within;
+  Series o{"aligned", {}, {}, {200, 80, 30}};
+  for (std::size_t i = 0; i < ours_frames.size(); ++i)
+    if (std::isfinite(ours_frames[i])) o.x.push_back(static_cast<double>(truth.video_frame[i])), o.y.push_back(ours_frames[i]);
+  over_time.push_back(o);
+  within.push_back(within_d("aligned", ours_all, {200, 80, 30}));
+  if (!raw.video_frame.empty()) {
+    const std::vector<double> raw_frames = frame_errors(truth, raw, &raw_all);
+    Series r{"detections", {}, {}, {180, 60, 200}};
+    for (std::size_t i = 0; i < raw_frames.size(); ++i)
+      if (std::isfinite(raw_frames[i])) r.x.push_back(static_cast<double>(truth.video_frame[i])), r.y.push_back(raw_frames[i]);
+    over_time.insert(over_time.begin(), r);
+    within.insert(within.begin(), within_d("detections", raw_all, {180, 60, 200}));
+  }
+  MVALIGN_RETURN_IF_ERROR(write_line_plot(dir / "eval_error_over_time.png", "Mean joint error against the truth", "video frame",
+                                          "error [px]", over_time));
+  written.push_back("eval_error_over_time.png");
+  MVALIGN_RETURN_IF_ERROR(write_line_plot(dir / "eval_within_d.png", "Joints within d px of the truth", "d [px]", "joints [%]", within));
+  written.push_back("eval_within_d.png");
   return written;
 }
 

@@ -9,6 +9,7 @@
 
 #include "align/pipeline/offline_aligner.hpp"
 #include "core/status.hpp"
+#include "formats/joint_table.hpp"
 
 namespace mvalign::app {
 
@@ -27,5 +28,11 @@ Status write_bar_plot(const std::filesystem::path& png, const std::string& title
 // per_joint.png (Table 1) of an alignment; returns the file names written.
 Result<std::vector<std::string>> write_alignment_plots(const std::filesystem::path& dir, const AlignmentRecord& record,
                                                        double video_rate_hz);
+
+// Against ground truth (`mvalign eval`): eval_warp.png (estimated and true mocap time per video
+// frame), eval_error_over_time.png (mean joint error per frame, ours and the raw detections) and
+// eval_within_d.png (share of joints within d px, both). `raw` may be empty.
+Result<std::vector<std::string>> write_truth_plots(const std::filesystem::path& dir, const JointTable& truth, const JointTable& ours,
+                                                   const JointTable& raw);
 
 }  // namespace mvalign::app

@@ -15,6 +15,7 @@ want=$(($(wc -l < "$work/session/truth.csv") - 1))
 grep -q '"format": "mvalign-alignment"' "$work/aligned/alignment.json"
 "$cli" eval --truth "$work/session/truth.csv" "$work/aligned" > "$work/eval.txt"
 cat "$work/eval.txt"
+for f in eval_warp.png eval_error_over_time.png eval_within_d.png; do test -s "$work/aligned/$f" || { echo "eval did not write $f"; exit 1; }; done
 # The aligned joints must beat the raw detections and locate every joint; the warp must be
 # within a video frame at the median.
 python3 - "$work/eval.txt" <<'PY'
