@@ -114,6 +114,7 @@ Result<Session> synthesize_session(const SessionOptions& o) {
 
 Result<Session> observe_performances(Session s, double stature) {
   const SessionOptions& o = s.options;
+  s.video_stature_m = stature;
   Result<CameraRig> rig = frame_performance(s.video.mocap, o.camera);
   if (!rig) return rig.status();
   s.rig = *rig;

@@ -50,6 +50,7 @@ struct Session {
   std::vector<double> true_mocap_time_s;  // per delivered frame: the mocap moment it shows [s]
   std::vector<CameraCalibration> camera_per_frame;
   Observation seen;                     // detections and true 2D joints, one row per delivered frame
+  double video_stature_m = 1.70;        // sizes the body's capsules (detector visibility, rendering)
 };
 
 Result<Session> synthesize_session(const SessionOptions& options);

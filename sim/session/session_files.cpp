@@ -129,14 +129,13 @@ Status render_session_video(const Session& s, const std::filesystem::path& path,
       !writer.open(path.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), s.seen.detected.rate_hz, cv::Size(in.width_px, in.height_px)))
     return Status(ErrorCode::kIo, path.string() + ": cannot open a video writer (MJPG)");
   Renderer renderer(in.width_px, in.height_px);
-  const double stature = s.video.mocap.frame_count > 0 ? s.video.mocap.pos(0, Joint::kHead).z() + 0.1 : 1.7;
   cv::Mat frame;
   std::vector<std::uint8_t> jpeg;
   for (std::size_t i = 0; i < s.frames.size(); ++i) {
     if (!s.frames[i].duplicate || frame.empty()) {
       std::array<Eigen::Vector3d, kJointCount> joints;
       joints_at(s.video.mocap, s.frames[i].true_time_s, &joints);
-      renderer.render(joints, stature, s.camera_per_frame[i], &frame);
+      renderer.render(joints, s.video_stature_m, s.camera_per_frame[i], &frame);
     }
     if (writer.isOpened()) writer.write(frame);
     if (each_frame) {
