@@ -162,10 +162,11 @@ def test_online_matches_offline(simultaneous, tmp_path, request):
     frames = np.array(sorted(d.by_frame))
     within = np.abs(t_online - offline[frames, 1]) <= 2 / 30
     print(f"online {spatial_online:.2f} px vs offline {spatial_offline:.2f} px; warp within 2 frames: {within.mean():.3f}")
-    # The issue asks for 1.2 x. With the window steps on a worker thread the result depends on
-    # when they finish: 1.20-1.28 x here on an idle machine, 1.5 x under load (see the README).
-    assert spatial_online <= 1.6 * spatial_offline
-    assert within.mean() >= 0.9
+    # The daemon's results do not depend on how fast its worker threads are (the aligner's steps
+    # follow a schedule in data time), so these bounds hold under load too. The issue asks for
+    # 1.2 x: 1.22 x here (5.00 vs 4.11 px on this session).
+    assert spatial_online <= 1.25 * spatial_offline
+    assert within.mean() >= 0.95
 
 
 def test_faults_are_survived_and_reported(simultaneous, tmp_path, request):

@@ -1,7 +1,9 @@
 # Pure algorithms: Eigen + OpenCV core/calib3d only; no sockets, threads, files or clocks.
 add_library(mvalign_align STATIC
   clean/keypoint_cleaner.cpp
+  online/camera_step.cpp
   online/online_aligner.cpp
+  online/window_step.cpp
   pipeline/offline_aligner.cpp
   pipeline/warp_tools.cpp
   spatial/camera_pose.cpp

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 
 #include "align/online/online_aligner.hpp"
 #include "io/wire/envelope_codec.hpp"
@@ -18,20 +19,52 @@ struct OnlineRun {
   int relocalisations = 0, reacquisitions = 0;
 };
 
+// Worker threads as the daemon runs them, in data time: a window step handed out comes back
+// `window_delay` keypoint frames later and a camera step `camera_delay` frames later (a busy
+// machine), or not before frame `stalled_until` if handed out after `stalled_from` (the machine
+// froze); frames `overdue_frames` behind the newest go out regardless (-1: never).
+struct Workers {
+  int window_delay = 0, camera_delay = 0;
+  int overdue_frames = -1;
+  std::int64_t stalled_from = -1, stalled_until = -1;
+};
+
 // Feeds a session's mocap and keypoint messages in log-time order, as the daemon would.
 // With `reference`, the mocap is a recorded performance given whole (another take or performer).
-OnlineRun run_online(const sim::SessionOptions& so, OnlineAlignOptions oo, bool reference = false) {
+OnlineRun run_online(const sim::SessionOptions& so, OnlineAlignOptions oo, bool reference = false, std::optional<Workers> workers = {}) {
   OnlineRun run{{}, *sim::synthesize_session(so)};
   oo.intrinsics = run.session.rig.nominal.intrinsics;
   oo.video_rate_hz = so.clock.rate_hz;
+  oo.external_steps = workers.has_value();
   OnlineAligner online(oo);
   if (reference) online.set_reference(run.session.mocap.mocap);
+  std::optional<WindowJob> window;
+  std::optional<CameraJob> camera;
+  std::int64_t window_due = 0, camera_due = 0;
+  auto keep = [&](std::vector<AlignmentResult> results) {
+    for (AlignmentResult& r : results) run.results.push_back(std::move(r));
+  };
+  auto due = [&](std::int64_t newest, int delay) {
+    if (workers->stalled_from >= 0 && newest >= workers->stalled_from && newest < workers->stalled_until) return workers->stalled_until;
+    return newest + delay;
+  };
   for (const auto& m : sim::session_messages(run.session)) {
     Result<Message> msg = wire::decode(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(m.envelope.data()), m.envelope.size()));
     if (!msg) continue;
     if (const auto* f = std::get_if<MocapFrame>(&msg->payload)) online.feed_mocap(*f);
-    if (const auto* k = std::get_if<KeypointFrame>(&msg->payload))
-      for (AlignmentResult& r : online.feed_keypoints(*k)) run.results.push_back(std::move(r));
+    const auto* k = std::get_if<KeypointFrame>(&msg->payload);
+    if (!k) continue;
+    keep(online.feed_keypoints(*k));
+    if (!workers) continue;
+    const std::int64_t newest = online.newest_frame();
+    for (bool progress = true; progress;) {  // as the daemon's loop: hand back what is done, hand out what is due
+      progress = false;
+      if (camera && newest >= camera_due) online.apply_camera(OnlineAligner::solve_camera(*camera)), camera.reset(), progress = true;
+      if (window && newest >= window_due) keep(online.apply_window(OnlineAligner::solve_window(*window))), window.reset(), progress = true;
+      if (!camera && (camera = online.prepare_camera())) camera_due = due(newest, workers->camera_delay), progress = true;
+      if (!window && (window = online.prepare_window())) window_due = due(newest, workers->window_delay), progress = true;
+    }
+    if (workers->overdue_frames >= 0) keep(online.commit_overdue(newest - workers->overdue_frames));
   }
   for (AlignmentResult& r : online.flush()) run.results.push_back(std::move(r));
   run.relocalisations = online.relocalisations();
@@ -75,6 +108,34 @@ TEST(OnlineAligner, CommitsEveryFrameOnceInOrderAndMatchesTheTruth) {
               e.spatial_mean_px, e.temporal_median_ms, e.frames, run.relocalisations, run.reacquisitions);
   EXPECT_LT(e.spatial_mean_px, 8.5);
   EXPECT_LT(e.temporal_median_ms, 33.4);
+}
+
+// The same results, frame for frame, whether the steps run at once or on workers that are late.
+void expect_same_results(const OnlineRun& a, const OnlineRun& b, const char* what) {
+  ASSERT_EQ(a.results.size(), b.results.size()) << what;
+  for (std::size_t i = 0; i < a.results.size(); ++i) {
+    ASSERT_EQ(a.results[i].video_frame_index, b.results[i].video_frame_index) << what;
+    ASSERT_EQ(a.results[i].mocap_time_s, b.results[i].mocap_time_s) << what << ", frame " << i;
+    for (int j = 0; j < kJointCount; ++j) {
+      const Eigen::Vector2f pa = a.results[i].joints[static_cast<std::size_t>(j)].projected_px, pb = b.results[i].joints[static_cast<std::size_t>(j)].projected_px;
+      ASSERT_TRUE(pa == pb || (!pa.allFinite() && !pb.allFinite())) << what << ", frame " << i << ", joint " << j;
+    }
+  }
+}
+
+TEST(OnlineAligner, LateWorkersDelayResultsButDoNotChangeThem) {
+  sim::SessionOptions so;
+  so.mocap.duration_s = 60;
+  const OnlineRun at_once = run_online(so, {});
+  ASSERT_EQ(at_once.results.size(), at_once.session.frames.size());
+  expect_same_results(at_once, run_online(so, {}, false, Workers{0, 0}), "prompt workers");
+  expect_same_results(at_once, run_online(so, {}, false, Workers{7, 25}), "late workers");
+  expect_same_results(at_once, run_online(so, {}, false, Workers{0, 0, -1, 900, 1500}), "frozen for 20 s");
+  // A caller's deadline commits on the warp as it stands instead of waiting: every frame still
+  // goes out once, in order.
+  const OnlineRun overdue = run_online(so, {}, false, Workers{1000000, 0, 60});
+  ASSERT_EQ(overdue.results.size(), overdue.session.frames.size());
+  for (std::size_t i = 0; i < overdue.results.size(); ++i) ASSERT_EQ(overdue.results[i].video_frame_index, static_cast<std::int64_t>(i));
 }
 
 TEST(OnlineAligner, FollowsAnotherTake) {

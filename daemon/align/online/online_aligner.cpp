@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "align/online/keypoint_rows.hpp"
 #include "align/pipeline/warp_tools.hpp"
 
 namespace mvalign {
@@ -22,22 +23,13 @@ const DetectedPerson* main_person(const KeypointFrame& f) {
   return best;
 }
 
-KeypointSequence rows_of(const KeypointSequence& k, int first, int count) {
-  KeypointSequence out;
-  out.rate_hz = k.rate_hz;
-  out.layout = k.layout;
-  out.image_width_px = k.image_width_px;
-  out.image_height_px = k.image_height_px;
-  out.frame_index.assign(k.frame_index.begin() + first, k.frame_index.begin() + first + count);
-  out.person_count.assign(k.person_count.begin() + first, k.person_count.begin() + first + count);
-  out.keypoints.assign(k.keypoints.begin() + static_cast<std::ptrdiff_t>(first) * kJointCount,
-                       k.keypoints.begin() + static_cast<std::ptrdiff_t>(first + count) * kJointCount);
-  return out;
-}
-
 template <class V>
 void erase_front(V& v, std::size_t n) {
   v.erase(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(std::min(n, v.size())));
+}
+
+void append(std::vector<AlignmentResult>* out, std::vector<AlignmentResult> more) {
+  for (AlignmentResult& r : more) out->push_back(std::move(r));
 }
 
 }  // namespace
@@ -48,6 +40,7 @@ Status OnlineAlignOptions::check() const {
   if (lag_frames < 1 || lag_frames > 100000) return invalid_argument("online lag_frames must be in [1, 100000]");
   if (!(window_s > 1)) return invalid_argument("online window_s must be > 1 s");
   if (step_frames < 1) return invalid_argument("online step_frames must be >= 1");
+  if (camera_delay_frames < 0) return invalid_argument("online camera_delay_frames must be >= 0");
   if (!(band_s > 0 && camera_every_s > 0 && camera_history_s > 0)) return invalid_argument("online band_s, camera_every_s, camera_history_s must be > 0");
   if (!(relocalise_ratio > 1)) return invalid_argument("online relocalise_ratio must be > 1");
   if (!(mocap_keep_s >= 2 * window_s)) return invalid_argument("online mocap_keep_s must be at least twice window_s");
@@ -59,12 +52,21 @@ Status OnlineAlignOptions::check() const {
 
 OnlineAligner::OnlineAligner(const OnlineAlignOptions& options) : options_(options) {}
 
+void OnlineAligner::start_epoch() {
+  ++epoch_;
+  window_out_ = camera_out_ = camera_handed_ = false;
+  camera_job_.reset();
+  held_camera_.reset();
+}
+
 void OnlineAligner::reset() {
+  start_epoch();
   if (!fixed_reference_) mocap_ = MocapSequence{};
   video_ = KeypointSequence{};
   cleaned_ = CleanedKeypoints{};
   warp_s_.clear();
-  first_index_ = committed_until_ = last_step_ = last_camera_ = cleaned_first_ = covered_until_ = 0;
+  mocap_end_.clear();
+  first_index_ = committed_until_ = last_step_ = last_camera_ = cleaned_first_ = 0;
   camera_.reset();
   camera_level_px_ = 0;
   high_residuals_ = 0;
@@ -133,7 +135,7 @@ void OnlineAligner::feed_mocap(const MocapFrame& frame) {
 std::vector<AlignmentResult> OnlineAligner::feed_keypoints(const KeypointFrame& frame) {
   const std::int64_t index = frame.video_frame_index;
   if (video_.frame_count() == 0) {
-    first_index_ = committed_until_ = last_step_ = last_camera_ = covered_until_ = index;
+    first_index_ = committed_until_ = last_step_ = last_camera_ = index;
     video_.rate_hz = options_.video_rate_hz;
     video_.layout = "canonical";
     video_.image_width_px = options_.intrinsics.width_px;
@@ -145,40 +147,36 @@ std::vector<AlignmentResult> OnlineAligner::feed_keypoints(const KeypointFrame& 
     reset();
     return feed_keypoints(frame);
   }
+  const std::int64_t mocap_end = fixed_reference_ ? std::numeric_limits<std::int64_t>::max() : mocap_first_number_ + mocap_.frame_count;
   while (video_.frame_count() <= row) {
     video_.frame_index.push_back(first_index_ + video_.frame_count());
     video_.person_count.push_back(0);
     video_.keypoints.resize(video_.keypoints.size() + kJointCount);
     warp_s_.push_back(kNaN);
+    mocap_end_.push_back(mocap_end);
   }
   if (const DetectedPerson* p = main_person(frame)) {
     for (int j = 0; j < kJointCount; ++j) video_.keypoints[KeypointSequence::at(row, joint_at(j))] = p->keypoints[static_cast<std::size_t>(j)];
     video_.person_count[static_cast<std::size_t>(row)] = static_cast<std::uint8_t>(std::min<std::size_t>(frame.persons.size(), 255));
   }
-  const std::int64_t newest = first_index_ + video_.frame_count() - 1;
+  const std::int64_t newest = newest_frame();
   if (state_ == OnlineState::kAcquiring) {
     if (!acquire(false)) return {};
-    last_step_ = last_camera_ = newest;
-  } else {
-    if (lost_since_ && newest - *lost_since_ >= static_cast<std::int64_t>(options_.reacquire_s * options_.video_rate_hz)) {
-      reacquire(newest);
-      last_step_ = newest;
-    }
-    if (!options_.external_windows && newest - last_step_ >= options_.step_frames) track(newest);
-    if (newest - last_camera_ >= static_cast<std::int64_t>(options_.camera_every_s * options_.video_rate_hz)) {
-      refresh_camera();
-      last_camera_ = newest;
-    }
+    return commit_burst(newest - options_.lag_frames, newest);
   }
-  return commit_ready();
+  std::vector<AlignmentResult> out = maybe_reacquire();
+  if (!options_.external_steps) append(&out, run_steps_inline());
+  return out;
 }
 
-std::vector<AlignmentResult> OnlineAligner::commit_ready() {
-  const std::int64_t newest = newest_frame();
-  std::int64_t last = newest - options_.lag_frames;
-  // Window steps on another thread: wait for them to cover a frame, up to twice the lag.
-  if (options_.external_windows) last = std::min(last, std::max(covered_until_, newest - 2 * options_.lag_frames));
-  return commit_until(last);
+std::vector<AlignmentResult> OnlineAligner::run_steps_inline() {
+  std::vector<AlignmentResult> out;
+  for (;;) {
+    if (std::optional<CameraJob> c = prepare_camera()) apply_camera(solve_camera(*c));
+    std::optional<WindowJob> w = prepare_window();
+    if (!w) return out;
+    append(&out, apply_window(solve_window(*w)));
+  }
 }
 
 bool OnlineAligner::acquire(bool force) {
@@ -194,6 +192,7 @@ bool OnlineAligner::acquire(bool force) {
   if (!rec) return false;
   const bool patient = rows < 3 * options_.acquire_s * options_.video_rate_hz;
   if (!force && rec->global.confidence < options_.min_confidence && patient && rec->start.rfind("head-height", 0) == 0) return false;
+  start_epoch();
   confidence_ = rec->global.confidence;
   camera_ = rec->camera;
   options_.intrinsics = rec->camera.camera.intrinsics;  // with the focal length if it was estimated
@@ -202,171 +201,55 @@ bool OnlineAligner::acquire(bool force) {
     warp_s_[static_cast<std::size_t>(r)] = rec->frames[static_cast<std::size_t>(r)].mocap_time_s;
   cleaned_ = std::move(rec->cleaned);
   cleaned_first_ = first_index_;
-  covered_until_ = first_index_ + rows - 1;
+  last_step_ = last_camera_ = newest_frame();
   state_ = OnlineState::kTracking;
   return true;
 }
 
-void OnlineAligner::track(std::int64_t newest) {
-  if (std::optional<WindowJob> job = prepare_window(newest)) apply_window(solve_window(*job));
+bool OnlineAligner::window_blocked() const {
+  const std::int64_t next = next_step();
+  // A camera refresh in flight must take effect before the step it is due at.
+  if (camera_out_ && !held_camera_ && next >= camera_effect_at_) return true;
+  // A reacquisition replaces the warp from its frame on: no step beyond it before.
+  if (lost_since_ && next > std::max(*lost_since_ + static_cast<std::int64_t>(options_.reacquire_s * options_.video_rate_hz), last_step_)) return true;
+  return false;
 }
 
-std::optional<WindowJob> OnlineAligner::prepare_window(std::int64_t newest) {
-  last_step_ = newest;
-  if (!camera_ || state_ == OnlineState::kAcquiring) return std::nullopt;
-  const CameraCalibration& cam = camera_->camera;
-  const double rate = options_.video_rate_hz, per_video = mocap_.rate_hz / rate;
-  const int window = static_cast<int>(options_.window_s * rate);
-  // Anchor: a frame whose warp is final (the last committed) or known (acquisition).
-  std::int64_t anchor = std::max(first_index_, newest - window + 1);
-  if (committed_until_ > first_index_) anchor = std::min(anchor, committed_until_ - 1);
-  while (anchor < newest && !std::isfinite(warp_s_[static_cast<std::size_t>(row_of(anchor))])) ++anchor;
-  const int a = row_of(anchor), n = static_cast<int>(newest - anchor + 1);
-  if (n < 10) return std::nullopt;
-  WindowJob job;
-  job.anchor = anchor;
-  job.per_video = per_video;
-  job.f0 = mocap_frame_of(warp_s_[static_cast<std::size_t>(a)]);
-  job.mocap_start_s = mocap_.start_time_s;
-  job.mocap_rate_hz = mocap_.rate_hz;
-  // Predicted warp: known rows as they are, then on at the recent slope.
-  job.predicted.assign(static_cast<std::size_t>(n), 0.0);
-  double slope = 1.0, last_known = 0;
-  int known = 0;
-  for (int i = 0; i < n; ++i) {
-    const double w = warp_s_[static_cast<std::size_t>(a + i)];
-    if (std::isfinite(w)) {
-      job.predicted[static_cast<std::size_t>(i)] = (mocap_frame_of(w) - job.f0) / per_video;
-      known = i;
-      last_known = job.predicted[static_cast<std::size_t>(i)];
+std::vector<AlignmentResult> OnlineAligner::apply_window(const WindowSolution& w) {
+  if (w.epoch != epoch_ || !window_out_) return {};  // stale: reset, acquired again, flushed
+  window_out_ = false;
+  if (w.ok && w.anchor >= first_index_) {
+    double floor_s = committed_until_ > first_index_ ? warp_s_[static_cast<std::size_t>(row_of(committed_until_ - 1))] : -1e300;
+    for (std::size_t i = 0; i < w.mocap_time_s.size(); ++i) {
+      const std::int64_t index = w.anchor + static_cast<std::int64_t>(i);
+      if (index < committed_until_) continue;  // final
+      if (row_of(index) >= video_.frame_count()) break;
+      floor_s = std::max(floor_s, w.mocap_time_s[i]);
+      warp_s_[static_cast<std::size_t>(row_of(index))] = floor_s;
     }
+    cleaned_ = w.cleaned;
+    cleaned_first_ = w.anchor;
   }
-  if (known >= 30) slope = std::clamp((last_known - job.predicted[static_cast<std::size_t>(known - 30)]) / 30.0, 0.5, 2.0);
-  for (int i = known + 1; i < n; ++i) job.predicted[static_cast<std::size_t>(i)] = last_known + slope * (i - known);
-  const int band = std::max(2, static_cast<int>(options_.band_s * rate));
-  int m = static_cast<int>(std::ceil(job.predicted.back())) + band + 1;
-  m = std::min(m, static_cast<int>(std::floor((mocap_.frame_count - 1 - job.f0) / per_video)) + 1);
-  if (m < n / 2 || m < 10) return std::nullopt;  // the mocap is not there yet
-  // The mocap projected along the window, and at the predicted warp (for undetected joints).
-  const Eigen::Vector2d centre(options_.intrinsics.cx_px, options_.intrinsics.cy_px);
-  job.Y.resize(m, 2 * kJointCount);
-  for (int y = 0; y < m; ++y) {
-    const Projected p = project_at(mocap_, cam, job.f0 + y * per_video);
-    for (int j = 0; j < kJointCount; ++j) job.Y.row(y).segment<2>(2 * j) = p.ok[static_cast<std::size_t>(j)] ? p.px[static_cast<std::size_t>(j)] : centre;
+  std::vector<AlignmentResult> out = commit_until(std::min(w.end, w.end + options_.step_frames - 1 - options_.lag_frames), w.end);
+  if (w.end - last_camera_ >= static_cast<std::int64_t>(options_.camera_every_s * options_.video_rate_hz)) {
+    last_camera_ = w.end;
+    schedule_camera();
   }
-  job.fallback.resize(n, 2 * kJointCount);
-  for (int i = 0; i < n; ++i) {
-    const Projected p = project_at(mocap_, cam, job.f0 + job.predicted[static_cast<std::size_t>(i)] * per_video);
-    for (int j = 0; j < kJointCount; ++j) {
-      const Eigen::Vector2d v = p.px[static_cast<std::size_t>(j)];
-      job.fallback.row(i).segment<2>(2 * j) = v.allFinite() ? v : centre;
-    }
-  }
-  job.rows = rows_of(video_, a, n);
-  job.clean = options_.acquire.clean;
-  job.ctw = options_.acquire.ctw;
-  job.ctw.ends = {false, true};  // anchored where the warp is final, open at the newest frame
-  job.ctw.band_radius = band;
-  job.ctw.max_iterations = options_.window_ctw_iterations;  // it starts from the last warp: a few alternations settle it
-  job.smoothing_frames = options_.acquire.warp_smoothing_frames;
-  return job;
-}
-
-WindowSolution OnlineAligner::solve_window(const WindowJob& job) {
-  WindowSolution out;
-  out.anchor = job.anchor;
-  const int n = job.rows.frame_count(), m = static_cast<int>(job.Y.rows());
-  Result<CleanedKeypoints> cleaned = clean_keypoints(job.rows, job.clean);
-  if (!cleaned) return out;
-  RowMatrixXd X(n, 2 * kJointCount);
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < kJointCount; ++j) {
-      const Keypoint2& k = cleaned->keypoints.keypoints[KeypointSequence::at(i, joint_at(j))];
-      X.row(i).segment<2>(2 * j) = k.confidence > 0 ? Eigen::Vector2d(k.x_px, k.y_px) : Eigen::Vector2d(job.fallback.row(i).segment<2>(2 * j));
-    }
-  std::vector<double> clipped = job.predicted;
-  for (double& w : clipped) w = std::clamp(w, 0.0, m - 1.0);
-  const WarpPath initial = path_from_warp(clipped, m);
-  Result<CtwResult> w = ctw(X, job.Y, job.ctw, &initial);
-  if (!w) return out;
-  const std::vector<double> rows = smooth_warp(warp_centre(w->path, n), job.smoothing_frames);
-  for (double r : rows) out.mocap_time_s.push_back(job.mocap_start_s + (job.f0 + r * job.per_video) / job.mocap_rate_hz);
-  out.cleaned = std::move(*cleaned);
-  out.ok = true;
+  append(&out, maybe_reacquire());
   return out;
 }
 
-void OnlineAligner::apply_window(const WindowSolution& w) {
-  if (!w.ok || w.anchor < first_index_ || state_ != OnlineState::kTracking) return;  // stale (reset, trimmed away)
-  double floor_s = committed_until_ > first_index_ ? warp_s_[static_cast<std::size_t>(row_of(committed_until_ - 1))] : -1e300;
-  for (std::size_t i = 0; i < w.mocap_time_s.size(); ++i) {
-    const std::int64_t index = w.anchor + static_cast<std::int64_t>(i);
-    if (index < committed_until_) continue;  // final
-    if (row_of(index) >= video_.frame_count()) break;
-    floor_s = std::max(floor_s, w.mocap_time_s[i]);
-    warp_s_[static_cast<std::size_t>(row_of(index))] = floor_s;
-  }
-  cleaned_ = w.cleaned;
-  cleaned_first_ = w.anchor;
-  covered_until_ = std::max(covered_until_, w.anchor + static_cast<std::int64_t>(w.mocap_time_s.size()) - 1);
+std::vector<AlignmentResult> OnlineAligner::commit_overdue(std::int64_t last) {
+  return commit_until(std::min(last, newest_frame() - options_.lag_frames), newest_frame());
 }
 
-bool OnlineAligner::wants_window() const {
-  const std::int64_t newest = first_index_ + video_.frame_count() - 1;
-  return state_ == OnlineState::kTracking && newest - last_step_ >= options_.step_frames;
-}
-
-void OnlineAligner::refresh_camera() {
-  if (!camera_) return;
-  const double rate = options_.video_rate_hz;
-  const std::int64_t from = std::max(first_index_, committed_until_ - static_cast<std::int64_t>(options_.camera_history_s * rate));
-  const std::int64_t count = committed_until_ - from;
-  if (count < 30) return;
-  const std::int64_t step = std::max<std::int64_t>(1, count / options_.acquire.camera_frames);
-  std::vector<Correspondence> corr;
-  for (std::int64_t index = from; index < committed_until_; index += step) {
-    const int r = row_of(index);
-    std::array<Eigen::Vector3d, kJointCount> joints;
-    std::array<bool, kJointCount> valid;
-    mocap_joints_at(mocap_, mocap_frame_of(warp_s_[static_cast<std::size_t>(r)]), &joints, &valid);
-    for (int j = 0; j < kJointCount; ++j) {
-      const Keypoint2& k = video_.keypoints[KeypointSequence::at(r, joint_at(j))];
-      if (valid[static_cast<std::size_t>(j)] && k.confidence >= options_.acquire.min_detection_confidence)
-        corr.push_back({joints[static_cast<std::size_t>(j)], {k.x_px, k.y_px}, 1.0});
-    }
-  }
-  if (corr.size() < 12) return;
-  const McmcCameraOptions& base = options_.acquire.camera;
-  const double current = mean_clamped_distance(camera_->camera, corr, base.clamp_px);
-  if (current > options_.relocalise_ratio * std::max(camera_level_px_, 2.0)) {
-    if (++high_residuals_ >= 2) {  // the camera moved: search again from scratch
-      state_ = OnlineState::kRelocalising;
-      std::vector<Rigid3> starts = poses_around(corr, {2.5, 4.0, 6.0, 9.0}, 8, 1.2);
-      starts.insert(starts.begin(), camera_->camera.cam_from_world);
-      Result<CameraPoseEstimate> est = estimate_camera_mcmc(corr, options_.intrinsics, starts, base);
-      if (est) {
-        camera_ = *est;
-        camera_level_px_ = est->mean_distance_px;
-        ++relocalisations_;
-      }
-      high_residuals_ = 0;
-      state_ = OnlineState::kTracking;
-    }
-    return;
-  }
-  high_residuals_ = 0;
-  Result<CameraPoseEstimate> est = estimate_camera_mcmc(corr, options_.intrinsics, {camera_->camera.cam_from_world}, warm_start(base, 1));
-  if (est && est->mean_distance_px < current) camera_ = *est;
-  camera_level_px_ = 0.8 * camera_level_px_ + 0.2 * std::min(current, est ? est->mean_distance_px : current);
-}
-
-AlignmentResult OnlineAligner::result_for(int row) const {
+AlignmentResult OnlineAligner::result_for(int row, int mocap_limit) const {
   AlignmentResult r;
   r.video_frame_index = first_index_ + row;
   r.mocap_time_s = warp_s_[static_cast<std::size_t>(row)];
   r.state = ResultState::kCommitted;
   r.camera = {camera_->camera, camera_->rotation_sd_deg, camera_->position_sd_m, options_.acquire.camera.estimate_focal};
-  const Projected p = project_at(mocap_, camera_->camera, mocap_frame_of(r.mocap_time_s));
+  const Projected p = project_at(mocap_, camera_->camera, mocap_frame_of(r.mocap_time_s), mocap_limit);
   const std::int64_t crow = r.video_frame_index - cleaned_first_;
   const bool have_clean = crow >= 0 && crow < cleaned_.keypoints.frame_count();
   std::vector<double> dx, dy;
@@ -403,11 +286,11 @@ AlignmentResult OnlineAligner::result_for(int row) const {
   return r;
 }
 
-std::vector<AlignmentResult> OnlineAligner::commit_until(std::int64_t last) {
+std::vector<AlignmentResult> OnlineAligner::commit_until(std::int64_t last, std::int64_t mocap_at) {
   std::vector<AlignmentResult> out;
   if (state_ == OnlineState::kAcquiring || !camera_) return out;
-  const std::int64_t newest = first_index_ + video_.frame_count() - 1;
-  last = std::min(last, newest);
+  last = std::min(last, newest_frame());
+  const int mocap_limit = arrived_mocap(std::min(mocap_at, newest_frame()));
   for (; committed_until_ <= last; ++committed_until_) {
     const int r = row_of(committed_until_);
     double& w = warp_s_[static_cast<std::size_t>(r)];
@@ -415,14 +298,14 @@ std::vector<AlignmentResult> OnlineAligner::commit_until(std::int64_t last) {
                                    ? warp_s_[static_cast<std::size_t>(r - 1)] + 1.0 / options_.video_rate_hz
                                    : mocap_.start_time_s;
     if (r > 0 && std::isfinite(warp_s_[static_cast<std::size_t>(r - 1)])) w = std::max(w, warp_s_[static_cast<std::size_t>(r - 1)]);
-    out.push_back(result_for(r));
-    watch_residual(out.back().mean_residual_px, newest);
+    out.push_back(result_for(r, mocap_limit));
+    watch_residual(out.back().mean_residual_px);
   }
   trim();
   return out;
 }
 
-void OnlineAligner::watch_residual(double residual_px, std::int64_t newest) {
+void OnlineAligner::watch_residual(double residual_px) {
   if (!(residual_px >= 0)) return;
   recent_residual_px_.push_back(residual_px);
   const std::size_t window = static_cast<std::size_t>(5 * options_.video_rate_hz);
@@ -435,19 +318,45 @@ void OnlineAligner::watch_residual(double residual_px, std::int64_t newest) {
   }
   // A warp that lost its way (a repeated movement taken for the next one, a cut in the video)
   // does not come back by itself: the residuals say so, and the video since then is aligned
-  // afresh once there is enough of it (feed_keypoints).
+  // afresh once there is enough of it (maybe_reacquire).
   if (!lost_since_ && level > std::max(options_.lost_ratio * acquired_level_px_, options_.lost_floor_px))
-    lost_since_ = newest - options_.lag_frames - static_cast<std::int64_t>(recent_residual_px_.size() / 2);  // where the median crossed
+    lost_since_ = committed_until_ - static_cast<std::int64_t>(recent_residual_px_.size() / 2);  // where the median crossed
 }
 
-bool OnlineAligner::reacquire(std::int64_t newest) {
-  const int rows = static_cast<int>(newest - std::max(first_index_, *lost_since_) + 1);
+std::vector<AlignmentResult> OnlineAligner::maybe_reacquire() {
+  if (!lost_since_ || window_out_) return {};
+  // At a fixed frame, once the steps before it are done: the same data whatever the timing.
+  const std::int64_t at = std::max(*lost_since_ + static_cast<std::int64_t>(options_.reacquire_s * options_.video_rate_hz), last_step_);
+  if (newest_frame() < at || next_step() <= at) return {};
+  reacquire(at);
+  return commit_burst(at - options_.lag_frames, at);
+}
+
+std::vector<AlignmentResult> OnlineAligner::commit_burst(std::int64_t last, std::int64_t mocap_at) {
+  std::vector<AlignmentResult> out = commit_until(last, mocap_at);
+  // An acquisition's own frames say nothing of being lost later; the level they are held to is
+  // that of the first good stretch of tracking, so a poor reacquisition is noticed too.
+  recent_residual_px_.clear();
+  lost_since_.reset();
+  return out;
+}
+
+bool OnlineAligner::reacquire(std::int64_t until) {
+  const int rows = static_cast<int>(until - std::max(first_index_, *lost_since_) + 1);
   lost_since_.reset();
   recent_residual_px_.clear();
-  acquired_level_px_ = 0;
-  const int first = row_of(newest) - rows + 1;
+  start_epoch();
+  last_step_ = until;
+  const int first = row_of(until) - rows + 1;
   const KeypointSequence recent = rows_of(video_, first, rows);
-  AlignInput in{&mocap_, &recent, options_.video_rate_hz, options_.intrinsics, std::optional(camera_->camera.cam_from_world)};
+  // The mocap that had arrived with frame `until`, not what came in since: the same data however late this runs.
+  MocapSequence mocap = mocap_;
+  if (const int arrived = arrived_mocap(until); arrived < mocap.frame_count) {
+    mocap.frame_count = arrived;
+    mocap.joint_in_world_m.resize(static_cast<std::size_t>(mocap.frame_count) * kJointCount);
+    mocap.valid.resize(static_cast<std::size_t>(mocap.frame_count) * kJointCount);
+  }
+  AlignInput in{&mocap, &recent, options_.video_rate_hz, options_.intrinsics, std::optional(camera_->camera.cam_from_world)};
   Result<AlignmentRecord> rec = align_offline(in, options_.acquire);
   if (!rec) return false;
   ++reacquisitions_;
@@ -457,20 +366,48 @@ bool OnlineAligner::reacquire(std::int64_t newest) {
     if (first_index_ + first + i >= committed_until_) warp_s_[static_cast<std::size_t>(first + i)] = rec->frames[static_cast<std::size_t>(i)].mocap_time_s;
   cleaned_ = std::move(rec->cleaned);
   cleaned_first_ = first_index_ + first;
-  covered_until_ = std::max(covered_until_, newest);
   return true;
 }
 
 std::vector<AlignmentResult> OnlineAligner::flush() {
   if (video_.frame_count() == 0) return {};
   const std::int64_t newest = newest_frame();
+  std::vector<AlignmentResult> out;
   if (state_ == OnlineState::kAcquiring) {
     // The input ended before acquisition: align whatever arrived (two seconds at least).
     if (video_.frame_count() < 2 * options_.video_rate_hz || !acquire(true)) return {};
   } else {
-    track(newest);
+    finish_in_flight();
+    lost_since_.reset();  // too late to acquire again
+    append(&out, run_steps_inline());  // every step due
+    if (newest > last_step_) {         // and one to the newest frame
+      last_step_ = newest - options_.step_frames;
+      append(&out, run_steps_inline());
+    }
   }
-  return commit_until(newest);
+  append(&out, commit_until(newest, newest));
+  return out;
+}
+
+void OnlineAligner::finish_in_flight() {
+  // What the workers still hold is done here, as the schedule had it; their answers will be stale.
+  std::optional<CameraSolution> camera;
+  if (camera_out_) camera = held_camera_ ? std::move(*held_camera_) : solve_camera(*camera_job_);
+  const bool redo_window = window_out_;
+  start_epoch();
+  if (redo_window) last_step_ -= options_.step_frames;  // its job is prepared again, unchanged
+  if (camera) {
+    camera->epoch = epoch_;
+    camera_out_ = true;
+    held_camera_ = std::move(camera);
+  }
+}
+
+int OnlineAligner::arrived_mocap(std::int64_t index) const {
+  const int row = row_of(index);
+  if (row < 0 || row >= static_cast<int>(mocap_end_.size())) return mocap_.frame_count;
+  const std::int64_t arrived = mocap_end_[static_cast<std::size_t>(row)] - mocap_first_number_;
+  return static_cast<int>(std::clamp<std::int64_t>(arrived, 0, mocap_.frame_count));
 }
 
 void OnlineAligner::trim() {
@@ -483,7 +420,8 @@ void OnlineAligner::trim() {
   erase_front(video_.frame_index, n);
   erase_front(video_.person_count, n);
   erase_front(video_.keypoints, n * kJointCount);
-  for (std::size_t i = 0; i < n; ++i) warp_s_.pop_front();
+  erase_front(warp_s_, n);
+  erase_front(mocap_end_, n);
   first_index_ += excess;
 }
 

@@ -3,13 +3,21 @@
 //
 //   acquire   once `acquire_s` of video has arrived with mocap beside it, the offline method on
 //             what is there gives the first camera and warp (global offset, MCMC, CTW);
-//   track     every `step_frames` new video frames, CTW on a sliding window whose start is a
-//             committed frame (so the warp continues where it was fixed) and whose end is open;
-//             the window's detections are cleaned with Kalman + RTS, i.e. a fixed-lag smoother;
-//   commit    frames `lag_frames` behind the newest are final: their mocap time, projection and
-//             per-frame offset never change again (the lag is the latency);
-//   camera    every `camera_every_s`, a warm-started MCMC on recent committed frames; a residual
-//             far above its running level means the camera moved: relocalise from scratch.
+//   track     a CTW step at every `step_frames`-th video frame after that (a fixed schedule), on a
+//             sliding window from a committed frame (so the warp continues where it was fixed) to
+//             the step's frame (an open end); its detections are cleaned with Kalman + RTS, i.e. a
+//             fixed-lag smoother;
+//   commit    the step ending at frame e makes frames up to e + step_frames - 1 - lag_frames final:
+//             each has seen at least lag_frames - step_frames + 1 frames beyond it, and none waits
+//             more than lag_frames for its result (the lag is the latency);
+//   camera    every `camera_every_s`, a warm-started MCMC on recent committed frames, taking effect
+//             `camera_delay_frames` later; a residual far above its running level means the camera
+//             moved: relocalise from scratch;
+//   lost      committed residuals far above their level after acquisition: acquire again on the
+//             video since then, `reacquire_s` later.
+// Deterministic in data time: window and camera steps are data (WindowJob, CameraJob) that the
+// caller may solve on worker threads and hand back whenever they are done; that changes when results
+// come out, never what they are (unless the caller commits frames early: commit_overdue).
 // Memory is bounded: live mocap older than `mocap_keep_s` and video rows behind the window go.
 #pragma once
 
@@ -39,8 +47,9 @@ struct OnlineAlignOptions {
   int step_frames = 10;             // a CTW step every this many new video frames
   double band_s = 1.5;              // DTW band around the predicted warp [s]
   int window_ctw_iterations = 3;    // CCA + DTW alternations per window step
-  bool external_windows = false;    // true: the caller runs the window steps (wants_window, prepare, solve, apply)
+  bool external_steps = false;      // true: the caller runs window and camera steps (prepare, solve, apply)
   double camera_every_s = 5;        // camera refresh period [s of video]
+  int camera_delay_frames = 30;     // a refresh takes effect this many video frames after it starts
   double camera_history_s = 30;     // committed frames it uses [s]
   double relocalise_ratio = 2.5;    // residual over its running level that means a moved camera
   double lost_ratio = 3.0;          // committed residuals this far above their level after acquisition: lost, acquire again
@@ -56,9 +65,11 @@ struct OnlineAlignOptions {
 enum class OnlineState { kAcquiring, kTracking, kRelocalising };
 
 // One sliding-window CTW step, as data: prepared from the aligner's state, solved anywhere (a
-// worker thread: it reads nothing else), applied back. Frames committed meanwhile stay as they are.
+// worker thread: it reads nothing else), applied back.
 struct WindowJob {
+  std::uint64_t epoch = 0;          // of the aligner's state it belongs to
   std::int64_t anchor = 0;          // video frame of row 0 (its warp is final or known)
+  std::int64_t end = 0;             // video frame of the last row: the step's place in the schedule
   double f0 = 0, per_video = 1;     // mocap frame of Y row 0, mocap frames per video frame
   double mocap_start_s = 0, mocap_rate_hz = 100;
   KeypointSequence rows;            // raw detections of the window
@@ -70,10 +81,28 @@ struct WindowJob {
   int smoothing_frames = 7;
 };
 struct WindowSolution {
-  std::int64_t anchor = 0;
+  std::uint64_t epoch = 0;
+  std::int64_t anchor = 0, end = 0;
   std::vector<double> mocap_time_s; // per window row
   CleanedKeypoints cleaned;
   bool ok = false;
+};
+
+// One camera refresh (or, after a moved camera, relocalisation), as data.
+struct CameraJob {
+  std::uint64_t epoch = 0;
+  std::vector<Correspondence> correspondences;  // committed frames: mocap joints and detections
+  Intrinsics intrinsics;
+  std::vector<Rigid3> starts;
+  McmcCameraOptions mcmc;
+  bool relocalise = false;
+  double current_px = 0;            // mean clamped distance under the camera in use
+};
+struct CameraSolution {
+  std::uint64_t epoch = 0;
+  std::optional<CameraPoseEstimate> estimate;
+  bool relocalise = false;
+  double current_px = 0;
 };
 
 class OnlineAligner {
@@ -88,14 +117,17 @@ class OnlineAligner {
   std::vector<AlignmentResult> flush();  // end of input: commit what is left
   void reset();
 
-  // Window steps run by the caller (options.external_windows), e.g. on a worker thread.
-  bool wants_window() const;
-  std::optional<WindowJob> prepare_window(std::int64_t newest);
+  // Steps run by the caller (options.external_steps), e.g. each kind on a worker thread: prepare
+  // when it says so (nullopt: nothing due, or waiting for another step), solve anywhere, apply here.
+  std::optional<WindowJob> prepare_window();
   static WindowSolution solve_window(const WindowJob& job);
-  void apply_window(const WindowSolution& solution);
-  // Commits what is ready: frames lag_frames behind the newest (with external windows, once a
-  // window step has covered them, or at twice the lag at the latest).
-  std::vector<AlignmentResult> commit_ready();
+  std::vector<AlignmentResult> apply_window(const WindowSolution& solution);  // returns what it commits
+  std::optional<CameraJob> prepare_camera();
+  static CameraSolution solve_camera(const CameraJob& job);
+  void apply_camera(CameraSolution solution);  // held until it takes effect
+  // Frames up to `last` (and lag_frames behind the newest) go out now, on the warp as it stands:
+  // for a caller whose worker is late past its deadline.
+  std::vector<AlignmentResult> commit_overdue(std::int64_t last);
   std::int64_t newest_frame() const { return first_index_ + video_.frame_count() - 1; }
 
   OnlineState state() const { return state_; }
@@ -110,16 +142,25 @@ class OnlineAligner {
 
  private:
   bool acquire(bool force);  // force: now, on whatever there is (end of input)
-  void track(std::int64_t newest);
-  void refresh_camera();
-  std::vector<AlignmentResult> commit_until(std::int64_t last_index);
-  AlignmentResult result_for(int row) const;
+  std::vector<AlignmentResult> run_steps_inline();
+  std::vector<AlignmentResult> maybe_reacquire();
+  bool reacquire(std::int64_t until);
+  std::int64_t next_step() const { return last_step_ + options_.step_frames; }
+  bool window_blocked() const;      // by a camera refresh about to take effect, or a reacquisition
+  void schedule_camera();           // a refresh is due: its job, from the state now
+  void use_held_camera();           // a refresh takes effect
+  void finish_in_flight();          // at the end of input
+  std::optional<WindowJob> window_job(std::int64_t end);
+  void start_epoch();               // in-flight steps belong to the old state
+  // Commits frames up to `last_index`, projecting the mocap that had arrived with frame `mocap_at`.
+  std::vector<AlignmentResult> commit_until(std::int64_t last_index, std::int64_t mocap_at);
+  std::vector<AlignmentResult> commit_burst(std::int64_t last_index, std::int64_t mocap_at);  // after an acquisition
+  AlignmentResult result_for(int row, int mocap_limit) const;
+  int arrived_mocap(std::int64_t index) const;  // live mocap frames held when frame `index` arrived
   int row_of(std::int64_t index) const { return static_cast<int>(index - first_index_); }
   double mocap_frame_of(double mocap_time_s) const { return (mocap_time_s - mocap_.start_time_s) * mocap_.rate_hz; }
   void trim();
-  void watch_residual(double mean_residual_px, std::int64_t newest);
-  bool reacquire(std::int64_t newest);
-  std::optional<std::int64_t> lost_since_;  // first frame of the residuals that said we are lost
+  void watch_residual(double mean_residual_px);
 
   OnlineAlignOptions options_;
   bool fixed_reference_ = false;
@@ -130,14 +171,21 @@ class OnlineAligner {
   std::int64_t cleaned_first_ = 0;
   std::int64_t first_index_ = 0;
   std::deque<double> warp_s_;       // mocap time per video row [s]; NaN where not yet estimated
+  std::deque<std::int64_t> mocap_end_;  // per video row: the live mocap frame number it arrived after
   std::int64_t committed_until_ = 0;
-  std::int64_t covered_until_ = 0;  // the last frame a window step (or acquisition) has aligned
-  std::int64_t last_step_ = 0, last_camera_ = 0;
+  std::int64_t last_step_ = 0, last_camera_ = 0;  // schedule: frames of the last window and camera steps
+  std::uint64_t epoch_ = 0;
+  bool window_out_ = false, camera_out_ = false;  // a step handed out and not yet back
+  bool camera_handed_ = false;                    // camera_job_ went to the caller
+  std::optional<CameraJob> camera_job_;           // the refresh scheduled (kept for the end of input)
+  std::optional<CameraSolution> held_camera_;
+  std::int64_t camera_effect_at_ = 0;             // the window step from which it counts
   std::optional<CameraPoseEstimate> camera_;
   double camera_level_px_ = 0;
   int high_residuals_ = 0, relocalisations_ = 0, reacquisitions_ = 0;
   std::deque<double> recent_residual_px_;  // of the latest committed frames
   double acquired_level_px_ = 0;           // their median soon after (re)acquisition
+  std::optional<std::int64_t> lost_since_; // first frame of the residuals that said we are lost
   double confidence_ = 0;
   OnlineState state_ = OnlineState::kAcquiring;
 };

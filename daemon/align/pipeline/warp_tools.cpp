@@ -6,10 +6,15 @@
 namespace mvalign {
 
 bool mocap_joints_at(const MocapSequence& m, double frame, std::array<Eigen::Vector3d, kJointCount>* joints,
-                     std::array<bool, kJointCount>* valid) {
-  const double f = std::clamp(frame, 0.0, static_cast<double>(m.frame_count - 1));
+                     std::array<bool, kJointCount>* valid, int frame_limit) {
+  const int count = frame_limit >= 0 ? std::min(m.frame_count, frame_limit) : m.frame_count;
+  if (count <= 0) {
+    valid->fill(false);
+    return false;
+  }
+  const double f = std::clamp(frame, 0.0, static_cast<double>(count - 1));
   const int a = static_cast<int>(std::floor(f));
-  const int b = std::min(a + 1, m.frame_count - 1);
+  const int b = std::min(a + 1, count - 1);
   const double t = f - a;
   bool all = true;
   for (int j = 0; j < kJointCount; ++j) {
@@ -42,11 +47,11 @@ MocapSequence fill_mocap_gaps(const MocapSequence& in, int max_gap) {
   return m;
 }
 
-Projected project_at(const MocapSequence& m, const CameraCalibration& cam, double frame) {
+Projected project_at(const MocapSequence& m, const CameraCalibration& cam, double frame, int frame_limit) {
   Projected p;
   std::array<Eigen::Vector3d, kJointCount> joints;
   std::array<bool, kJointCount> valid;
-  mocap_joints_at(m, frame, &joints, &valid);
+  mocap_joints_at(m, frame, &joints, &valid, frame_limit);
   for (int j = 0; j < kJointCount; ++j) {
     const auto k = static_cast<std::size_t>(j);
     p.ok[k] = valid[k] && project(cam, joints[k], &p.px[k]);

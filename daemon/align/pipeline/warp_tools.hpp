@@ -13,9 +13,11 @@
 
 namespace mvalign {
 
-// Linear interpolation of mocap joints at a fractional frame; false where a needed sample is missing.
+// Linear interpolation of mocap joints at a fractional frame, clamped to the sequence (or to its
+// first `frame_limit` frames, if >= 0: a live sequence as it was earlier); false where a needed
+// sample is missing.
 bool mocap_joints_at(const MocapSequence& m, double frame, std::array<Eigen::Vector3d, kJointCount>* joints,
-                     std::array<bool, kJointCount>* valid);
+                     std::array<bool, kJointCount>* valid, int frame_limit = -1);
 
 // Linear interpolation over runs of missing samples up to `max_gap` frames, per joint.
 MocapSequence fill_mocap_gaps(const MocapSequence& in, int max_gap);
@@ -24,8 +26,8 @@ struct Projected {
   std::array<Eigen::Vector2d, kJointCount> px = zero_per_joint<Eigen::Vector2d>();
   std::array<bool, kJointCount> ok{};
 };
-// The mocap joints at a fractional frame through a camera [px].
-Projected project_at(const MocapSequence& m, const CameraCalibration& cam, double frame);
+// The mocap joints at a fractional frame through a camera [px] (frame_limit as above).
+Projected project_at(const MocapSequence& m, const CameraCalibration& cam, double frame, int frame_limit = -1);
 
 // A DTW-legal path through the cells nearest a warp given as a fractional Y index per X row.
 WarpPath path_from_warp(const std::vector<double>& w, int m);

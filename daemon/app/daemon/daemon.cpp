@@ -3,16 +3,14 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
 #include <cstdio>
 #include <ctime>
 #include <map>
-#include <mutex>
 #include <optional>
-#include <thread>
 #include <zmq.hpp>
 
 #include "align/online/online_aligner.hpp"
+#include "app/daemon/step_worker.hpp"
 #include "app/daemon/stream_monitor.hpp"
 #include "formats/calibration.hpp"
 #include "formats/load.hpp"
@@ -64,22 +62,14 @@ class ClockWatch {
   double typical_s_ = 0;
 };
 
+constexpr const char* kStepsDoneEndpoint = "inproc://mvalignd-steps-done";
+
 class DaemonImpl final : public Daemon {
  public:
   DaemonImpl(DaemonConfig c, OnlineAlignOptions o, std::optional<MocapSequence> reference)
       : config_(std::move(c)), options_(o), aligner_(o), reference_(std::move(reference)) {
     if (reference_) aligner_.set_reference(*reference_);
     running_ = config_.start_running;
-    worker_ = std::thread([this] { solve_windows(); });
-  }
-
-  ~DaemonImpl() override {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      quit_ = true;
-    }
-    wake_.notify_all();
-    worker_.join();
   }
 
   Status run(const std::atomic<bool>& stop) override {
@@ -125,8 +115,12 @@ class DaemonImpl final : public Daemon {
 
     started_ns_ = monotonic_ns();
     std::int64_t next_status = started_ns_;
+    zmq::socket_t steps_done(ctx, zmq::socket_type::pull);  // the workers' wake-up calls
+    steps_done.set(zmq::sockopt::linger, 0);
+    steps_done.bind(kStepsDoneEndpoint);
     std::vector<zmq::pollitem_t> items;
     for (auto& s : inputs) items.push_back({s.handle(), 0, ZMQ_POLLIN, 0});
+    items.push_back({steps_done.handle(), 0, ZMQ_POLLIN, 0});
     items.push_back({control.handle(), 0, ZMQ_POLLIN, 0});
     while (!stop) {
       const std::int64_t wait_ms = std::clamp<std::int64_t>((next_status - monotonic_ns()) / 1'000'000, 0, 50);
@@ -136,19 +130,25 @@ class DaemonImpl final : public Daemon {
         if (e.num() == EINTR) continue;  // a signal (SIGTERM sets `stop`)
         throw;
       }
+      const std::int64_t polled = monotonic_ns();
+      bool had_input = false;
       for (std::size_t i = 0; i < inputs.size(); ++i) {
         if (!(items[i].revents & ZMQ_POLLIN)) continue;
+        had_input = true;
         for (int n = 0; n < 1000; ++n) {  // drain, but let the status and control in regularly
           std::vector<zmq::message_t> parts;
           if (!recv_multipart(inputs[i], &parts)) break;
           on_input(parts);
         }
       }
+      if (items[inputs.size()].revents & ZMQ_POLLIN)
+        for (zmq::message_t m; steps_done.recv(m, zmq::recv_flags::dontwait);) {}
       if (items.back().revents & ZMQ_POLLIN) on_control(control);
-      drive_windows();
+      drive_steps();
       const std::int64_t now = monotonic_ns();
       // The end of the keypoint stream (or a stall): commit what is pending instead of waiting.
-      if (keypoints_.stalled(now, config_.stall_s) && aligner_.video_rows() > 0 && !flushed_since_last_keypoints_) {
+      // Judged when the poll returned with no input: a long step on this thread is not a stall.
+      if (!had_input && keypoints_.stalled(polled, config_.stall_s) && aligner_.video_rows() > 0 && !flushed_since_last_keypoints_) {
         publish_results(aligner_.flush(), false);
         flushed_since_last_keypoints_ = true;
       }
@@ -163,6 +163,7 @@ class DaemonImpl final : public Daemon {
     close_recording();
     // The context waits for every socket: close ours before it goes.
     for (auto& s : inputs) s.close();
+    steps_done.close();
     control.close();
     results_.close();
     status_.close();
@@ -170,45 +171,34 @@ class DaemonImpl final : public Daemon {
     return Status::ok();
   }
 
-  // The worker: solves one window step at a time, so that the sliding CTW never holds up the
-  // per-frame path (ingest, commit, publish) on this thread.
-  void solve_windows() {
-    std::unique_lock<std::mutex> lock(mutex_);
-    for (;;) {
-      wake_.wait(lock, [this] { return quit_ || job_.has_value(); });
-      if (quit_) return;
-      const WindowJob job = std::move(*job_);
-      const std::uint64_t generation = job_generation_;
-      job_.reset();
-      lock.unlock();
-      WindowSolution solution = OnlineAligner::solve_window(job);
-      lock.lock();
-      solution_ = std::move(solution);
-      solution_generation_ = generation;
-      busy_ = false;
+  // The aligner's steps on the workers: hand back what is done, hand out what is due. Results do
+  // not depend on how long the workers take (only when they come out), overdue ones aside.
+  void drive_steps() {
+    for (bool progress = true; progress;) {
+      progress = false;
+      if (std::optional<CameraSolution> c = cameras_.take()) aligner_.apply_camera(std::move(*c)), progress = true;
+      if (std::optional<WindowSolution> w = windows_.take()) publish_results(aligner_.apply_window(*w)), progress = true;
+      if (!cameras_.busy())
+        if (std::optional<CameraJob> job = aligner_.prepare_camera()) cameras_.submit(std::move(*job)), progress = true;
+      if (!windows_.busy())
+        if (std::optional<WindowJob> job = aligner_.prepare_window()) {
+          windows_.submit(std::move(*job));
+          window_submitted_ns_ = monotonic_ns();
+          progress = true;
+        }
     }
+    std::vector<AlignmentResult> overdue = aligner_.commit_overdue(overdue_frame(monotonic_ns()));
+    if (!overdue.empty())
+      note("results overdue", std::to_string(overdue.size()) + " frames from " + std::to_string(overdue.front().video_frame_index) +
+                                  " went out on the predicted warp: no window step within alignment.window_wait_ms");
+    publish_results(std::move(overdue));
   }
 
-  // On this thread: apply a finished window step, and hand the next one to the worker.
-  void drive_windows() {
-    std::optional<WindowSolution> done;
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (solution_ && solution_generation_ == generation_) done = std::move(solution_);
-      solution_.reset();
-    }
-    if (done) {
-      aligner_.apply_window(*done);
-      publish_results(aligner_.commit_ready());
-    }
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (busy_ || !aligner_.wants_window()) return;
-    if (std::optional<WindowJob> job = aligner_.prepare_window(aligner_.newest_frame())) {
-      job_ = std::move(job);
-      job_generation_ = generation_;
-      busy_ = true;
-      wake_.notify_one();
-    }
+  // With the window worker busy for longer than `window_wait_ms` (an overloaded machine), due
+  // results go out on the predicted warp rather than later: the frame up to which they may.
+  std::int64_t overdue_frame(std::int64_t now) const {
+    if (!windows_.busy() || now - window_submitted_ns_ < static_cast<std::int64_t>(config_.window_wait_ms * 1e6)) return -1;
+    return aligner_.newest_frame();
   }
 
   static bool recv_multipart(zmq::socket_t& s, std::vector<zmq::message_t>* parts) {
@@ -256,7 +246,7 @@ class DaemonImpl final : public Daemon {
       const std::int64_t t0 = monotonic_ns();
       const bool acquiring = aligner_.state() == OnlineState::kAcquiring;
       publish_results(aligner_.feed_keypoints(*k), !acquiring);
-      drive_windows();
+      drive_steps();
       align_ms_.add((monotonic_ns() - t0) * 1e-6);
     }
   }
@@ -275,9 +265,11 @@ class DaemonImpl final : public Daemon {
       results_.send(zmq::buffer(std::string("/results")), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
       results_.send(zmq::buffer(bytes), zmq::send_flags::dontwait);
       if (recorder_) record(recording::kResultsTopic, bytes_of(bytes));
-      if (count_latency)
-        if (auto due = received_at_.find(r.video_frame_index + options_.lag_frames); due != received_at_.end())
-          ingest_ms_.add((now - due->second) * 1e-6);
+      if (count_latency) {
+        // Frames the schedule commits before frame v + lag arrives count as no wait at all.
+        auto due = received_at_.find(r.video_frame_index + options_.lag_frames);
+        ingest_ms_.add(due != received_at_.end() ? (now - due->second) * 1e-6 : 0.0);
+      }
       if (it != received_at_.end()) received_at_.erase(received_at_.begin(), std::next(it));
       ++published_;
     }
@@ -343,8 +335,7 @@ class DaemonImpl final : public Daemon {
       case ControlCommand::kStart: running_ = true; reply.message = "running"; break;
       case ControlCommand::kStop: running_ = false; reply.message = "stopped: inputs are counted and recorded, not aligned"; break;
       case ControlCommand::kReset:
-        ++generation_;  // a window step in flight belongs to the old state
-        aligner_.reset();
+        aligner_.reset();  // steps in flight belong to the old state: their solutions are dropped
         received_at_.clear();
         reply.message = "reset: acquiring again";
         break;
@@ -355,7 +346,6 @@ class DaemonImpl final : public Daemon {
           reply.message = m.status().message();
         } else {
           reference_ = *m;
-          ++generation_;
           aligner_.set_reference(std::move(*m));
           reply.message = "reference " + r.argument + " loaded (" + std::to_string(reference_->frame_count) + " frames)";
         }
@@ -444,14 +434,10 @@ class DaemonImpl final : public Daemon {
   std::int64_t started_ns_ = 0;
   bool flushed_since_last_keypoints_ = false;
   std::map<std::string, std::pair<std::uint64_t, std::string>> problems_;
-  // The window worker and its one-job mailbox (mutex_ guards job_, solution_, busy_, quit_).
-  std::thread worker_;
-  std::mutex mutex_;
-  std::condition_variable wake_;
-  std::optional<WindowJob> job_;
-  std::optional<WindowSolution> solution_;
-  std::uint64_t generation_ = 0, job_generation_ = 0, solution_generation_ = 0;
-  bool busy_ = false, quit_ = false;
+  // Window and camera steps, each on its own thread (declared after ctx_: they go first).
+  StepWorker<WindowJob, WindowSolution> windows_{ctx_, kStepsDoneEndpoint, &OnlineAligner::solve_window};
+  StepWorker<CameraJob, CameraSolution> cameras_{ctx_, kStepsDoneEndpoint, &OnlineAligner::solve_camera};
+  std::int64_t window_submitted_ns_ = 0;
 };
 
 }  // namespace
@@ -466,7 +452,7 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& c) {
   o.camera_every_s = c.camera_every_s;
   o.mocap_keep_s = c.mocap_keep_s;
   o.video_rate_hz = c.video_rate_hz;
-  o.external_windows = true;  // window steps on the daemon's worker thread
+  o.external_steps = true;  // window and camera steps on the daemon's worker threads
   if (!c.calibration.empty()) {
     Result<CalibrationSet> set = read_calibration(c.calibration);
     if (!set) return set.status().with_context("camera.calibration");

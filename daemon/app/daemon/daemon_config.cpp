@@ -68,6 +68,7 @@ const std::vector<Key>& keys() {
       INT_KEY("alignment.lag_frames", lag_frames, "committed results trail the newest video frame by this: the latency [video frames]"),
       NUMBER_KEY("alignment.window_s", window_s, "sliding CTW window [s]"),
       INT_KEY("alignment.step_frames", step_frames, "a CTW step every this many video frames"),
+      NUMBER_KEY("alignment.window_wait_ms", window_wait_ms, "a window step that takes longer (an overloaded machine) no longer holds results back: they go out on the predicted warp [ms]"),
       NUMBER_KEY("alignment.acquire_s", acquire_s, "video before the first alignment [s]"),
       NUMBER_KEY("alignment.camera_every_s", camera_every_s, "camera refresh period [s]"),
       NUMBER_KEY("alignment.mocap_keep_s", mocap_keep_s, "live mocap kept in memory [s]"),
@@ -161,6 +162,7 @@ Status check_config(const DaemonConfig& c) {
   if (!(c.window_s > 1)) return invalid_argument("alignment.window_s must be > 1");
   if (c.lag_frames * 2 > c.window_s * c.video_rate_hz) return invalid_argument("alignment.window_s must span at least twice alignment.lag_frames");
   if (c.step_frames < 1) return invalid_argument("alignment.step_frames must be >= 1");
+  if (!(c.window_wait_ms >= 0)) return invalid_argument("alignment.window_wait_ms must be >= 0");
   if (!(c.acquire_s >= 2)) return invalid_argument("alignment.acquire_s must be >= 2");
   if (!(c.camera_every_s > 0)) return invalid_argument("alignment.camera_every_s must be > 0");
   if (!(c.mocap_keep_s >= 2 * c.window_s)) return invalid_argument("alignment.mocap_keep_s must be at least twice alignment.window_s");

@@ -31,6 +31,7 @@ struct DaemonConfig {
   int lag_frames = 30;
   double window_s = 10;
   int step_frames = 10;
+  double window_wait_ms = 500;      // a window step slower than this stops holding due results back
   double acquire_s = 20;
   double camera_every_s = 5;
   double mocap_keep_s = 120;

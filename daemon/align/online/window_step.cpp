@@ -1,0 +1,124 @@
+// The sliding-window CTW step of the online aligner: when it is due, what it holds, how it is solved.
+#include <algorithm>
+#include <cmath>
+
+#include "align/online/keypoint_rows.hpp"
+#include "align/online/online_aligner.hpp"
+#include "align/pipeline/warp_tools.hpp"
+
+namespace mvalign {
+
+std::optional<WindowJob> OnlineAligner::prepare_window() {
+  if (window_out_ || !camera_ || state_ == OnlineState::kAcquiring) return std::nullopt;
+  if (newest_frame() < next_step() || window_blocked()) return std::nullopt;
+  if (held_camera_ && next_step() >= camera_effect_at_) use_held_camera();
+  const std::int64_t end = next_step();
+  last_step_ = end;
+  std::optional<WindowJob> job = window_job(end);
+  if (!job) {  // nothing to solve (the mocap is not there yet, too few rows): its frames still go out
+    job = WindowJob{};
+    job->end = end;
+  }
+  job->epoch = epoch_;
+  window_out_ = true;
+  return job;
+}
+
+std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
+  const CameraCalibration& cam = camera_->camera;
+  const double rate = options_.video_rate_hz, per_video = mocap_.rate_hz / rate;
+  const int window = static_cast<int>(options_.window_s * rate);
+  // Anchor: a frame whose warp is final (the last committed) or known (acquisition).
+  std::int64_t anchor = std::max(first_index_, end - window + 1);
+  if (committed_until_ > first_index_) anchor = std::min(anchor, committed_until_ - 1);
+  while (anchor < end && !std::isfinite(warp_s_[static_cast<std::size_t>(row_of(anchor))])) ++anchor;
+  const int a = row_of(anchor), n = static_cast<int>(end - anchor + 1);
+  if (n < 10) return std::nullopt;
+  WindowJob job;
+  job.anchor = anchor;
+  job.end = end;
+  job.per_video = per_video;
+  job.f0 = mocap_frame_of(warp_s_[static_cast<std::size_t>(a)]);
+  job.mocap_start_s = mocap_.start_time_s;
+  job.mocap_rate_hz = mocap_.rate_hz;
+  // Predicted warp: known rows as they are, then on at the recent slope.
+  job.predicted.assign(static_cast<std::size_t>(n), 0.0);
+  double slope = 1.0, last_known = 0;
+  int known = 0;
+  for (int i = 0; i < n; ++i) {
+    const double w = warp_s_[static_cast<std::size_t>(a + i)];
+    if (std::isfinite(w)) {
+      job.predicted[static_cast<std::size_t>(i)] = (mocap_frame_of(w) - job.f0) / per_video;
+      known = i;
+      last_known = job.predicted[static_cast<std::size_t>(i)];
+    }
+  }
+  // The recent slope, from the last committed rows: the open end of the last window bends (its
+  // mocap stops there), and the prediction may have to run far (a step after a long wait).
+  const std::int64_t slope_to = committed_until_ - 1, slope_from = std::max(first_index_, slope_to - 60);
+  if (slope_to - slope_from >= 30) {
+    const double rise = mocap_frame_of(warp_s_[static_cast<std::size_t>(row_of(slope_to))]) - mocap_frame_of(warp_s_[static_cast<std::size_t>(row_of(slope_from))]);
+    if (std::isfinite(rise)) slope = std::clamp(rise / per_video / static_cast<double>(slope_to - slope_from), 0.5, 2.0);
+  } else if (known >= 30) {
+    slope = std::clamp((last_known - job.predicted[static_cast<std::size_t>(known - 30)]) / 30.0, 0.5, 2.0);
+  }
+  for (int i = known + 1; i < n; ++i) job.predicted[static_cast<std::size_t>(i)] = last_known + slope * (i - known);
+  const int band = std::max(2, static_cast<int>(options_.band_s * rate));
+  int m = static_cast<int>(std::ceil(job.predicted.back())) + band + 1;
+  // Only the mocap that had arrived with the step's frame: the same window however late it runs.
+  const int arrived = arrived_mocap(end);
+  m = std::min(m, static_cast<int>(std::floor((arrived - 1 - job.f0) / per_video)) + 1);
+  if (m < n / 2 || m < 10) return std::nullopt;  // the mocap is not there yet
+  // The mocap projected along the window, and at the predicted warp (for undetected joints).
+  const Eigen::Vector2d centre(options_.intrinsics.cx_px, options_.intrinsics.cy_px);
+  job.Y.resize(m, 2 * kJointCount);
+  for (int y = 0; y < m; ++y) {
+    const Projected p = project_at(mocap_, cam, job.f0 + y * per_video, arrived);
+    for (int j = 0; j < kJointCount; ++j) job.Y.row(y).segment<2>(2 * j) = p.ok[static_cast<std::size_t>(j)] ? p.px[static_cast<std::size_t>(j)] : centre;
+  }
+  job.fallback.resize(n, 2 * kJointCount);
+  for (int i = 0; i < n; ++i) {
+    const Projected p = project_at(mocap_, cam, job.f0 + job.predicted[static_cast<std::size_t>(i)] * per_video, arrived);
+    for (int j = 0; j < kJointCount; ++j) {
+      const Eigen::Vector2d v = p.px[static_cast<std::size_t>(j)];
+      job.fallback.row(i).segment<2>(2 * j) = v.allFinite() ? v : centre;
+    }
+  }
+  job.rows = rows_of(video_, a, n);
+  job.clean = options_.acquire.clean;
+  job.ctw = options_.acquire.ctw;
+  job.ctw.ends = {false, true};  // anchored where the warp is final, open at the newest frame
+  job.ctw.band_radius = band;
+  job.ctw.max_iterations = options_.window_ctw_iterations;  // it starts from the last warp: a few alternations settle it
+  job.smoothing_frames = options_.acquire.warp_smoothing_frames;
+  return job;
+}
+
+WindowSolution OnlineAligner::solve_window(const WindowJob& job) {
+  WindowSolution out;
+  out.epoch = job.epoch;
+  out.anchor = job.anchor;
+  out.end = job.end;
+  const int n = job.rows.frame_count(), m = static_cast<int>(job.Y.rows());
+  if (n == 0 || m == 0) return out;  // a step with nothing to solve
+  Result<CleanedKeypoints> cleaned = clean_keypoints(job.rows, job.clean);
+  if (!cleaned) return out;
+  RowMatrixXd X(n, 2 * kJointCount);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < kJointCount; ++j) {
+      const Keypoint2& k = cleaned->keypoints.keypoints[KeypointSequence::at(i, joint_at(j))];
+      X.row(i).segment<2>(2 * j) = k.confidence > 0 ? Eigen::Vector2d(k.x_px, k.y_px) : Eigen::Vector2d(job.fallback.row(i).segment<2>(2 * j));
+    }
+  std::vector<double> clipped = job.predicted;
+  for (double& w : clipped) w = std::clamp(w, 0.0, m - 1.0);
+  const WarpPath initial = path_from_warp(clipped, m);
+  Result<CtwResult> w = ctw(X, job.Y, job.ctw, &initial);
+  if (!w) return out;
+  const std::vector<double> rows = smooth_warp(warp_centre(w->path, n), job.smoothing_frames);
+  for (double r : rows) out.mocap_time_s.push_back(job.mocap_start_s + (job.f0 + r * job.per_video) / job.mocap_rate_hz);
+  out.cleaned = std::move(*cleaned);
+  out.ok = true;
+  return out;
+}
+
+}  // namespace mvalign
