@@ -12,96 +12,13 @@ import zmq
 from mcap.reader import make_reader
 
 import mvalign
+from daemon_tools import Daemon, replay, synth
 from sim_tools import free_port, program
-
-
-def synth(out, *args):
-    sim = program("mvalign-sim", "sim/mvalign-sim")
-    subprocess.run([sim, "synth", "--no-openpose", "--out", str(out), *args], check=True, timeout=300, stdout=subprocess.DEVNULL)
-    return out
 
 
 @pytest.fixture(scope="module")
 def simultaneous(tmp_path_factory):
     return synth(tmp_path_factory.mktemp("simultaneous"), "--duration", "90")
-
-
-class Daemon:
-    """mvalignd on free loopback ports, with subscribers to its results and status."""
-
-    def __init__(self, tmp, calibration, *settings):
-        self.input = f"tcp://127.0.0.1:{free_port()}"
-        ports = {k: free_port() for k in ("results", "status", "preview", "control")}
-        self.recording = tmp / "daemon.mcap"
-        args = [program("mvalignd", "daemon/app/mvalignd"), "--set", f"camera.calibration={calibration}",
-                "--set", f'inputs.endpoints=["{self.input}"]', "--set", f"recording.path={self.recording}",
-                "--set", "inputs.stall_s=0.5"]
-        for k, p in ports.items():
-            args += ["--set", f"outputs.{k}=tcp://127.0.0.1:{p}"]
-        for s in settings:
-            args += ["--set", s]
-        self.proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        ctx = zmq.Context.instance()
-        self.results = ctx.socket(zmq.SUB)
-        self.results.setsockopt(zmq.RCVHWM, 0)
-        self.results.connect(f"tcp://127.0.0.1:{ports['results']}")
-        self.results.setsockopt(zmq.SUBSCRIBE, b"")
-        self.status = ctx.socket(zmq.SUB)
-        self.status.connect(f"tcp://127.0.0.1:{ports['status']}")
-        self.status.setsockopt(zmq.SUBSCRIBE, b"")
-        self.control = ctx.socket(zmq.DEALER)
-        self.control.connect(f"tcp://127.0.0.1:{ports['control']}")
-        self.by_frame = {}
-        self.statuses = []
-
-    def pump(self, seconds):
-        """Collects results and status for `seconds`."""
-        end = time.time() + seconds
-        poller = zmq.Poller()
-        poller.register(self.results, zmq.POLLIN)
-        poller.register(self.status, zmq.POLLIN)
-        while time.time() < end:
-            events = dict(poller.poll(100))
-            if self.results in events:
-                while True:
-                    try:
-                        _, buf = self.results.recv_multipart(zmq.NOBLOCK)
-                    except zmq.Again:
-                        break
-                    r = mvalign.decode(buf).payload
-                    assert r.video_frame_index not in self.by_frame, "committed results are sent once"
-                    self.by_frame[r.video_frame_index] = r
-            if self.status in events:
-                _, buf = self.status.recv_multipart()
-                self.statuses.append(mvalign.decode(buf).payload)
-
-    def ask(self, command, argument=""):
-        self.control.send(mvalign.encode_control_request(1, time.time_ns(), "test", 7, command, argument))
-        assert self.control.poll(5000), "the daemon answers its control channel"
-        return mvalign.decode(self.control.recv()).payload
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        if self.proc.poll() is None:
-            self.proc.kill()
-            self.proc.communicate(timeout=30)
-
-    def stop(self):
-        self.proc.send_signal(signal.SIGTERM)
-        _, err = self.proc.communicate(timeout=30)
-        for s in (self.results, self.status, self.control):
-            s.close(linger=0)
-        return self.proc.returncode, err
-
-
-def replay(source, endpoint, *args):
-    sim = program("mvalign-sim", "sim/mvalign-sim")
-    out = subprocess.run([sim, "replay", str(source), "--endpoint", endpoint, "--topics", "/mocap,/keypoints", *args],
-                         capture_output=True, text=True, timeout=300)
-    assert out.returncode == 0, out.stderr
-    return json.loads(out.stdout)
 
 
 def errors(by_frame, truth_csv):

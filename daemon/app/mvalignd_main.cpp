@@ -16,11 +16,12 @@ void on_signal(int) { g_stop = true; }
 
 void usage(std::FILE* out) {
   std::fputs(
-      "usage: mvalignd [--config FILE] [--set section.key=value]... [--check-config] [--print-config]\n"
+      "usage: mvalignd [--config FILE] [--set section.key=value]... [--check-config] [--print-config] [--curve-keypair]\n"
       "  --config FILE     TOML configuration (mvalignd --print-config shows every key and its default)\n"
       "  --set K=V         override one key, e.g. --set alignment.lag_frames=15 (repeatable)\n"
       "  --check-config    validate the configuration and exit (0: valid)\n"
       "  --print-config    print the configuration in effect as TOML and exit\n"
+      "  --curve-keypair   print a new CURVE key pair (for security.curve_secret_key and the clients) and exit\n"
       "SIGTERM or SIGINT: commit what is pending, close the recording, exit 0.\n",
       out);
 }
@@ -40,6 +41,14 @@ int main(int argc, char** argv) {
       check_only = true;
     } else if (a == "--print-config") {
       print = true;
+    } else if (a == "--curve-keypair") {
+      const auto keys = daemon::curve_keypair();
+      if (!keys) {
+        std::fprintf(stderr, "mvalignd: this libzmq has no CURVE support\n");
+        return 1;
+      }
+      std::printf("public %s\nsecret %s\n", keys->first.c_str(), keys->second.c_str());
+      return 0;
     } else if (a == "--help" || a == "-h") {
       usage(stdout);
       return 0;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
@@ -190,11 +191,20 @@ Result<std::vector<std::filesystem::path>> write_session_files(const Session& s,
     Result<recording::Recorder> rec = recording::Recorder::create(
         path, {{"pairing", std::string(pairing_name(s.options.pairing))}, {"seed", std::to_string(s.options.seed)}, {"tool", "mvalign-sim"}});
     if (!rec) return rec.status();
-    for (const recording::RecordedMessage& m : session_messages(s))
-      MVALIGN_RETURN_IF_ERROR(rec->record(m.topic, m.log_time_ns, std::span<const std::uint8_t>(
-                                                                   reinterpret_cast<const std::uint8_t*>(m.envelope.data()), m.envelope.size())));
+    // In log-time order, video frames among the rest, so that a replay sends each when it is due.
+    const std::vector<recording::RecordedMessage> messages = session_messages(s);
+    std::size_t next = 0;
+    auto record_until = [&](std::uint64_t log_time_ns) -> Status {
+      for (; next < messages.size() && messages[next].log_time_ns <= log_time_ns; ++next) {
+        const recording::RecordedMessage& m = messages[next];
+        MVALIGN_RETURN_IF_ERROR(rec->record(m.topic, m.log_time_ns, std::span<const std::uint8_t>(
+                                                                     reinterpret_cast<const std::uint8_t*>(m.envelope.data()), m.envelope.size())));
+      }
+      return Status::ok();
+    };
     if (o.video && o.video_in_recording) {
       MVALIGN_RETURN_IF_ERROR(render_session_video(s, dir / "video.avi", [&](std::size_t i, const std::vector<std::uint8_t>& jpeg) {
+        if (Status st = record_until(static_cast<std::uint64_t>(to_ns(s.frames[i].true_time_s))); !st) return st;
         VideoFrame v;
         v.index = s.frames[i].index;
         v.exposure_start_t_ns = s.frames[i].stamp_ns;
@@ -210,6 +220,7 @@ Result<std::vector<std::filesystem::path>> write_session_files(const Session& s,
       }, o.jpeg_quality));
       written.push_back(dir / "video.avi");
     }
+    MVALIGN_RETURN_IF_ERROR(record_until(std::numeric_limits<std::uint64_t>::max()));
     MVALIGN_RETURN_IF_ERROR(rec->close());
     written.push_back(path);
   }

@@ -66,8 +66,8 @@ constexpr const char* kStepsDoneEndpoint = "inproc://mvalignd-steps-done";
 
 class DaemonImpl final : public Daemon {
  public:
-  DaemonImpl(DaemonConfig c, OnlineAlignOptions o, std::optional<MocapSequence> reference)
-      : config_(std::move(c)), options_(o), aligner_(o), reference_(std::move(reference)) {
+  DaemonImpl(DaemonConfig c, OnlineAlignOptions o, std::optional<MocapSequence> reference, std::string curve_secret)
+      : config_(std::move(c)), options_(o), aligner_(o), reference_(std::move(reference)), curve_secret_(std::move(curve_secret)) {
     if (reference_) aligner_.set_reference(*reference_);
     running_ = config_.start_running;
   }
@@ -100,6 +100,7 @@ class DaemonImpl final : public Daemon {
       zmq::socket_t s(ctx, zmq::socket_type::pub);
       s.set(zmq::sockopt::sndhwm, hwm);
       s.set(zmq::sockopt::linger, 500);
+      secure(s);
       s.bind(endpoint);
       return s;
     };
@@ -110,6 +111,7 @@ class DaemonImpl final : public Daemon {
     preview_ = bind_pub(config_.preview_endpoint, 2);  // latest-frame semantics: a slow viewer skips
     zmq::socket_t control(ctx, zmq::socket_type::router);
     control.set(zmq::sockopt::linger, 0);
+    secure(control);
     control.bind(config_.control_endpoint);
     if (config_.record) MVALIGN_RETURN_IF_ERROR(open_recording(config_.recording_path));
 
@@ -169,6 +171,14 @@ class DaemonImpl final : public Daemon {
     status_.close();
     preview_.close();
     return Status::ok();
+  }
+
+  // With a CURVE secret key, an output socket is a CURVE server: only clients that know the
+  // daemon's public key connect, and everything is encrypted.
+  void secure(zmq::socket_t& s) const {
+    if (curve_secret_.empty()) return;
+    s.set(zmq::sockopt::curve_server, true);
+    s.set(zmq::sockopt::curve_secretkey, zmq::buffer(curve_secret_.data(), curve_secret_.size()));
   }
 
   // The aligner's steps on the workers: hand back what is done, hand out what is due. Results do
@@ -422,6 +432,7 @@ class DaemonImpl final : public Daemon {
   OnlineAlignOptions options_;
   OnlineAligner aligner_;
   std::optional<MocapSequence> reference_;
+  std::string curve_secret_;  // 32 bytes, or empty: no CURVE
   bool running_ = true;
   zmq::context_t ctx_{1};  // before the sockets: destroyed after them
   zmq::socket_t results_, status_, preview_;
@@ -478,7 +489,20 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& c) {
     std::filesystem::create_directories(c.recording_dir, ec);
     if (ec) return Status(ErrorCode::kIo, "recording.directory: " + c.recording_dir + ": " + ec.message());
   }
-  return std::unique_ptr<Daemon>(new DaemonImpl(c, o, std::move(reference)));
+  std::string curve_secret;
+  if (!c.curve_secret_key.empty()) {
+    if (!zmq_has("curve")) return Status(ErrorCode::kFailedPrecondition, "security.curve_secret_key: this libzmq has no CURVE support");
+    curve_secret.resize(32);
+    if (!zmq_z85_decode(reinterpret_cast<std::uint8_t*>(curve_secret.data()), c.curve_secret_key.c_str()))
+      return invalid_argument("security.curve_secret_key: not a Z85 key");
+  }
+  return std::unique_ptr<Daemon>(new DaemonImpl(c, o, std::move(reference), std::move(curve_secret)));
+}
+
+std::optional<std::pair<std::string, std::string>> curve_keypair() {
+  char pub[41], sec[41];
+  if (!zmq_has("curve") || zmq_curve_keypair(pub, sec) != 0) return std::nullopt;
+  return std::pair<std::string, std::string>(pub, sec);
 }
 
 }  // namespace mvalign::daemon

@@ -1,5 +1,7 @@
 #include "app/daemon/daemon_config.hpp"
 
+#include <string_view>
+
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -76,6 +78,7 @@ const std::vector<Key>& keys() {
       STRING_KEY("recording.directory", recording_dir, "where recordings go (mvalign-<date>-<time>.mcap)"),
       STRING_KEY("recording.path", recording_path, "an explicit recording file instead"),
       BOOL_KEY("recording.video", record_video, "also record video frames (large)"),
+      STRING_KEY("security.curve_secret_key", curve_secret_key, "Z85 secret key: results, status, preview and control become CURVE servers (mvalignd --curve-keypair makes one)"),
       NUMBER_KEY("daemon.status_period_s", status_period_s, "Status period [s]"),
       BOOL_KEY("daemon.start_running", start_running, "false: wait for a Start command"),
       STRING_KEY("daemon.source", source_name, "the Envelope source of what mvalignd sends"),
@@ -166,6 +169,11 @@ Status check_config(const DaemonConfig& c) {
   if (!(c.acquire_s >= 2)) return invalid_argument("alignment.acquire_s must be >= 2");
   if (!(c.camera_every_s > 0)) return invalid_argument("alignment.camera_every_s must be > 0");
   if (!(c.mocap_keep_s >= 2 * c.window_s)) return invalid_argument("alignment.mocap_keep_s must be at least twice alignment.window_s");
+  if (!c.curve_secret_key.empty()) {
+    constexpr std::string_view kZ85 = "0123456789abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ.-:+=^!/*?&<>()[]{}@%$#";
+    if (c.curve_secret_key.size() != 40 || c.curve_secret_key.find_first_not_of(kZ85) != std::string::npos)
+      return invalid_argument("security.curve_secret_key must be 40 Z85 characters (mvalignd --curve-keypair makes a pair)");
+  }
   if (!(c.status_period_s >= 0.05)) return invalid_argument("daemon.status_period_s must be >= 0.05");
   return Status::ok();
 }

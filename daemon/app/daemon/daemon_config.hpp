@@ -40,6 +40,8 @@ struct DaemonConfig {
   std::string recording_dir = ".";
   std::string recording_path;       // explicit file; default recording_dir/mvalign-<time>.mcap
   bool record_video = false;        // video frames are big: off unless asked
+  // [security]
+  std::string curve_secret_key;     // Z85 (40 characters); set: the outputs are CURVE servers (mvalignd --curve-keypair)
   // [daemon]
   double status_period_s = 1.0;
   bool start_running = true;        // false: wait for a Start command

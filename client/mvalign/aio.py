@@ -1,0 +1,105 @@
+"""The asyncio variant of mvalign.live (zmq.asyncio): the same subscribers and control client,
+awaited instead of blocking.
+
+    async for message in AsyncSubscriber(Endpoints().results, "/results"):
+        ...
+"""
+
+from __future__ import annotations
+
+import asyncio
+import itertools
+import time
+from typing import Optional
+
+import zmq
+import zmq.asyncio
+
+from mvalign.live import CurveKeys, DaemonError, Endpoints, StreamHealth
+from mvalign.messages import ControlReply, DecodeError, Message, decode, encode_control_request
+
+
+class AsyncSubscriber:
+    def __init__(self, endpoint: str, topic: str = "", idle_timeout_s: Optional[float] = None, curve: Optional[CurveKeys] = None,
+                 latest_only: bool = False, context: Optional[zmq.asyncio.Context] = None):
+        self.idle_timeout_s = idle_timeout_s
+        self.health: dict = {}
+        self._socket = (context or zmq.asyncio.Context.instance()).socket(zmq.SUB)
+        self._socket.linger = 0
+        self._socket.rcvhwm = 2 if latest_only else 0
+        self._socket.reconnect_ivl = 100
+        self._socket.reconnect_ivl_max = 2000
+        if curve:
+            curve.apply(self._socket)
+        self._socket.connect(endpoint)
+        self._socket.subscribe(topic.encode())
+
+    async def receive(self, timeout_s: Optional[float] = None) -> Optional[Message]:
+        while True:
+            try:
+                parts = await asyncio.wait_for(self._socket.recv_multipart(), timeout_s)
+            except asyncio.TimeoutError:
+                return None
+            try:
+                message = decode(parts[-1])
+            except DecodeError:
+                self.health.setdefault("?", StreamHealth()).undecodable += 1
+                continue
+            self.health.setdefault(message.header.source, StreamHealth()).on(message.header.seq)
+            return message
+
+    def __aiter__(self):
+        return self
+
+    async def __anext__(self) -> Message:
+        m = await self.receive(self.idle_timeout_s)
+        if m is None:
+            raise StopAsyncIteration
+        return m
+
+    def close(self) -> None:
+        self._socket.close(linger=0)
+
+
+class AsyncControlClient:
+    def __init__(self, endpoint: str = Endpoints.control, timeout_s: float = 5.0, curve: Optional[CurveKeys] = None,
+                 context: Optional[zmq.asyncio.Context] = None, source: str = "mvalign-client"):
+        self.endpoint, self.timeout_s, self.curve, self.source = endpoint, timeout_s, curve, source
+        self._ctx = context or zmq.asyncio.Context.instance()
+        self._seq = itertools.count()
+        self._ids = itertools.count(1)
+        self._socket = None
+
+    async def request(self, command: str, argument: str = "", check: bool = True) -> ControlReply:
+        if self._socket is None:
+            self._socket = self._ctx.socket(zmq.DEALER)
+            self._socket.linger = 0
+            if self.curve:
+                self.curve.apply(self._socket)
+            self._socket.connect(self.endpoint)
+        request_id = next(self._ids)
+        await self._socket.send(encode_control_request(next(self._seq), time.time_ns(), self.source, request_id, command, argument))
+        deadline = time.monotonic() + self.timeout_s
+        while (left := deadline - time.monotonic()) > 0:
+            try:
+                buf = await asyncio.wait_for(self._socket.recv(), left)
+            except asyncio.TimeoutError:
+                break
+            try:
+                reply = decode(buf).payload
+            except DecodeError:
+                continue
+            if isinstance(reply, ControlReply) and reply.request_id == request_id:
+                if check and not reply.ok:
+                    raise DaemonError(f"{command}: {reply.message}")
+                return reply
+        self.close()
+        raise DaemonError(f"no reply to {command!r} from {self.endpoint} within {self.timeout_s:g} s (is mvalignd running?)")
+
+    async def state(self) -> ControlReply:
+        return await self.request("state_query")
+
+    def close(self) -> None:
+        if self._socket is not None:
+            self._socket.close(linger=0)
+            self._socket = None

@@ -1,0 +1,214 @@
+"""mvalign-client: status, watch, record, plot and dashboard, against a running mvalignd or a
+finished session (a recording or an `mvalign align` output folder)."""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+import sys
+import time
+from typing import Optional
+
+import zmq
+
+from mvalign.live import ControlClient, CurveKeys, DaemonError, Endpoints, Subscriber
+from mvalign.messages import AlignmentResult, Status
+
+
+def _endpoints(a) -> Endpoints:
+    e = Endpoints.on_host(a.host, a.port_base)
+    for name in ("control", "results", "status", "preview"):
+        if getattr(a, name, None):
+            setattr(e, name, getattr(a, name))
+    return e
+
+
+def _curve(a) -> Optional[CurveKeys]:
+    return CurveKeys(a.server_key) if a.server_key else None
+
+
+def _status_lines(s: Status) -> list:
+    lines = [f"state {s.state}, up {s.uptime_s:.0f} s, lag {s.lag_frames} frames, sync confidence {s.sync_confidence:.2f}, "
+             f"camera sd {s.camera_rotation_sd_deg:.2f} deg / {s.camera_position_sd_m * 100:.1f} cm"]
+    for st in s.streams:
+        lines.append(f"  {st['name']:<10} {st['rate_hz']:7.1f} Hz  received {st['received']:>8}  dropped {st['dropped']:>5}  "
+                     f"reordered {st['reordered']:>4}  duplicated {st['duplicated']:>4}  rejected {st['rejected']:>4}"
+                     + ("  STALLED" if st["stalled"] else ""))
+    for lat in s.latencies:
+        lines.append(f"  latency {lat['name']:<18} p50 {lat['p50_ms']:8.2f} ms  p99 {lat['p99_ms']:8.2f} ms")
+    lines.append(f"  recording: {s.recording_path if s.recording else 'off'}")
+    if s.message:
+        lines.append(f"  {s.message}")
+    return lines
+
+
+def cmd_status(a) -> int:
+    e = _endpoints(a)
+    try:
+        with ControlClient(e.control, timeout_s=a.timeout, curve=_curve(a)) as c:
+            reply = c.state()
+    except DaemonError as err:
+        print(f"mvalign-client: {err}", file=sys.stderr)
+        return 2
+    print(f"mvalignd {reply.state}: {reply.message}")
+    with Subscriber(e.status, "/status", curve=_curve(a)) as sub:
+        m = sub.receive(timeout_s=a.timeout)
+    if m is None:
+        print(f"(no Status on {e.status} within {a.timeout:g} s)")
+        return 1
+    print("\n".join(_status_lines(m.payload)))
+    return 0
+
+
+def cmd_watch(a) -> int:
+    """A live text view, redrawn twice a second until Ctrl-C (or --duration)."""
+    e = _endpoints(a)
+    results = Subscriber(e.results, "/results", curve=_curve(a))
+    status = Subscriber(e.status, "/status", curve=_curve(a))
+    poller = zmq.Poller()
+    poller.register(results.socket, zmq.POLLIN)
+    poller.register(status.socket, zmq.POLLIN)
+    last_result: Optional[AlignmentResult] = None
+    last_status: Optional[Status] = None
+    status_at = None
+    count, window = 0, []
+    start = next_draw = time.monotonic()
+    try:
+        while a.duration is None or time.monotonic() - start < a.duration:
+            for sock, _ in poller.poll(100):
+                sub = results if sock is results.socket else status
+                m = sub.take(sock.recv_multipart())
+                if m is None:
+                    continue
+                if isinstance(m.payload, AlignmentResult):
+                    last_result, count = m.payload, count + 1
+                    window.append(time.monotonic())
+                elif isinstance(m.payload, Status):
+                    last_status, status_at = m.payload, time.monotonic()
+            now = time.monotonic()
+            if now < next_draw:
+                continue
+            next_draw = now + 0.5
+            window = [t for t in window if now - t < 2.0]
+            lines = [f"mvalign-client watch  {e.results}  ({time.strftime('%H:%M:%S')})"]
+            if status_at is None or now - status_at > 3:
+                lines.append("!! mvalignd is not responding" + ("" if status_at is None else f" (no status for {now - status_at:.0f} s)"))
+            h = sum((x.gaps for x in results.health.values()), 0), sum((x.restarts for x in results.health.values()), 0)
+            lines.append(f"results: {count} received, {len(window) / 2.0:.1f} /s, {h[0]} gaps, {h[1]} daemon restarts")
+            if last_result:
+                r = last_result
+                lines.append(f"  frame {r.video_frame_index}  mocap {r.mocap_time_s:.3f} s  {r.state}  mean residual {r.mean_residual_px:.1f} px  "
+                             f"offset ({r.offset_px[0]:.1f}, {r.offset_px[1]:.1f}) px")
+            if last_status:
+                lines += _status_lines(last_status)
+            out = "\n".join(lines)
+            print(("\x1b[H\x1b[J" if sys.stdout.isatty() else "") + out, flush=True)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        results.close()
+        status.close()
+    return 0
+
+
+def cmd_record(a) -> int:
+    """Results and status (and preview frames with --with-preview) into an MCAP file, until Ctrl-C."""
+    from mvalign.recording import RecordingWriter
+    e = _endpoints(a)
+    subs = [Subscriber(e.results, "/results", curve=_curve(a)), Subscriber(e.status, "/status", curve=_curve(a))]
+    if a.with_preview:
+        subs.append(Subscriber(e.preview, "/preview", curve=_curve(a)))
+    poller = zmq.Poller()
+    for s in subs:
+        poller.register(s.socket, zmq.POLLIN)
+    topic_of = {"/preview": "/video"}
+    start = time.monotonic()
+    with RecordingWriter(a.out, {"tool": "mvalign-client record", "daemon": e.results}) as w:
+        try:
+            while a.duration is None or time.monotonic() - start < a.duration:
+                for sock, _ in poller.poll(100):
+                    sub = next(s for s in subs if s.socket is sock)
+                    while True:
+                        try:
+                            parts = sock.recv_multipart(zmq.NOBLOCK)
+                        except zmq.Again:
+                            break
+                        if sub.take(parts) is None:
+                            continue
+                        topic = parts[0].decode(errors="replace") if len(parts) == 2 else "/unknown"
+                        w.write(topic_of.get(topic, topic), parts[-1])
+        except KeyboardInterrupt:
+            pass
+        finally:
+            for s in subs:
+                s.close()
+        print(f"recorded {w.count} messages to {a.out}")
+    return 0
+
+
+def cmd_plot(a) -> int:
+    from mvalign.plots import plot_all
+    from mvalign.results import open_results
+    try:
+        table = open_results(a.source)
+        paths = plot_all(table, a.out, a.fps)
+    except (OSError, ValueError, RuntimeError) as err:
+        print(f"mvalign-client plot: {err}", file=sys.stderr)
+        return 2
+    print(f"{len(table)} frames from {a.source}")
+    print(f"{'joint':<12}{'mean ± sd [px]':>18}{'median':>9}{'located %':>11}")
+    for r in table.per_joint():
+        print(f"{r['joint']:<12}{r['mean_px']:>9.1f} ± {r['sd_px']:<6.1f}{r['median_px']:>9.1f}{r['located_pct']:>11.1f}")
+    for p in paths:
+        print(f"wrote {p}")
+    return 0
+
+
+def cmd_dashboard(a) -> int:
+    from mvalign.dashboard.server import live_dashboard, recording_dashboard
+    try:
+        d = recording_dashboard(a.recording, a.http_port) if a.recording else live_dashboard(_endpoints(a), a.http_port, _curve(a))
+    except (OSError, ValueError) as err:
+        print(f"mvalign-client dashboard: {err}", file=sys.stderr)
+        return 2
+    d.start()
+    print(f"dashboard on {d.url} ({'recording ' + str(a.recording) if a.recording else 'live'}); Ctrl-C stops it", flush=True)
+    d.serve_until_interrupted()
+    return 0
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="mvalign-client", description=__doc__)
+    daemon = argparse.ArgumentParser(add_help=False)
+    daemon.add_argument("--host", default="127.0.0.1", help="the daemon's host")
+    daemon.add_argument("--port-base", type=int, default=5700, help="control port; results, status, preview follow it")
+    for name in ("control", "results", "status", "preview"):
+        daemon.add_argument(f"--{name}", help=f"the daemon's {name} endpoint, e.g. tcp://host:port")
+    daemon.add_argument("--server-key", help="the daemon's CURVE public key (Z85), if it has one")
+    sub = ap.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("status", parents=[daemon], help="the daemon's state and its latest Status")
+    p.add_argument("--timeout", type=float, default=3.0)
+    p.set_defaults(run=cmd_status)
+    p = sub.add_parser("watch", parents=[daemon], help="a live text view of results and health")
+    p.add_argument("--duration", type=float, help="stop after this many seconds")
+    p.set_defaults(run=cmd_watch)
+    p = sub.add_parser("record", parents=[daemon], help="record results and status to an MCAP file")
+    p.add_argument("out", type=pathlib.Path)
+    p.add_argument("--with-preview", action="store_true", help="also the preview video frames")
+    p.add_argument("--duration", type=float, help="stop after this many seconds")
+    p.set_defaults(run=cmd_record)
+    p = sub.add_parser("plot", help="PNG plots of a recording or an `mvalign align` output folder")
+    p.add_argument("source", type=pathlib.Path)
+    p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("plots"))
+    p.add_argument("--fps", type=float, default=30.0, help="video frame rate, for the time axis")
+    p.set_defaults(run=cmd_plot)
+    p = sub.add_parser("dashboard", parents=[daemon], help="serve the live dashboard on localhost")
+    p.add_argument("--recording", type=pathlib.Path, help="show a recording instead of a live daemon")
+    p.add_argument("--http-port", type=int, default=8765)
+    p.set_defaults(run=cmd_dashboard)
+    a = ap.parse_args(argv)
+    return a.run(a)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

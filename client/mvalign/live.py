@@ -1,0 +1,234 @@
+"""Talking to a running mvalignd: the control channel, and subscribers to its results, status and
+preview frames that yield typed messages, count gaps from sequence numbers, notice a restarted
+daemon, and reconnect by themselves (ZeroMQ does; a restart is told apart by its sequence numbers).
+Optional CURVE encryption when the daemon has a key pair (daemon.curve_secret_key)."""
+
+from __future__ import annotations
+
+import itertools
+import os
+import time
+from dataclasses import dataclass
+from typing import Iterator, Optional
+
+import zmq
+
+from mvalign.messages import ControlReply, DecodeError, Message, decode, encode_control_request
+
+
+@dataclass
+class Endpoints:
+    """Where a daemon listens (its [outputs] configuration)."""
+    control: str = "tcp://127.0.0.1:5700"
+    results: str = "tcp://127.0.0.1:5701"
+    status: str = "tcp://127.0.0.1:5702"
+    preview: str = "tcp://127.0.0.1:5703"
+
+    @classmethod
+    def on_host(cls, host: str = "127.0.0.1", first_port: int = 5700) -> "Endpoints":
+        return cls(*(f"tcp://{host}:{first_port + i}" for i in range(4)))
+
+
+@dataclass
+class CurveKeys:
+    """Z85 keys: the daemon's public key, and this client's pair (zmq.curve_keypair())."""
+    server_public: str
+    public: str = ""
+    secret: str = ""
+
+    def __post_init__(self):
+        if not self.public or not self.secret:
+            pub, sec = zmq.curve_keypair()
+            self.public, self.secret = pub.decode(), sec.decode()
+
+    def apply(self, socket: zmq.Socket) -> None:
+        socket.curve_serverkey = self.server_public.encode()
+        socket.curve_publickey = self.public.encode()
+        socket.curve_secretkey = self.secret.encode()
+
+
+class DaemonError(RuntimeError):
+    """The daemon did not answer, or refused a command."""
+
+
+class ControlClient:
+    """Requests over the daemon's control channel (a ROUTER): state, start/stop, reset, load a
+    reference, recording start/stop. A request that times out closes the socket and opens a new
+    one, so a late reply never answers the next request (the 'lazy pirate' pattern)."""
+
+    def __init__(self, endpoint: str = Endpoints.control, timeout_s: float = 5.0, curve: Optional[CurveKeys] = None,
+                 context: Optional[zmq.Context] = None, source: str = "mvalign-client"):
+        self.endpoint, self.timeout_s, self.curve, self.source = endpoint, timeout_s, curve, source
+        self._ctx = context or zmq.Context.instance()
+        self._seq = itertools.count()
+        self._ids = itertools.count(1)
+        self._socket = None
+
+    def _connect(self) -> zmq.Socket:
+        if self._socket is None:
+            s = self._ctx.socket(zmq.DEALER)
+            s.linger = 0
+            if self.curve:
+                self.curve.apply(s)
+            s.connect(self.endpoint)
+            self._socket = s
+        return self._socket
+
+    def request(self, command: str, argument: str = "", check: bool = True) -> ControlReply:
+        s = self._connect()
+        request_id = next(self._ids)
+        s.send(encode_control_request(next(self._seq), time.time_ns(), self.source, request_id, command, argument))
+        deadline = time.monotonic() + self.timeout_s
+        while (left := deadline - time.monotonic()) > 0:
+            if not s.poll(int(left * 1000) + 1):
+                break
+            try:
+                reply = decode(s.recv()).payload
+            except DecodeError:
+                continue
+            if isinstance(reply, ControlReply) and reply.request_id == request_id:
+                if check and not reply.ok:
+                    raise DaemonError(f"{command}: {reply.message}")
+                return reply
+        self.close()
+        raise DaemonError(f"no reply to {command!r} from {self.endpoint} within {self.timeout_s:g} s (is mvalignd running?)")
+
+    def state(self) -> ControlReply:
+        return self.request("state_query")
+
+    def start(self) -> ControlReply:
+        return self.request("start")
+
+    def stop(self) -> ControlReply:
+        return self.request("stop")
+
+    def reset(self) -> ControlReply:
+        return self.request("reset")
+
+    def load_reference(self, path) -> ControlReply:
+        return self.request("load_reference", os.fspath(path))
+
+    def recording_start(self, path="") -> ControlReply:
+        return self.request("recording_start", os.fspath(path))
+
+    def recording_stop(self) -> ControlReply:
+        return self.request("recording_stop")
+
+    def close(self) -> None:
+        if self._socket is not None:
+            self._socket.close(linger=0)
+            self._socket = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+@dataclass
+class StreamHealth:
+    """What a subscriber saw of one sender's sequence numbers."""
+    received: int = 0
+    gaps: int = 0            # times a sequence number was skipped
+    missed: int = 0          # messages skipped in all
+    restarts: int = 0        # the sender started again (its sequence went back to near zero)
+    undecodable: int = 0
+    last_seq: Optional[int] = None
+    last_arrival_s: float = 0.0   # time.monotonic() of the last message
+
+    def on(self, seq: int) -> str:
+        """'ok', 'gap', 'restart' or 'old' (a late or repeated message)."""
+        self.received += 1
+        self.last_arrival_s = time.monotonic()
+        last, self.last_seq = self.last_seq, seq
+        if last is None or seq == last + 1:
+            return "ok"
+        if seq > last + 1:
+            self.gaps += 1
+            self.missed += seq - last - 1
+            return "gap"
+        # Back to the start: a new daemon (its numbers start at 0; a late joiner may miss the first few).
+        if seq == 0 or seq < 16 <= last or last - seq > 1000:
+            self.restarts += 1
+            return "restart"
+        self.last_seq = last
+        return "old"
+
+
+class Subscriber:
+    """Messages of one daemon output (results, status or preview) as they arrive:
+
+        with Subscriber(Endpoints().results) as sub:
+            for message in sub:
+                print(message.payload.video_frame_index, message.payload.mocap_time_s)
+
+    Iteration ends after `idle_timeout_s` without a message if given (None: never). `health`
+    counts gaps and restarts from the sequence numbers, per sender."""
+
+    def __init__(self, endpoint: str, topic: str = "", idle_timeout_s: Optional[float] = None, curve: Optional[CurveKeys] = None,
+                 latest_only: bool = False, context: Optional[zmq.Context] = None):
+        self.endpoint = endpoint
+        self.idle_timeout_s = idle_timeout_s
+        self.health: dict = {}
+        self._socket = (context or zmq.Context.instance()).socket(zmq.SUB)
+        self._socket.linger = 0
+        self._socket.rcvhwm = 2 if latest_only else 0  # results: keep all; preview: a slow reader skips
+        self._socket.reconnect_ivl = 100      # [ms] a restarted daemon is found again quickly
+        self._socket.reconnect_ivl_max = 2000
+        if curve:
+            curve.apply(self._socket)
+        self._socket.connect(endpoint)
+        self._socket.subscribe(topic.encode())
+
+    @property
+    def socket(self) -> zmq.Socket:
+        return self._socket
+
+    def receive(self, timeout_s: Optional[float] = None) -> Optional[Message]:
+        """The next message, or None after `timeout_s` (None: wait)."""
+        while True:
+            if timeout_s is not None and not self._socket.poll(int(timeout_s * 1000)):
+                return None
+            message = self.take(self._socket.recv_multipart())
+            if message is not None:
+                return message
+
+    def take(self, parts: list) -> Optional[Message]:
+        """Decodes [topic, Envelope] (or a bare Envelope) and books its sequence number."""
+        try:
+            message = decode(parts[-1])
+        except DecodeError:
+            self.health.setdefault("?", StreamHealth()).undecodable += 1
+            return None
+        self.health.setdefault(message.header.source, StreamHealth()).on(message.header.seq)
+        return message
+
+    def __iter__(self) -> Iterator[Message]:
+        while True:
+            m = self.receive(self.idle_timeout_s)
+            if m is None:
+                return
+            yield m
+
+    def close(self) -> None:
+        self._socket.close(linger=0)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def results(endpoints: Endpoints = Endpoints(), **kw) -> Subscriber:
+    return Subscriber(endpoints.results, "/results", **kw)
+
+
+def status(endpoints: Endpoints = Endpoints(), **kw) -> Subscriber:
+    return Subscriber(endpoints.status, "/status", **kw)
+
+
+def preview(endpoints: Endpoints = Endpoints(), **kw) -> Subscriber:
+    """Preview frames with latest-frame semantics: a slow reader skips frames."""
+    return Subscriber(endpoints.preview, "/preview", latest_only=True, **kw)
