@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import pathlib
+import signal
 import sys
 import time
 from typing import Optional
@@ -73,8 +74,12 @@ def cmd_watch(a) -> int:
     status_at = None
     count, window = 0, []
     start = next_draw = time.monotonic()
+    tty = sys.stdout.isatty()
+    last_result_at = None
     try:
         while a.duration is None or time.monotonic() - start < a.duration:
+            if a.until_idle and last_result_at and time.monotonic() - last_result_at > a.until_idle:
+                break
             for sock, _ in poller.poll(100):
                 sub = results if sock is results.socket else status
                 m = sub.take(sock.recv_multipart())
@@ -82,13 +87,14 @@ def cmd_watch(a) -> int:
                     continue
                 if isinstance(m.payload, AlignmentResult):
                     last_result, count = m.payload, count + 1
-                    window.append(time.monotonic())
+                    last_result_at = time.monotonic()
+                    window.append(last_result_at)
                 elif isinstance(m.payload, Status):
                     last_status, status_at = m.payload, time.monotonic()
             now = time.monotonic()
             if now < next_draw:
                 continue
-            next_draw = now + 0.5
+            next_draw = now + (0.5 if tty else 2.0)
             window = [t for t in window if now - t < 2.0]
             lines = [f"mvalign-client watch  {e.results}  ({time.strftime('%H:%M:%S')})"]
             if status_at is None or now - status_at > 3:
@@ -101,8 +107,10 @@ def cmd_watch(a) -> int:
                              f"offset ({r.offset_px[0]:.1f}, {r.offset_px[1]:.1f}) px")
             if last_status:
                 lines += _status_lines(last_status)
-            out = "\n".join(lines)
-            print(("\x1b[H\x1b[J" if sys.stdout.isatty() else "") + out, flush=True)
+            if tty:  # a screen redrawn in place; into a file or pipe, a few lines every 2 s
+                print("\x1b[H\x1b[J" + "\n".join(lines), flush=True)
+            else:
+                print("\n".join(lines[1:4]), flush=True)
     except KeyboardInterrupt:
         pass
     finally:
@@ -164,6 +172,18 @@ def cmd_plot(a) -> int:
     return 0
 
 
+def cmd_export(a) -> int:
+    from mvalign.results import open_results, write_alignment
+    try:
+        table = open_results(a.source)
+        paths = write_alignment(table, a.out, a.fps)
+    except (OSError, ValueError) as err:
+        print(f"mvalign-client export: {err}", file=sys.stderr)
+        return 2
+    print(f"{len(table)} frames from {a.source}: wrote " + ", ".join(str(p) for p in paths))
+    return 0
+
+
 def cmd_dashboard(a) -> int:
     from mvalign.dashboard.server import live_dashboard, recording_dashboard
     try:
@@ -191,6 +211,7 @@ def main(argv=None) -> int:
     p.set_defaults(run=cmd_status)
     p = sub.add_parser("watch", parents=[daemon], help="a live text view of results and health")
     p.add_argument("--duration", type=float, help="stop after this many seconds")
+    p.add_argument("--until-idle", type=float, metavar="S", help="stop once results have come and then none for S seconds")
     p.set_defaults(run=cmd_watch)
     p = sub.add_parser("record", parents=[daemon], help="record results and status to an MCAP file")
     p.add_argument("out", type=pathlib.Path)
@@ -202,12 +223,22 @@ def main(argv=None) -> int:
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("plots"))
     p.add_argument("--fps", type=float, default=30.0, help="video frame rate, for the time axis")
     p.set_defaults(run=cmd_plot)
+    p = sub.add_parser("export", help="a recording's results as alignment.csv + detected.csv (for mvalign eval / overlay)")
+    p.add_argument("source", type=pathlib.Path)
+    p.add_argument("--out", type=pathlib.Path, required=True)
+    p.add_argument("--fps", type=float, default=30.0, help="video frame rate, written into detected.csv")
+    p.set_defaults(run=cmd_export)
     p = sub.add_parser("dashboard", parents=[daemon], help="serve the live dashboard on localhost")
     p.add_argument("--recording", type=pathlib.Path, help="show a recording instead of a live daemon")
     p.add_argument("--http-port", type=int, default=8765)
     p.set_defaults(run=cmd_dashboard)
     a = ap.parse_args(argv)
+    signal.signal(signal.SIGTERM, _interrupt)  # SIGTERM stops watch, record, dashboard as Ctrl-C does
     return a.run(a)
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
 
 
 if __name__ == "__main__":

@@ -74,6 +74,33 @@ class ResultTable:
         return i if i < len(self) and self.video_frame[i] == video_frame else None
 
 
+def write_alignment(table: ResultTable, folder, video_rate_hz: float = 30.0) -> list:
+    """The table in `mvalign align`'s layout: alignment.csv (warp and projected joints) and
+    detected.csv (the detections), so that `mvalign eval` and `mvalign overlay` take live results."""
+    folder = pathlib.Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+
+    def num(v):
+        return "" if not np.isfinite(v) else f"{v:.2f}"
+
+    header = ["video_frame", "mocap_time_s"] + [f"{j}_{a}" for j in JOINT_NAMES for a in "xy"]
+    lines = [",".join(header)]
+    for i in range(len(table)):
+        lines.append(",".join([str(int(table.video_frame[i])), f"{table.mocap_time_s[i]:.6f}"] +
+                              [num(v) for v in table.projected_px[i].reshape(-1)]))
+    (folder / "alignment.csv").write_text("\n".join(lines) + "\n")
+    det = [f"# rate_hz: {video_rate_hz:g}", ",".join(["frame"] + [f"{j}_{a}" for j in JOINT_NAMES for a in "xyc"])]
+    for i in range(len(table)):
+        cells = [str(int(table.video_frame[i]))]
+        for j in range(JOINT_COUNT):
+            x, y = table.detected_px[i, j]
+            ok = np.isfinite(x) and np.isfinite(y)
+            cells += [f"{x:.2f}", f"{y:.2f}", f"{table.confidence[i, j]:.3f}"] if ok else ["", "", "0"]
+        det.append(",".join(cells))
+    (folder / "detected.csv").write_text("\n".join(det) + "\n")
+    return [folder / "alignment.csv", folder / "detected.csv"]
+
+
 def read_alignment(folder) -> ResultTable:
     """The output folder of `mvalign align`: alignment.csv (warp, projections), alignment.json
     (residuals, flags, confidences) and detected.csv (the cleaned detections)."""

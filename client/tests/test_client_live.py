@@ -155,6 +155,20 @@ def test_the_client_commands(daemon, session, tmp_path):
     plot = client("plot", str(tmp_path / "client.mcap"), "--out", str(tmp_path / "plots"), timeout=120)
     assert plot.returncode == 0, plot.stderr
     assert (tmp_path / "plots" / "error_over_time.png").exists()
+    # Live results in the offline layout: mvalign eval and mvalign overlay take them.
+    export = client("export", str(tmp_path / "client.mcap"), "--out", str(tmp_path / "live"))
+    assert export.returncode == 0, export.stderr
+    again = mvalign.read_alignment(tmp_path / "live")
+    assert list(again.video_frame) == list(table.video_frame)
+    assert abs(again.mocap_time_s - table.mocap_time_s).max() < 1e-6 and abs(again.projected_px - table.projected_px).max() < 0.006
+    cli = program("mvalign", "daemon/app/mvalign")
+    ev = subprocess.run([cli, "eval", "--truth", str(session / "truth.csv"), str(tmp_path / "live")], capture_output=True, text=True, timeout=120)
+    assert ev.returncode == 0, ev.stderr
+    assert "all joints" in ev.stdout and "Temporal error" in ev.stdout
+    ov = subprocess.run([cli, "overlay", "--alignment", str(tmp_path / "live"), "--video", str(session / "video.avi"),
+                         "--out", str(tmp_path / "overlay.avi")], capture_output=True, text=True, timeout=300)
+    assert ov.returncode == 0, ov.stderr
+    assert f"{len(table)} aligned" in ov.stdout and (tmp_path / "overlay.avi").stat().st_size > 100000
     gone = client("status", "--control", f"tcp://127.0.0.1:{free_port()}", "--timeout", "0.5")
     assert gone.returncode == 2 and "is mvalignd running" in gone.stderr
 

@@ -213,3 +213,43 @@ int run_sample(const std::vector<std::string>& argv) {
 }
 
 }  // namespace mvalign::app
+
+namespace mvalign::app {
+
+// The overlay video of any alignment in the alignment.csv layout (mvalign align, or a live
+// session's results exported by mvalign-client export) on the video it aligns.
+int run_overlay(const std::vector<std::string>& argv) {
+  const Args a = parse_args(argv, {"alignment", "video", "keypoints", "out"});
+  if (!a.error.empty() || !a.get("alignment") || !a.get("video") || !a.get("out")) {
+    if (!a.error.empty()) std::fprintf(stderr, "mvalign overlay: %s\n", a.error.c_str());
+    std::fputs("usage: mvalign overlay --alignment DIR|alignment.csv --video FILE [--keypoints FILE] --out overlay.avi\n"
+               "  draws the projected mocap skeleton (and the detected joints of --keypoints, or DIR/detected.csv) on every frame\n",
+               stderr);
+    return 2;
+  }
+  fs::path table_path = *a.get("alignment");
+  if (fs::is_directory(table_path)) table_path /= "alignment.csv";
+  Result<JointTable> table = read_joint_table(table_path);
+  if (!table) return fail(table.status().message());
+  AlignmentRecord rec;
+  for (std::size_t i = 0; i < table->video_frame.size(); ++i) {
+    FrameAlignment f;
+    f.video_frame = table->video_frame[i];
+    f.mocap_time_s = table->mocap_time_s[i];
+    f.projected_px = table->joints[i];
+    rec.frames.push_back(f);
+  }
+  KeypointSequence detections;
+  const fs::path detected = a.get("keypoints") ? fs::path(*a.get("keypoints")) : table_path.parent_path() / "detected.csv";
+  if (a.get("keypoints") || fs::exists(detected)) {
+    Result<KeypointSequence> kp = load_keypoints(detected.string(), {});
+    if (!kp) return fail(kp.status().message());
+    detections = std::move(*kp);
+  }
+  Result<int> frames = write_overlay_video(*a.get("video"), rec, detections, *a.get("out"));
+  if (!frames) return fail(frames.status().message());
+  std::printf("wrote %s (%d frames, %zu aligned)\n", a.get("out")->c_str(), *frames, rec.frames.size());
+  return 0;
+}
+
+}  // namespace mvalign::app

@@ -9,5 +9,6 @@ namespace mvalign::app {
 int run_align(const std::vector<std::string>& args);
 int run_eval(const std::vector<std::string>& args);
 int run_sample(const std::vector<std::string>& args);
+int run_overlay(const std::vector<std::string>& args);
 
 }  // namespace mvalign::app

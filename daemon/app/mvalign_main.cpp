@@ -22,6 +22,8 @@ void usage(std::FILE* out) {
       "  align --mocap FILE --keypoints PATH --out DIR [...]\n"
       "                         align mocap to video joints ('mvalign align' alone lists options)\n"
       "  eval --truth FILE DIR  errors of an alignment against ground truth (paper Table 1 layout)\n"
+      "  overlay --alignment DIR --video FILE --out FILE\n"
+      "                         draw an alignment (offline or a live session's) on its video\n"
       "  sample DIR             write the built-in sample session (with ground truth)\n"
       "  help                   this text\n",
       out);
@@ -44,6 +46,7 @@ int main(int argc, char** argv) {
   if (cmd == "align") return mvalign::app::run_align(args);
   if (cmd == "eval") return mvalign::app::run_eval(args);
   if (cmd == "sample") return mvalign::app::run_sample(args);
+  if (cmd == "overlay") return mvalign::app::run_overlay(args);
   std::fprintf(stderr, "mvalign: unknown command '%s'\n\n", cmd.c_str());
   usage(stderr);
   return 2;
