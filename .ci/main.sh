@@ -54,4 +54,4 @@ echo "== live results against the truth"
 "$cli" eval --truth "$session/truth.csv" "$live/aligned"
 "$client" plot "$live/results.mcap" --out "$live/aligned" > /dev/null
 "$cli" overlay --alignment "$live/aligned" --video "$session/video.avi" --out "$live/aligned/overlay.avi"
-echo "offline: $aligned/report.md and overlay.avi; live: $live/aligned/ (plots, overlay.avi), recording $live/daemon.mcap"
+echo "offline: $aligned/report.md; live: $live/aligned/ (plots, overlay.avi), recording $live/daemon.mcap"

@@ -15,7 +15,7 @@ from typing import Optional
 import zmq
 import zmq.asyncio
 
-from mvalign.live import CurveKeys, DaemonError, Endpoints, StreamHealth
+from mvalign.live import CurveKeys, Endpoints, StreamHealth, no_reply, reply_to
 from mvalign.messages import ControlReply, DecodeError, Message, decode, encode_control_request
 
 
@@ -85,16 +85,11 @@ class AsyncControlClient:
                 buf = await asyncio.wait_for(self._socket.recv(), left)
             except asyncio.TimeoutError:
                 break
-            try:
-                reply = decode(buf).payload
-            except DecodeError:
-                continue
-            if isinstance(reply, ControlReply) and reply.request_id == request_id:
-                if check and not reply.ok:
-                    raise DaemonError(f"{command}: {reply.message}")
+            reply = reply_to(buf, request_id, command, check)
+            if reply is not None:
                 return reply
         self.close()
-        raise DaemonError(f"no reply to {command!r} from {self.endpoint} within {self.timeout_s:g} s (is mvalignd running?)")
+        raise no_reply(command, self.endpoint, self.timeout_s)
 
     async def state(self) -> ControlReply:
         return await self.request("state_query")

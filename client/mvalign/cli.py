@@ -154,15 +154,23 @@ def cmd_record(a) -> int:
     return 0
 
 
-def cmd_plot(a) -> int:
-    from mvalign.plots import plot_all
+def _results_to_files(a, what: str, write):
+    """(table, paths) of `write(table, a.out, a.fps)` on the results of a.source; None after an error."""
     from mvalign.results import open_results
     try:
         table = open_results(a.source)
-        paths = plot_all(table, a.out, a.fps)
+        return table, write(table, a.out, a.fps)
     except (OSError, ValueError, RuntimeError) as err:
-        print(f"mvalign-client plot: {err}", file=sys.stderr)
+        print(f"mvalign-client {what}: {err}", file=sys.stderr)
+        return None
+
+
+def cmd_plot(a) -> int:
+    from mvalign.plots import plot_all
+    done = _results_to_files(a, "plot", plot_all)
+    if done is None:
         return 2
+    table, paths = done
     print(f"{len(table)} frames from {a.source}")
     print(f"{'joint':<12}{'mean ± sd [px]':>18}{'median':>9}{'located %':>11}")
     for r in table.per_joint():
@@ -173,13 +181,11 @@ def cmd_plot(a) -> int:
 
 
 def cmd_export(a) -> int:
-    from mvalign.results import open_results, write_alignment
-    try:
-        table = open_results(a.source)
-        paths = write_alignment(table, a.out, a.fps)
-    except (OSError, ValueError) as err:
-        print(f"mvalign-client export: {err}", file=sys.stderr)
+    from mvalign.results import write_alignment
+    done = _results_to_files(a, "export", write_alignment)
+    if done is None:
         return 2
+    table, paths = done
     print(f"{len(table)} frames from {a.source}: wrote " + ", ".join(str(p) for p in paths))
     return 0
 

@@ -51,6 +51,23 @@ class DaemonError(RuntimeError):
     """The daemon did not answer, or refused a command."""
 
 
+def reply_to(buf: bytes, request_id: int, command: str, check: bool) -> Optional[ControlReply]:
+    """The reply to our request in `buf`, or None (another request's, or not a reply)."""
+    try:
+        reply = decode(buf).payload
+    except DecodeError:
+        return None
+    if not isinstance(reply, ControlReply) or reply.request_id != request_id:
+        return None
+    if check and not reply.ok:
+        raise DaemonError(f"{command}: {reply.message}")
+    return reply
+
+
+def no_reply(command: str, endpoint: str, timeout_s: float) -> DaemonError:
+    return DaemonError(f"no reply to {command!r} from {endpoint} within {timeout_s:g} s (is mvalignd running?)")
+
+
 class ControlClient:
     """Requests over the daemon's control channel (a ROUTER): state, start/stop, reset, load a
     reference, recording start/stop. A request that times out closes the socket and opens a new
@@ -82,16 +99,11 @@ class ControlClient:
         while (left := deadline - time.monotonic()) > 0:
             if not s.poll(int(left * 1000) + 1):
                 break
-            try:
-                reply = decode(s.recv()).payload
-            except DecodeError:
-                continue
-            if isinstance(reply, ControlReply) and reply.request_id == request_id:
-                if check and not reply.ok:
-                    raise DaemonError(f"{command}: {reply.message}")
+            reply = reply_to(s.recv(), request_id, command, check)
+            if reply is not None:
                 return reply
         self.close()
-        raise DaemonError(f"no reply to {command!r} from {self.endpoint} within {self.timeout_s:g} s (is mvalignd running?)")
+        raise no_reply(command, self.endpoint, self.timeout_s)
 
     def state(self) -> ControlReply:
         return self.request("state_query")
