@@ -154,3 +154,35 @@ def test_the_packaged_binary_schema_is_the_one_the_build_makes():
     if not built.exists():
         pytest.skip(f"{built} not built")
     assert mvalign.recording.binary_schema() == built.read_bytes(), "run client/regenerate_proto.sh"
+
+
+def test_the_dashboard_serves_a_recording(tmp_path):
+    import urllib.request
+    from mvalign.dashboard.server import recording_dashboard
+    from sim_tools import free_port
+    r = mvalign.decode(golden("alignment_result")).payload
+    v = mvalign.decode(golden("video_frame")).payload
+    path = tmp_path / "session.mcap"
+    with mvalign.RecordingWriter(path) as w:
+        w.write("/results", golden("alignment_result"))
+        w.write("/status", golden("status"))
+        w.write("/video", golden("video_frame"))
+    d = recording_dashboard(path, port=free_port()).start()
+    try:
+        def get(url):
+            with urllib.request.urlopen(d.url + url, timeout=10) as f:
+                return f.headers.get("Content-Type"), f.read()
+        kind, page = get("")
+        assert kind.startswith("text/html") and b"<canvas id=\"video\"" in page
+        summary = json.loads(get("api/summary")[1])
+        assert summary["mode"] == "recording" and summary["frames"] == 1 and summary["first"] == r.video_frame_index
+        assert summary["status"]["state"] and summary["daemon"] is None and len(summary["per_joint"]) == J
+        frame = json.loads(get(f"api/frame?index={r.video_frame_index}")[1])
+        assert frame["video_frame"] == r.video_frame_index and len(frame["projected"]) == 2 * J
+        assert frame["image_frame"] == v.index
+        got = browser_image(v)
+        if got:
+            assert get(f"api/image?index={v.index}") == got
+        assert get("app.js")[0].startswith("text/javascript")
+    finally:
+        d.stop()
