@@ -15,8 +15,8 @@ from typing import Optional
 import zmq
 import zmq.asyncio
 
-from mvalign.live import CurveKeys, Endpoints, StreamHealth, no_reply, reply_to
-from mvalign.messages import ControlReply, DecodeError, Message, decode, encode_control_request
+from mvalign.live import CurveKeys, Endpoints, book, no_reply, reply_to, subscribe
+from mvalign.messages import ControlReply, Message, encode_control_request
 
 
 class AsyncSubscriber:
@@ -24,15 +24,7 @@ class AsyncSubscriber:
                  latest_only: bool = False, context: Optional[zmq.asyncio.Context] = None):
         self.idle_timeout_s = idle_timeout_s
         self.health: dict = {}
-        self._socket = (context or zmq.asyncio.Context.instance()).socket(zmq.SUB)
-        self._socket.linger = 0
-        self._socket.rcvhwm = 2 if latest_only else 0
-        self._socket.reconnect_ivl = 100
-        self._socket.reconnect_ivl_max = 2000
-        if curve:
-            curve.apply(self._socket)
-        self._socket.connect(endpoint)
-        self._socket.subscribe(topic.encode())
+        self._socket = subscribe((context or zmq.asyncio.Context.instance()).socket(zmq.SUB), endpoint, topic, curve, latest_only)
 
     async def receive(self, timeout_s: Optional[float] = None) -> Optional[Message]:
         while True:
@@ -40,13 +32,9 @@ class AsyncSubscriber:
                 parts = await asyncio.wait_for(self._socket.recv_multipart(), timeout_s)
             except asyncio.TimeoutError:
                 return None
-            try:
-                message = decode(parts[-1])
-            except DecodeError:
-                self.health.setdefault("?", StreamHealth()).undecodable += 1
-                continue
-            self.health.setdefault(message.header.source, StreamHealth()).on(message.header.seq)
-            return message
+            message = book(self.health, parts)
+            if message is not None:
+                return message
 
     def __aiter__(self):
         return self

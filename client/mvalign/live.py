@@ -168,6 +168,31 @@ class StreamHealth:
         return "old"
 
 
+def subscribe(socket: zmq.Socket, endpoint: str, topic: str, curve: Optional[CurveKeys], latest_only: bool) -> zmq.Socket:
+    """A SUB socket set up as every subscriber here wants it, connected and subscribed."""
+    socket.linger = 0
+    socket.rcvhwm = 2 if latest_only else 0  # results: keep all; preview: a slow reader skips
+    socket.reconnect_ivl = 100               # [ms] a restarted daemon is found again quickly
+    socket.reconnect_ivl_max = 2000
+    if curve:
+        curve.apply(socket)
+    socket.connect(endpoint)
+    socket.subscribe(topic.encode())
+    return socket
+
+
+def book(health: dict, parts: list) -> Optional[Message]:
+    """The Envelope of [topic, Envelope] (or a bare one), its sequence number booked in `health`
+    by sender; None (counted as undecodable) for anything else."""
+    try:
+        message = decode(parts[-1])
+    except DecodeError:
+        health.setdefault("?", StreamHealth()).undecodable += 1
+        return None
+    health.setdefault(message.header.source, StreamHealth()).on(message.header.seq)
+    return message
+
+
 class Subscriber:
     """Messages of one daemon output (results, status or preview) as they arrive:
 
@@ -183,15 +208,7 @@ class Subscriber:
         self.endpoint = endpoint
         self.idle_timeout_s = idle_timeout_s
         self.health: dict = {}
-        self._socket = (context or zmq.Context.instance()).socket(zmq.SUB)
-        self._socket.linger = 0
-        self._socket.rcvhwm = 2 if latest_only else 0  # results: keep all; preview: a slow reader skips
-        self._socket.reconnect_ivl = 100      # [ms] a restarted daemon is found again quickly
-        self._socket.reconnect_ivl_max = 2000
-        if curve:
-            curve.apply(self._socket)
-        self._socket.connect(endpoint)
-        self._socket.subscribe(topic.encode())
+        self._socket = subscribe((context or zmq.Context.instance()).socket(zmq.SUB), endpoint, topic, curve, latest_only)
 
     @property
     def socket(self) -> zmq.Socket:
@@ -208,13 +225,7 @@ class Subscriber:
 
     def take(self, parts: list) -> Optional[Message]:
         """Decodes [topic, Envelope] (or a bare Envelope) and books its sequence number."""
-        try:
-            message = decode(parts[-1])
-        except DecodeError:
-            self.health.setdefault("?", StreamHealth()).undecodable += 1
-            return None
-        self.health.setdefault(message.header.source, StreamHealth()).on(message.header.seq)
-        return message
+        return book(self.health, parts)
 
     def __iter__(self) -> Iterator[Message]:
         while True:
@@ -232,15 +243,3 @@ class Subscriber:
     def __exit__(self, *exc):
         self.close()
 
-
-def results(endpoints: Endpoints = Endpoints(), **kw) -> Subscriber:
-    return Subscriber(endpoints.results, "/results", **kw)
-
-
-def status(endpoints: Endpoints = Endpoints(), **kw) -> Subscriber:
-    return Subscriber(endpoints.status, "/status", **kw)
-
-
-def preview(endpoints: Endpoints = Endpoints(), **kw) -> Subscriber:
-    """Preview frames with latest-frame semantics: a slow reader skips frames."""
-    return Subscriber(endpoints.preview, "/preview", latest_only=True, **kw)

@@ -17,7 +17,6 @@ from mvalign.messages import AlignmentResult, DecodeError, Message, Status, Trut
 from mvalign.results import ResultTable
 
 SCHEMA_NAME = "mvalign.proto.Envelope"   # as the C++ recorder names it
-TOPICS = ("/mocap", "/keypoints", "/video", "/sync", "/truth", "/results", "/status", "/control")
 
 
 def binary_schema() -> bytes:

@@ -180,9 +180,7 @@ def test_the_dashboard_serves_a_recording(tmp_path):
         frame = json.loads(get(f"api/frame?index={r.video_frame_index}")[1])
         assert frame["video_frame"] == r.video_frame_index and len(frame["projected"]) == 2 * J
         assert frame["image_frame"] == v.index
-        got = browser_image(v)
-        if got:
-            assert get(f"api/image?index={v.index}") == got
+        assert get(f"api/image?index={v.index}") == browser_image(v)  # the golden frame is gray8: a PNG
         assert get("app.js")[0].startswith("text/javascript")
     finally:
         d.stop()

@@ -2,18 +2,14 @@
 accuracy of what comes out, the faults it is told of, its recording, and its config checks."""
 
 import json
-import signal
 import subprocess
-import time
 
 import numpy as np
 import pytest
-import zmq
 from mcap.reader import make_reader
 
-import mvalign
 from daemon_tools import Daemon, replay, synth
-from sim_tools import free_port, program
+from sim_tools import program
 
 
 @pytest.fixture(scope="module")

@@ -1,6 +1,5 @@
 """The README's Python examples run as written (the plot example, on a recording made here)."""
 
-import pathlib
 import re
 import subprocess
 import sys

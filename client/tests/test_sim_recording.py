@@ -3,7 +3,6 @@ ground truth; replay publishes them over ZeroMQ, with the faults it reports."""
 
 import csv
 import json
-import shutil
 import subprocess
 
 import numpy as np

@@ -211,11 +211,14 @@ bool OnlineAligner::window_blocked() const {
   // A camera refresh in flight must take effect before the step it is due at.
   if (camera_out_ && !held_camera_ && next >= camera_effect_at_) return true;
   // A reacquisition replaces the warp from its frame on: no step beyond it before.
-  if (lost_since_ && next > std::max(*lost_since_ + static_cast<std::int64_t>(options_.reacquire_s * options_.video_rate_hz), last_step_)) return true;
-  return false;
+  return lost_since_ && next > reacquire_at();
 }
 
-std::vector<AlignmentResult> OnlineAligner::apply_window(const WindowSolution& w) {
+std::int64_t OnlineAligner::reacquire_at() const {
+  return std::max(*lost_since_ + static_cast<std::int64_t>(options_.reacquire_s * options_.video_rate_hz), last_step_);
+}
+
+std::vector<AlignmentResult> OnlineAligner::apply_window(WindowSolution w) {
   if (w.epoch != epoch_ || !window_out_) return {};  // stale: reset, acquired again, flushed
   window_out_ = false;
   if (w.ok && w.anchor >= first_index_) {
@@ -227,7 +230,7 @@ std::vector<AlignmentResult> OnlineAligner::apply_window(const WindowSolution& w
       floor_s = std::max(floor_s, w.mocap_time_s[i]);
       warp_s_[static_cast<std::size_t>(row_of(index))] = floor_s;
     }
-    cleaned_ = w.cleaned;
+    cleaned_ = std::move(w.cleaned);
     cleaned_first_ = w.anchor;
   }
   std::vector<AlignmentResult> out = commit_until(std::min(w.end, w.end + options_.step_frames - 1 - options_.lag_frames), w.end);
@@ -326,7 +329,7 @@ void OnlineAligner::watch_residual(double residual_px) {
 std::vector<AlignmentResult> OnlineAligner::maybe_reacquire() {
   if (!lost_since_ || window_out_) return {};
   // At a fixed frame, once the steps before it are done: the same data whatever the timing.
-  const std::int64_t at = std::max(*lost_since_ + static_cast<std::int64_t>(options_.reacquire_s * options_.video_rate_hz), last_step_);
+  const std::int64_t at = reacquire_at();
   if (newest_frame() < at || next_step() <= at) return {};
   reacquire(at);
   return commit_burst(at - options_.lag_frames, at);
@@ -343,20 +346,20 @@ std::vector<AlignmentResult> OnlineAligner::commit_burst(std::int64_t last, std:
 
 bool OnlineAligner::reacquire(std::int64_t until) {
   const int rows = static_cast<int>(until - std::max(first_index_, *lost_since_) + 1);
-  lost_since_.reset();
-  recent_residual_px_.clear();
   start_epoch();
   last_step_ = until;
   const int first = row_of(until) - rows + 1;
   const KeypointSequence recent = rows_of(video_, first, rows);
-  // The mocap that had arrived with frame `until`, not what came in since: the same data however late this runs.
-  MocapSequence mocap = mocap_;
-  if (const int arrived = arrived_mocap(until); arrived < mocap.frame_count) {
-    mocap.frame_count = arrived;
-    mocap.joint_in_world_m.resize(static_cast<std::size_t>(mocap.frame_count) * kJointCount);
-    mocap.valid.resize(static_cast<std::size_t>(mocap.frame_count) * kJointCount);
+  // The mocap that had arrived with frame `until`, not what came in since: the same data however
+  // late this runs (a copy only when more has come in).
+  std::optional<MocapSequence> earlier;
+  if (const int arrived = arrived_mocap(until); arrived < mocap_.frame_count) {
+    earlier = mocap_;
+    earlier->frame_count = arrived;
+    earlier->joint_in_world_m.resize(static_cast<std::size_t>(arrived) * kJointCount);
+    earlier->valid.resize(static_cast<std::size_t>(arrived) * kJointCount);
   }
-  AlignInput in{&mocap, &recent, options_.video_rate_hz, options_.intrinsics, std::optional(camera_->camera.cam_from_world)};
+  AlignInput in{earlier ? &*earlier : &mocap_, &recent, options_.video_rate_hz, options_.intrinsics, std::optional(camera_->camera.cam_from_world)};
   Result<AlignmentRecord> rec = align_offline(in, options_.acquire);
   if (!rec) return false;
   ++reacquisitions_;

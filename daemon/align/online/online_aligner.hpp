@@ -121,7 +121,7 @@ class OnlineAligner {
   // when it says so (nullopt: nothing due, or waiting for another step), solve anywhere, apply here.
   std::optional<WindowJob> prepare_window();
   static WindowSolution solve_window(const WindowJob& job);
-  std::vector<AlignmentResult> apply_window(const WindowSolution& solution);  // returns what it commits
+  std::vector<AlignmentResult> apply_window(WindowSolution solution);  // returns what it commits
   std::optional<CameraJob> prepare_camera();
   static CameraSolution solve_camera(const CameraJob& job);
   void apply_camera(CameraSolution solution);  // held until it takes effect
@@ -147,6 +147,7 @@ class OnlineAligner {
   bool reacquire(std::int64_t until);
   std::int64_t next_step() const { return last_step_ + options_.step_frames; }
   bool window_blocked() const;      // by a camera refresh about to take effect, or a reacquisition
+  std::int64_t reacquire_at() const;  // the frame a pending reacquisition aligns up to (lost_since_ set)
   void schedule_camera();           // a refresh is due: its job, from the state now
   void use_held_camera();           // a refresh takes effect
   void finish_in_flight();          // at the end of input

@@ -187,7 +187,7 @@ class DaemonImpl final : public Daemon {
     for (bool progress = true; progress;) {
       progress = false;
       if (std::optional<CameraSolution> c = cameras_.take()) aligner_.apply_camera(std::move(*c)), progress = true;
-      if (std::optional<WindowSolution> w = windows_.take()) publish_results(aligner_.apply_window(*w)), progress = true;
+      if (std::optional<WindowSolution> w = windows_.take()) publish_results(aligner_.apply_window(std::move(*w))), progress = true;
       if (!cameras_.busy())
         if (std::optional<CameraJob> job = aligner_.prepare_camera()) cameras_.submit(std::move(*job)), progress = true;
       if (!windows_.busy())
