@@ -11,6 +11,7 @@ add_library(mvalign_align STATIC
   temporal/cca.cpp
   temporal/ctw.cpp
   temporal/dtw.cpp
+  temporal/dtw_kernels.cpp
   temporal/global_offset.cpp
   triangulate.cpp)
 target_link_libraries(mvalign_align PUBLIC mvalign_core PRIVATE opencv_core opencv_calib3d mvalign_warnings)

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -9,6 +10,7 @@
 #include "align/temporal/cca.hpp"
 #include "align/temporal/ctw.hpp"
 #include "align/temporal/dtw.hpp"
+#include "align/temporal/dtw_kernels.hpp"
 
 namespace mvalign {
 namespace {
@@ -101,6 +103,105 @@ TEST(Dtw, BandAroundTheTrueWarpGivesTheSameAnswerInFewerCells) {
   Result<DtwResult> narrow = dtw(X, Y, DtwBand::around(linear, 0, m));
   ASSERT_TRUE(narrow);
   EXPECT_GE(narrow->distance, full->distance);
+}
+
+// A plain loop over the band, one cell at a time, with the cost taken directly as |x - y|^2: the
+// definition the striped, vectorised kernels must reproduce (penalty and open ends included).
+struct PlainDtw {
+  double distance;
+  WarpPath path;
+};
+PlainDtw plain_banded_dtw(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand& band, double penalty, DtwEnds ends) {
+  const int n = static_cast<int>(X.rows()), m = static_cast<int>(Y.rows());
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<std::vector<double>> D(static_cast<std::size_t>(n), std::vector<double>(static_cast<std::size_t>(m), inf));
+  std::vector<std::vector<int>> from(static_cast<std::size_t>(n), std::vector<int>(static_cast<std::size_t>(m), -1));
+  const auto at = [&](int i, int j) { return i < 0 || j < 0 ? inf : D[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)]; };
+  for (int i = 0; i < n; ++i)
+    for (int j = band.lo[static_cast<std::size_t>(i)]; j <= band.hi[static_cast<std::size_t>(i)]; ++j) {
+      const double c = (X.row(i) - Y.row(j)).squaredNorm();
+      double diag = at(i - 1, j - 1);
+      if (i == 0 && (j == 0 || ends.open_begin)) diag = 0;  // a start cell
+      const double up = at(i - 1, j) + penalty, left = at(i, j - 1) + penalty;
+      double best = diag;
+      int f = 0;
+      if (up < best) { best = up; f = 1; }
+      if (left < best) { best = left; f = 2; }
+      D[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] = best + c;
+      from[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] = f;
+    }
+  int j = m - 1;
+  if (ends.open_end) {
+    j = band.lo[static_cast<std::size_t>(n - 1)];
+    for (int k = j; k <= band.hi[static_cast<std::size_t>(n - 1)]; ++k)
+      if (at(n - 1, k) < at(n - 1, j)) j = k;
+  }
+  PlainDtw out{at(n - 1, j), {}};
+  for (int i = n - 1;;) {
+    out.path.emplace_back(i, j);
+    const int f = from[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
+    if (i == 0 && f == 0) break;
+    if (f == 0) { --i; --j; }
+    else if (f == 1) { --i; }
+    else { --j; }
+  }
+  std::reverse(out.path.begin(), out.path.end());
+  return out;
+}
+
+// Many shapes: single rows and columns, stripes cut short at the end, narrow and wide bands
+// with a slope, penalties, open ends; with the kernels this CPU picks and with the portable ones.
+TEST(Dtw, StripedKernelsMatchAPlainLoopOverTheBand) {
+  std::mt19937 rng(7);
+  int compared = 0;
+  for (const bool portable : {false, true}) {
+    const bool was = detail::dtw_force_portable(portable);
+    for (int trial = 0; trial < 300; ++trial) {
+      const int n = 1 + static_cast<int>(rng() % 45), m = 1 + static_cast<int>(rng() % 60);
+      const int d = 1 + static_cast<int>(rng() % 30);
+      const RowMatrixXd X = random_sequence(n, d, rng), Y = random_sequence(m, d, rng);
+      const DtwEnds ends{trial % 3 == 1, trial % 4 == 2};
+      std::vector<double> centre(static_cast<std::size_t>(n));
+      const double offset = std::uniform_real_distribution<double>(-5, 5)(rng);
+      for (int i = 0; i < n; ++i) centre[static_cast<std::size_t>(i)] = offset + i * (m - 1.0) / std::max(1, n - 1);
+      const int radius = static_cast<int>(rng() % 12);
+      const DtwBand band = trial % 5 == 0 ? DtwBand::full(n, m) : DtwBand::around(centre, radius, m, !(ends.open_begin || ends.open_end));
+      if ((!ends.open_begin && band.lo[0] != 0) || (!ends.open_end && band.hi.back() != m - 1)) continue;
+      const double penalty = trial % 2 == 0 ? 0.0 : 0.7;
+      Result<DtwResult> got = dtw(X, Y, band, penalty, ends);
+      ASSERT_TRUE(got) << got.status().message();
+      const PlainDtw want = plain_banded_dtw(X, Y, band, penalty, ends);
+      EXPECT_NEAR(got->distance, want.distance, 1e-9 * (1 + want.distance)) << "trial " << trial << (portable ? " portable" : "");
+      EXPECT_EQ(got->path, want.path) << "trial " << trial << (portable ? " portable" : "") << " n=" << n << " m=" << m;
+      EXPECT_EQ(got->cells, band.cells());
+      ++compared;
+    }
+    detail::dtw_force_portable(was);
+  }
+  EXPECT_GT(compared, 400);
+}
+
+TEST(Dtw, CostKernelsAgree) {
+  if (!detail::dtw_avx2_available()) GTEST_SKIP() << "no AVX2 on this CPU: only the portable kernel runs";
+  std::mt19937 rng(8);
+  for (const int d : {1, 3, 24, 28, 70}) {
+    const RowMatrixXd X = random_sequence(13, d, rng), Y = random_sequence(23, d, rng);
+    const Eigen::VectorXd yy = Y.rowwise().squaredNorm();
+    for (const int rows : {1, 5, 8})
+      for (const int width : {1, 3, 4, 9, 23}) {
+        std::vector<double> a(static_cast<std::size_t>(width) * kDtwStripe), b(a.size());
+        const int c0 = 23 - width;
+        detail::dtw_stripe_costs_portable(X, 13 - rows, rows, Y, yy.data(), c0, width, a.data());
+        detail::dtw_stripe_costs_avx2(X, 13 - rows, rows, Y, yy.data(), c0, width, b.data());
+        for (int q = 0; q < width; ++q)
+          for (int r = 0; r < rows; ++r) {
+            const double want = (X.row(13 - rows + r) - Y.row(c0 + q)).squaredNorm();
+            const auto k = static_cast<std::size_t>(q * kDtwStripe + r);
+            EXPECT_NEAR(a[k], want, 1e-9 * (1 + want));
+            EXPECT_NEAR(b[k], want, 1e-9 * (1 + want)) << "d=" << d << " rows=" << rows << " width=" << width;
+          }
+      }
+  }
 }
 
 TEST(Dtw, RejectsBadInput) {

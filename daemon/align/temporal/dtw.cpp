@@ -1,5 +1,7 @@
 #include "align/temporal/dtw.hpp"
 
+#include "align/temporal/dtw_kernels.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -70,81 +72,81 @@ Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand&
       return invalid_argument("DTW band is not monotone and connected at row " + std::to_string(i));
   }
   constexpr double kInf = std::numeric_limits<double>::infinity();
-  constexpr std::uint8_t kDiag = 0, kUp = 1, kLeft = 2, kStart = 3;  // predecessor (i-1,j-1), (i-1,j), (i,j-1); none
-  // Per-row offsets into the direction store.
-  std::vector<std::int64_t> offset(static_cast<std::size_t>(n) + 1, 0);
-  for (int i = 0; i < n; ++i)
-    offset[static_cast<std::size_t>(i) + 1] = offset[static_cast<std::size_t>(i)] + band.hi[static_cast<std::size_t>(i)] - band.lo[static_cast<std::size_t>(i)] + 1;
-  std::vector<std::uint8_t> dir(static_cast<std::size_t>(offset.back()));
-  // Accumulated cost of the previous and current rows, indexed by column (full width keeps
-  // indexing simple; only [lo, hi] of each row is written).
-  std::vector<double> prev(static_cast<std::size_t>(m), kInf), cur(static_cast<std::size_t>(m), kInf);
-  // Costs of a row as |x|^2 + |y|^2 - 2 x.y: one matrix-vector product over the band instead of
-  // a scalar loop per cell.
-  const Eigen::VectorXd yy = Y.rowwise().squaredNorm();
-  Eigen::VectorXd row_cost(m);
-  for (int i = 0; i < n; ++i) {
-    const int lo = band.lo[static_cast<std::size_t>(i)], hi = band.hi[static_cast<std::size_t>(i)];
-    const int width = hi - lo + 1;
-    row_cost.head(width).noalias() = Y.middleRows(lo, width) * X.row(i).transpose();
-    row_cost.head(width) = (yy.segment(lo, width).array() - 2 * row_cost.head(width).array() + X.row(i).squaredNorm()).max(0.0);
-    std::uint8_t* row_dir = dir.data() + offset[static_cast<std::size_t>(i)];
-    double* P = prev.data();
-    double* C = cur.data();
-    const double* cost = row_cost.data() - lo;  // cost[j] for j in [lo, hi]
-    if (i == 0) {
-      // First row: the start cell (or every cell, open-begin), else reached from the left.
-      double left = kInf;
-      for (int j = lo; j <= hi; ++j) {
-        double best = left + step_penalty;
-        std::uint8_t from = kLeft;
-        if (j == 0 || ends.open_begin) { best = 0; from = kStart; }
-        C[j] = best + cost[j];
-        row_dir[j - lo] = from;
-        left = C[j];
-      }
-    } else {
-      const int plo = band.lo[static_cast<std::size_t>(i - 1)], phi = band.hi[static_cast<std::size_t>(i - 1)];
-      // Columns of prev outside the previous row's band hold stale rows: make them unreachable
-      // so that the inner loop needs no bounds tests.
-      for (int j = std::max(lo - 1, 0); j < plo; ++j) P[j] = kInf;
-      for (int j = phi + 1; j <= hi; ++j) P[j] = kInf;
-      double left = kInf;
-      for (int j = lo; j <= hi; ++j) {
-        const double diag = j > 0 ? P[j - 1] : kInf;
-        const double up = P[j] + step_penalty;
-        const double lft = left + step_penalty;
-        // Branch-free (which predecessor wins is unpredictable): diagonal, then up on a strict
-        // win, then left on a strict win.
-        const double above = up < diag ? up : diag;
-        const std::uint8_t from_above = up < diag ? kUp : kDiag;
-        const double best = lft < above ? lft : above;
-        row_dir[j - lo] = lft < above ? kLeft : from_above;
-        C[j] = best + cost[j];
-        left = C[j];
-      }
-    }
-    // prev now holds row i-1 only where written; the next row marks the rest unreachable.
-    std::swap(prev, cur);
+  constexpr int S = kDtwStripe;
+  // Directions, stripe by stripe in the kernels' skewed layout: stripe k starts at
+  // dir_offset[k] and holds (span + S - 1) steps of S bytes.
+  const int stripes = (n + S - 1) / S;
+  std::vector<std::int64_t> dir_offset(static_cast<std::size_t>(stripes) + 1, 0);
+  std::int64_t cells = 0;
+  for (int k = 0; k < stripes; ++k) {
+    const int first = k * S, last = std::min(n, first + S) - 1;
+    const int span = band.hi[static_cast<std::size_t>(last)] - band.lo[static_cast<std::size_t>(first)] + 1;
+    dir_offset[static_cast<std::size_t>(k) + 1] = dir_offset[static_cast<std::size_t>(k)] + static_cast<std::int64_t>(span + S - 1) * S;
   }
+  for (int i = 0; i < n; ++i) cells += band.hi[static_cast<std::size_t>(i)] - band.lo[static_cast<std::size_t>(i)] + 1;
+  std::vector<std::uint8_t> dir(static_cast<std::size_t>(dir_offset.back()));
+  // D of the row above the current stripe, indexed by column + 1 (entry 0 is column -1; S more
+  // at the end for the kernels' idle lanes). Before the first row it is a virtual row -1 from
+  // which only the start cells are reached, diagonally and at no cost. The stripe's last row
+  // goes to a second such row; the two swap after each stripe.
+  const std::size_t row_size = static_cast<std::size_t>(m) + 1 + S;
+  std::vector<double> above_row(row_size, kInf), last_row(row_size, kInf);
+  if (ends.open_begin) std::fill(above_row.begin(), above_row.begin() + m + 1, 0.0);
+  else above_row[0] = 0.0;
+  const Eigen::VectorXd yy = Y.rowwise().squaredNorm();
+  std::vector<double> costs;
+  int prev_lo = 0, prev_hi = -1;  // band of the row above the stripe
+  for (int k = 0; k < stripes; ++k) {
+    const int i0 = k * S;
+    DtwStripe st;
+    st.rows = std::min(S, n - i0);
+    for (int r = 0; r < S; ++r) {
+      const auto row = static_cast<std::size_t>(i0 + r);
+      st.lo[r] = r < st.rows ? band.lo[row] : m + S;  // rows past the end never become active
+      st.hi[r] = r < st.rows ? band.hi[row] : -S;
+    }
+    st.c0 = st.lo[0];
+    st.c1 = st.hi[st.rows - 1];
+    const int width = st.c1 - st.c0 + 1;
+    costs.resize(static_cast<std::size_t>(width + 2 * kDtwCostPad) * S);
+    dtw_stripe_costs(X, i0, st.rows, Y, yy.data(), st.c0, width, costs.data() + kDtwCostPad * S);
+    double* const P = above_row.data() + 1;
+    // Columns of the row above outside its band hold values of older rows: make them unreachable.
+    if (k > 0) {
+      for (int j = std::max(st.c0 - 1, -1); j < prev_lo; ++j) P[j] = kInf;
+      for (int j = prev_hi + 1; j <= st.hi[0]; ++j) P[j] = kInf;
+    }
+    st.cost = costs.data();
+    st.above = P;
+    st.last = last_row.data() + 1;
+    st.dir = dir.data() + dir_offset[static_cast<std::size_t>(k)];
+    st.step_penalty = step_penalty;
+    dtw_stripe_recurrence(st);
+    prev_lo = st.lo[st.rows - 1];
+    prev_hi = st.hi[st.rows - 1];
+    std::swap(above_row, last_row);
+  }
+  const double* const last = above_row.data() + 1;  // row n - 1
   DtwResult out;
   int end_j = m - 1;
   if (ends.open_end) {
-    const auto last = static_cast<std::size_t>(n - 1);
-    for (int j = band.lo[last]; j <= band.hi[last]; ++j)
-      if (prev[static_cast<std::size_t>(j)] < prev[static_cast<std::size_t>(end_j)] || end_j > band.hi[last]) end_j = j;
+    const auto last_i = static_cast<std::size_t>(n - 1);
+    for (int j = band.lo[last_i]; j <= band.hi[last_i]; ++j)
+      if (last[j] < last[end_j] || end_j > band.hi[last_i]) end_j = j;
   }
-  out.distance = prev[static_cast<std::size_t>(end_j)];  // includes the step penalties
-  out.cells = offset.back();
+  out.distance = last[end_j];  // includes the step penalties
+  out.cells = cells;
   if (!std::isfinite(out.distance)) return Status(ErrorCode::kFailedPrecondition, "no warp path fits in the DTW band");
   int i = n - 1, j = end_j;
   out.path.reserve(static_cast<std::size_t>(n + m));
   while (true) {
     out.path.emplace_back(i, j);
-    const std::uint8_t from = dir[static_cast<std::size_t>(offset[static_cast<std::size_t>(i)] + j - band.lo[static_cast<std::size_t>(i)])];
-    if (from == kStart) break;
-    if (from == kDiag) { --i; --j; }
-    else if (from == kUp) { --i; }
+    const int stripe = i / S, r = i % S;
+    const std::int64_t step = j + r - band.lo[static_cast<std::size_t>(stripe * S)];
+    const std::uint8_t from = dir[static_cast<std::size_t>(dir_offset[static_cast<std::size_t>(stripe)] + step * S + r)];
+    if (i == 0 && from == kDtwDiag) break;  // reached from the virtual row -1: the start
+    if (from == kDtwDiag) { --i; --j; }
+    else if (from == kDtwUp) { --i; }
     else { --j; }
   }
   std::reverse(out.path.begin(), out.path.end());

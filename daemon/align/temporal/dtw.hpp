@@ -2,8 +2,9 @@
 // distance between frames (no square root, as in Zhou's CTW toolbox). Ties between equal
 // predecessors go to the diagonal, then to (i-1, j), then to (i, j-1).
 //
-// Memory is one byte per band cell (for the path) plus two rows of accumulated cost, so a band
-// of a few seconds around a 5-minute warp fits in a few tens of MB.
+// Memory is one byte per cell (for the path) of each 8-row stripe's span of the band, plus two
+// rows of accumulated cost, so a band of a few seconds around a 5-minute warp fits in a few tens
+// of MB. The inner loops are in dtw_kernels.hpp.
 #pragma once
 
 #include <Eigen/Core>
