@@ -40,6 +40,8 @@ def main():
     ap.add_argument("--minutes", type=float, default=5)
     ap.add_argument("--fps", type=float, default=60)
     ap.add_argument("--speed", default="20")
+    ap.add_argument("--waits", type=int, default=0, help="list this many of the longest waits beyond the lag")
+    ap.add_argument("--waits-after", type=int, default=0, help="... among frames after this one (past the acquisition)")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = pathlib.Path(tmp)
@@ -62,7 +64,7 @@ def main():
         status = ctx.socket(zmq.SUB)
         status.connect(f"tcp://127.0.0.1:{st}")
         status.setsockopt(zmq.SUBSCRIBE, b"")
-        memory, got, last = [], set(), [None]
+        memory, got, last, stamps = [], set(), [None], {}
         done = threading.Event()
 
         def watch():
@@ -80,6 +82,7 @@ def main():
                     m = mvalign.decode(buf).payload
                     if sock is results:
                         got.add(m.video_frame_index)
+                        stamps[m.video_frame_index] = (m.stage_times_ns[0], m.stage_times_ns[3])
                     else:
                         last[0] = m
 
@@ -104,11 +107,19 @@ def main():
               f"({report['log_span_s'] / replay_s:.1f} x real time achieved; synth {synth_s:.1f} s):")
         print(f"  per-frame processing p50 {lat['align']['p50_ms']:.3f} ms, p99 {lat['align']['p99_ms']:.3f} ms")
         print(f"  ingest-to-publish beyond the lag p50 {lat['ingest_to_publish']['p50_ms']:.3f} ms, p99 {lat['ingest_to_publish']['p99_ms']:.3f} ms")
+        for stage in ("window_step", "camera_step"):
+            if stage in lat:
+                print(f"  {stage} solve on its worker p50 {lat[stage]['p50_ms']:.1f} ms, p99 {lat[stage]['p99_ms']:.1f} ms")
         print(f"  results {len(got)} of {frames} video frames ({'no loss' if len(got) == frames else 'LOSS'}), "
               f"not taken by the daemon {report['not_taken']}")
+        if args.waits:
+            # From the results' own stamps: publish of v minus receipt of v + lag [ms], the worst ones.
+            waits = sorted(((stamps[v][1] - stamps[v + 30][0]) * 1e-6, v) for v in stamps if v + 30 in stamps and v > args.waits_after)
+            print("  longest waits beyond the lag [ms, frame]:", [(round(w, 1), v) for w, v in waits[-args.waits:]])
         missing = sorted(set(range(frames)) - got)
         if missing:
             print(f"  missing frames: {len(missing)}, first {missing[:5]}, last {missing[-5:]}")
+        print(f"  daemon says: {last[0].message}")
         print(f"  resident memory: start {memory[1]:.0f} MB, peak {max(memory):.0f} MB, end {memory[-1]:.0f} MB")
 
 

@@ -110,6 +110,22 @@ TEST(OnlineAligner, CommitsEveryFrameOnceInOrderAndMatchesTheTruth) {
   EXPECT_LT(e.temporal_median_ms, 33.4);
 }
 
+// At 60 fps a window step comes every 1/6 s. With several CCA + DTW alternations per step the
+// warp used to stall behind the truth here (from about 32 s on) and never recover.
+TEST(OnlineAligner, KeepsTheWarpAt60FramesPerSecond) {
+  sim::SessionOptions so;
+  so.mocap.duration_s = 90;
+  so.clock.rate_hz = 60;
+  const OnlineRun run = run_online(so, {});
+  ASSERT_EQ(run.results.size(), run.session.frames.size());
+  const Errors e = errors(run);
+  std::printf("  online simultaneous at 60 fps: spatial mean %.2f px, temporal median %.1f ms, reacquired %d\n", e.spatial_mean_px,
+              e.temporal_median_ms, run.reacquisitions);
+  EXPECT_LT(e.spatial_mean_px, 8.5);
+  EXPECT_LT(e.temporal_median_ms, 16.7);
+  EXPECT_EQ(run.reacquisitions, 0);
+}
+
 // The same results, frame for frame, whether the steps run at once or on workers that are late.
 void expect_same_results(const OnlineRun& a, const OnlineRun& b, const char* what) {
   ASSERT_EQ(a.results.size(), b.results.size()) << what;

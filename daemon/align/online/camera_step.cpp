@@ -17,7 +17,7 @@ std::optional<CameraJob> OnlineAligner::prepare_camera() {
 void OnlineAligner::schedule_camera() {
   if (!camera_ || camera_out_) return;
   const double rate = options_.video_rate_hz;
-  const std::int64_t from = std::max(first_index_, committed_until_ - static_cast<std::int64_t>(options_.camera_history_s * rate));
+  const std::int64_t from = std::max({first_index_, warp_from_, committed_until_ - static_cast<std::int64_t>(options_.camera_history_s * rate)});
   const std::int64_t count = committed_until_ - from;
   if (count < 30) return;
   CameraJob job;

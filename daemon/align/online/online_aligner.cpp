@@ -32,6 +32,16 @@ void append(std::vector<AlignmentResult>* out, std::vector<AlignmentResult> more
   for (AlignmentResult& r : more) out->push_back(std::move(r));
 }
 
+// The loss test's view of a frame: the median over joints, not the mean, so that one badly
+// detected joint (a detector's outlier the cleaning kept) does not look like a lost warp; a lost
+// warp moves every joint.
+double median_joint_residual_px(const AlignmentResult& r) {
+  std::vector<double> px;
+  for (const JointAlignment& j : r.joints)
+    if (j.residual_px >= 0) px.push_back(j.residual_px);
+  return px.size() >= 3 ? median_of(px) : -1.0;
+}
+
 }  // namespace
 
 Status OnlineAlignOptions::check() const {
@@ -66,7 +76,7 @@ void OnlineAligner::reset() {
   cleaned_ = CleanedKeypoints{};
   warp_s_.clear();
   mocap_end_.clear();
-  first_index_ = committed_until_ = last_step_ = last_camera_ = cleaned_first_ = 0;
+  first_index_ = committed_until_ = last_step_ = last_camera_ = cleaned_first_ = warp_from_ = 0;
   camera_.reset();
   camera_level_px_ = 0;
   high_residuals_ = 0;
@@ -135,7 +145,7 @@ void OnlineAligner::feed_mocap(const MocapFrame& frame) {
 std::vector<AlignmentResult> OnlineAligner::feed_keypoints(const KeypointFrame& frame) {
   const std::int64_t index = frame.video_frame_index;
   if (video_.frame_count() == 0) {
-    first_index_ = committed_until_ = last_step_ = last_camera_ = index;
+    first_index_ = committed_until_ = last_step_ = last_camera_ = warp_from_ = index;
     video_.rate_hz = options_.video_rate_hz;
     video_.layout = "canonical";
     video_.image_width_px = options_.intrinsics.width_px;
@@ -222,7 +232,9 @@ std::vector<AlignmentResult> OnlineAligner::apply_window(WindowSolution w) {
   if (w.epoch != epoch_ || !window_out_) return {};  // stale: reset, acquired again, flushed
   window_out_ = false;
   if (w.ok && w.anchor >= first_index_) {
-    double floor_s = committed_until_ > first_index_ ? warp_s_[static_cast<std::size_t>(row_of(committed_until_ - 1))] : -1e300;
+    // Monotone from the last committed frame on, within the warp as it now runs (a reacquisition
+    // may have jumped back in mocap time).
+    double floor_s = committed_until_ > std::max(first_index_, warp_from_) ? warp_s_[static_cast<std::size_t>(row_of(committed_until_ - 1))] : -1e300;
     for (std::size_t i = 0; i < w.mocap_time_s.size(); ++i) {
       const std::int64_t index = w.anchor + static_cast<std::int64_t>(i);
       if (index < committed_until_) continue;  // final
@@ -300,9 +312,10 @@ std::vector<AlignmentResult> OnlineAligner::commit_until(std::int64_t last, std:
     if (!std::isfinite(w)) w = r > 0 && std::isfinite(warp_s_[static_cast<std::size_t>(r - 1)])
                                    ? warp_s_[static_cast<std::size_t>(r - 1)] + 1.0 / options_.video_rate_hz
                                    : mocap_.start_time_s;
-    if (r > 0 && std::isfinite(warp_s_[static_cast<std::size_t>(r - 1)])) w = std::max(w, warp_s_[static_cast<std::size_t>(r - 1)]);
+    if (r > 0 && committed_until_ > warp_from_ && std::isfinite(warp_s_[static_cast<std::size_t>(r - 1)]))
+      w = std::max(w, warp_s_[static_cast<std::size_t>(r - 1)]);
     out.push_back(result_for(r, mocap_limit));
-    watch_residual(out.back().mean_residual_px);
+    watch_residual(median_joint_residual_px(out.back()));
   }
   trim();
   return out;
@@ -363,6 +376,7 @@ bool OnlineAligner::reacquire(std::int64_t until) {
   Result<AlignmentRecord> rec = align_offline(in, options_.acquire);
   if (!rec) return false;
   ++reacquisitions_;
+  warp_from_ = committed_until_;
   camera_ = rec->camera;
   camera_level_px_ = rec->camera.mean_distance_px;
   for (int i = 0; i < rows; ++i)

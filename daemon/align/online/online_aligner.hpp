@@ -44,15 +44,20 @@ struct OnlineAlignOptions {
   double acquire_retry_s = 5;       // how often to try again meanwhile [s of video]
   int lag_frames = 30;              // committed results trail the newest video frame [video frames]
   double window_s = 10;             // sliding CTW window [s of video]
-  int step_frames = 10;             // a CTW step every this many new video frames
+  int step_frames = 5;              // a CTW step every this many new video frames (5: 1.21 x offline at 30 fps, 10: 1.24 x)
   double band_s = 1.5;              // DTW band around the predicted warp [s]
-  int window_ctw_iterations = 3;    // CCA + DTW alternations per window step
+  // CCA + DTW alternations per window step. One: the canonical directions come from the pairing
+  // the step starts from (the committed warp and its extrapolation), and the alternation goes on
+  // across steps. More let a step re-fit them to its own guess at the uncertain open end, which
+  // can confirm itself: at 60 fps, 2 or 3 alternations per step made the warp stall behind the
+  // truth and never recover (90 s session: 44 px against 4.5 px with one).
+  int window_ctw_iterations = 1;
   bool external_steps = false;      // true: the caller runs window and camera steps (prepare, solve, apply)
   double camera_every_s = 5;        // camera refresh period [s of video]
   int camera_delay_frames = 30;     // a refresh takes effect this many video frames after it starts
   double camera_history_s = 30;     // committed frames it uses [s]
   double relocalise_ratio = 2.5;    // residual over its running level that means a moved camera
-  double lost_ratio = 3.0;          // committed residuals this far above their level after acquisition: lost, acquire again
+  double lost_ratio = 3.0;          // committed residuals (median over joints) this far above their level after acquisition: lost, acquire again
   double lost_floor_px = 15;        // ... and above this [px]
   double reacquire_s = 20;          // video since the loss that the new alignment uses [s]
   double mocap_keep_s = 120;        // live mocap kept [s]
@@ -161,7 +166,7 @@ class OnlineAligner {
   int row_of(std::int64_t index) const { return static_cast<int>(index - first_index_); }
   double mocap_frame_of(double mocap_time_s) const { return (mocap_time_s - mocap_.start_time_s) * mocap_.rate_hz; }
   void trim();
-  void watch_residual(double mean_residual_px);
+  void watch_residual(double residual_px);  // a committed frame's median joint residual
 
   OnlineAlignOptions options_;
   bool fixed_reference_ = false;
@@ -174,6 +179,10 @@ class OnlineAligner {
   std::deque<double> warp_s_;       // mocap time per video row [s]; NaN where not yet estimated
   std::deque<std::int64_t> mocap_end_;  // per video row: the live mocap frame number it arrived after
   std::int64_t committed_until_ = 0;
+  // First frame of the warp as it now runs (acquisition, or the last reacquisition): windows,
+  // slopes and camera refreshes look no further back, as frames committed before a reacquisition
+  // are final but belong to the warp that was lost.
+  std::int64_t warp_from_ = 0;
   std::int64_t last_step_ = 0, last_camera_ = 0;  // schedule: frames of the last window and camera steps
   std::uint64_t epoch_ = 0;
   bool window_out_ = false, camera_out_ = false;  // a step handed out and not yet back

@@ -31,6 +31,7 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
   // Anchor: a frame whose warp is final (the last committed) or known (acquisition).
   std::int64_t anchor = std::max(first_index_, end - window + 1);
   if (committed_until_ > first_index_) anchor = std::min(anchor, committed_until_ - 1);
+  anchor = std::max(anchor, warp_from_);
   while (anchor < end && !std::isfinite(warp_s_[static_cast<std::size_t>(row_of(anchor))])) ++anchor;
   const int a = row_of(anchor), n = static_cast<int>(end - anchor + 1);
   if (n < 10) return std::nullopt;
@@ -55,7 +56,7 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
   }
   // The recent slope, from the last committed rows: the open end of the last window bends (its
   // mocap stops there), and the prediction may have to run far (a step after a long wait).
-  const std::int64_t slope_to = committed_until_ - 1, slope_from = std::max(first_index_, slope_to - 60);
+  const std::int64_t slope_to = committed_until_ - 1, slope_from = std::max({first_index_, warp_from_, slope_to - 60});
   if (slope_to - slope_from >= 30) {
     const double rise = mocap_frame_of(warp_s_[static_cast<std::size_t>(row_of(slope_to))]) - mocap_frame_of(warp_s_[static_cast<std::size_t>(row_of(slope_from))]);
     if (std::isfinite(rise)) slope = std::clamp(rise / per_video / static_cast<double>(slope_to - slope_from), 0.5, 2.0);
@@ -89,7 +90,7 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
   job.ctw = options_.acquire.ctw;
   job.ctw.ends = {false, true};  // anchored where the warp is final, open at the newest frame
   job.ctw.band_radius = band;
-  job.ctw.max_iterations = options_.window_ctw_iterations;  // it starts from the last warp: a few alternations settle it
+  job.ctw.max_iterations = options_.window_ctw_iterations;  // see the option: one, the alternation spans steps
   job.smoothing_frames = options_.acquire.warp_smoothing_frames;
   return job;
 }

@@ -186,8 +186,17 @@ class DaemonImpl final : public Daemon {
   void drive_steps() {
     for (bool progress = true; progress;) {
       progress = false;
-      if (std::optional<CameraSolution> c = cameras_.take()) aligner_.apply_camera(std::move(*c)), progress = true;
-      if (std::optional<WindowSolution> w = windows_.take()) publish_results(aligner_.apply_window(std::move(*w))), progress = true;
+      double solve_ms = 0;
+      if (std::optional<CameraSolution> c = cameras_.take(&solve_ms)) {
+        camera_ms_.add(solve_ms);
+        aligner_.apply_camera(std::move(*c));
+        progress = true;
+      }
+      if (std::optional<WindowSolution> w = windows_.take(&solve_ms)) {
+        window_ms_.add(solve_ms);
+        publish_results(aligner_.apply_window(std::move(*w)));
+        progress = true;
+      }
       if (!cameras_.busy())
         if (std::optional<CameraJob> job = aligner_.prepare_camera()) cameras_.submit(std::move(*job)), progress = true;
       if (!windows_.busy())
@@ -291,7 +300,9 @@ class DaemonImpl final : public Daemon {
     s.uptime_s = (now - started_ns_) * 1e-9;
     for (const StreamMonitor* m : {&mocap_, &keypoints_, &video_, &sync_}) s.streams.push_back(m->stats(now, config_.stall_s));
     s.latencies = {{"align", static_cast<float>(align_ms_.percentile(0.5)), static_cast<float>(align_ms_.percentile(0.99))},
-                   {"ingest_to_publish", static_cast<float>(ingest_ms_.percentile(0.5)), static_cast<float>(ingest_ms_.percentile(0.99))}};
+                   {"ingest_to_publish", static_cast<float>(ingest_ms_.percentile(0.5)), static_cast<float>(ingest_ms_.percentile(0.99))},
+                   {"window_step", static_cast<float>(window_ms_.percentile(0.5)), static_cast<float>(window_ms_.percentile(0.99))},
+                   {"camera_step", static_cast<float>(camera_ms_.percentile(0.5)), static_cast<float>(camera_ms_.percentile(0.99))}};
     s.sync_confidence = static_cast<float>(aligner_.temporal_confidence());
     if (aligner_.camera()) {
       s.camera_rotation_sd_deg = aligner_.camera()->rotation_sd_deg;
@@ -439,7 +450,7 @@ class DaemonImpl final : public Daemon {
   std::optional<recording::Recorder> recorder_;
   StreamMonitor mocap_{"mocap"}, keypoints_{"keypoints"}, video_{"video"}, sync_{"sync"};
   std::map<const StreamMonitor*, ClockWatch> clocks_;
-  LatencySummary align_ms_, ingest_ms_;
+  LatencySummary align_ms_, ingest_ms_, window_ms_, camera_ms_;  // [ms]: per frame on the loop, beyond the lag, worker solves
   std::map<std::int64_t, std::int64_t> received_at_;  // video frame -> when its keypoints arrived [ns]
   std::uint64_t results_seq_ = 0, status_seq_ = 0, control_seq_ = 0, published_ = 0;
   std::int64_t started_ns_ = 0;

@@ -30,7 +30,7 @@ struct DaemonConfig {
   std::string reference;            // a mocap file: the reference performance; the mocap stream is then ignored
   int lag_frames = 30;
   double window_s = 10;
-  int step_frames = 10;
+  int step_frames = 5;
   double window_wait_ms = 500;      // a window step slower than this stops holding due results back
   double acquire_s = 20;
   double camera_every_s = 5;

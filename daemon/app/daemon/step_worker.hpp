@@ -3,6 +3,7 @@
 // empty message to `wake_endpoint` (an inproc PULL the loop polls), so the loop applies it at once.
 #pragma once
 
+#include <chrono>
 #include <condition_variable>
 #include <mutex>
 #include <optional>
@@ -40,11 +41,15 @@ class StepWorker {
     outstanding_ = true;
     wake_.notify_one();
   }
-  std::optional<Solution> take() {
+  // The solution, if ready, and how long its solve took [ms].
+  std::optional<Solution> take(double* solve_ms = nullptr) {
     std::lock_guard<std::mutex> lock(mutex_);
     std::optional<Solution> s = std::move(solution_);
     solution_.reset();
-    if (s) outstanding_ = false;
+    if (s) {
+      outstanding_ = false;
+      if (solve_ms) *solve_ms = solve_ms_;
+    }
     return s;
   }
 
@@ -60,17 +65,21 @@ class StepWorker {
       const Job job = std::move(*job_);
       job_.reset();
       lock.unlock();
+      const auto t0 = std::chrono::steady_clock::now();
       Solution solution = solve(job);
+      const std::chrono::duration<double, std::milli> took = std::chrono::steady_clock::now() - t0;
       lock.lock();
       solution_ = std::move(solution);
+      solve_ms_ = took.count();
       done.send(zmq::message_t(), zmq::send_flags::dontwait);  // a full pipe means the loop is awake anyway
     }
   }
 
-  std::mutex mutex_;  // guards job_, solution_, quit_
+  std::mutex mutex_;  // guards job_, solution_, solve_ms_, quit_
   std::condition_variable wake_;
   std::optional<Job> job_;
   std::optional<Solution> solution_;
+  double solve_ms_ = 0;
   bool quit_ = false;
   bool outstanding_ = false;  // the loop's thread only
   std::thread thread_;        // last: starts once the members above exist
