@@ -9,7 +9,7 @@ import time
 import zmq
 
 import mvalign
-from sim_tools import free_port, program
+from sim_tools import free_ports, program
 
 
 def synth(out, *args):
@@ -23,7 +23,8 @@ class Daemon:
 
     def __init__(self, tmp, calibration, *settings, ports=None):
         """`ports`: the input and output ports of an earlier Daemon (a restart); default free ones."""
-        ports = dict(ports) if ports else {k: free_port() for k in ("input", "results", "status", "preview", "control")}
+        names = ("input", "results", "status", "preview", "control")
+        ports = dict(ports) if ports else dict(zip(names, free_ports(len(names))))
         self.ports = dict(ports)
         self.input = f"tcp://127.0.0.1:{ports.pop('input')}"
         self.endpoints = mvalign.Endpoints(**{k: f"tcp://127.0.0.1:{p}" for k, p in ports.items()})

@@ -116,8 +116,29 @@ def test_faults_are_survived_and_reported(simultaneous, tmp_path, request):
     assert code == 0, err
 
 
-def test_inter_subject_against_a_reference_file(tmp_path, request):
-    session = synth(tmp_path / "inter", "--duration", "90", "--pairing", "inter")
+# Online against offline on the same session: spatial ratio and temporal median [ms] held.
+# Intra-subject meets the issue's 1.2 x (1.05 x here); inter-subject does not yet (1.96 x: the
+# acquisition on 20 s of a smaller, faster performer is poorer than the offline method on all of it).
+BOUNDS_INTRA = (1.2, 40)
+BOUNDS_INTER = (2.2, 150)
+
+
+def offline_spatial(session, out):
+    """Spatial mean error [px] of `mvalign align` on a session, against its truth."""
+    cli = program("mvalign", "daemon/app/mvalign")
+    subprocess.run([cli, "align", "--mocap", str(session / "mocap.c3d"), "--keypoints", str(session / "keypoints.csv"),
+                    "--camera", str(session / "camera.yml"), "--out", str(out)], check=True, capture_output=True, timeout=300)
+    offline = np.genfromtxt(out / "alignment.csv", delimiter=",", skip_header=1)
+    truth = np.genfromtxt(session / "truth.csv", delimiter=",", skip_header=1)
+    return float(np.nanmean(np.linalg.norm(offline[:, 2:].reshape(-1, 14, 2) - truth[:, 2:].reshape(-1, 14, 2), axis=2)))
+
+
+# Recorded apart: the mocap is a file given to the daemon as the reference performance (another
+# take of the same performer, or another performer), and only the video's keypoints stream in.
+@pytest.mark.parametrize("pairing, spatial_ratio, temporal_ms", [("intra", BOUNDS_INTRA[0], BOUNDS_INTRA[1]),
+                                                                 ("inter", BOUNDS_INTER[0], BOUNDS_INTER[1])])
+def test_recorded_apart_against_a_reference_file(pairing, spatial_ratio, temporal_ms, tmp_path, request):
+    session = synth(tmp_path / pairing, "--duration", "90", "--pairing", pairing)
     d = Daemon(tmp_path, session / "camera.yml", f"alignment.reference={session / 'mocap.c3d'}")
     request.addfinalizer(lambda: d.__exit__())
     d.pump(1.0)
@@ -125,14 +146,19 @@ def test_inter_subject_against_a_reference_file(tmp_path, request):
     out = subprocess.run([sim, "replay", str(session / "session.mcap"), "--endpoint", d.input, "--topics", "/keypoints",
                           "--speed", "20"], capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
-    d.pump(3.0)
     frames = json.loads(out.stdout)["sent"]["/keypoints"]
+    for _ in range(60):  # the acquisition may wait for the end of the stream
+        d.pump(1.0)
+        if len(d.by_frame) == frames:
+            break
     assert len(d.by_frame) == frames
-    spatial, temporal_ms, _ = errors(d.by_frame, session / "truth.csv")
-    # Live inter-subject alignment does not work yet (acquisition on 20 s of a faster, smaller
-    # performer against the whole reference picks wrong places): printed, not asserted.
-    print(f"live inter-subject: spatial mean {spatial:.2f} px, temporal median {temporal_ms:.1f} ms")
     d.stop()
+    spatial, median_ms, _ = errors(d.by_frame, session / "truth.csv")
+    offline = offline_spatial(session, tmp_path / "offline")
+    print(f"live {pairing}: spatial mean {spatial:.2f} px (offline {offline:.2f}, {spatial / offline:.2f} x), "
+          f"temporal median {median_ms:.1f} ms")
+    assert spatial <= spatial_ratio * offline
+    assert median_ms <= temporal_ms
 
 
 def test_config_errors_name_the_key(tmp_path):

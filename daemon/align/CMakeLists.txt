@@ -4,6 +4,7 @@ add_library(mvalign_align STATIC
   online/camera_step.cpp
   online/online_aligner.cpp
   online/window_step.cpp
+  online/acquire_step.cpp
   pipeline/offline_aligner.cpp
   pipeline/warp_tools.cpp
   spatial/camera_pose.cpp

@@ -23,7 +23,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "client"))
 sys.path.insert(0, str(ROOT / "client" / "tests"))
 import mvalign  # noqa: E402
-from sim_tools import free_port  # noqa: E402
+from sim_tools import free_ports  # noqa: E402
 
 BUILD = ROOT / "build"
 
@@ -49,7 +49,7 @@ def main():
         subprocess.run([BUILD / "sim/mvalign-sim", "synth", "--duration", str(args.minutes * 60), "--fps", str(args.fps),
                         "--no-openpose", "--out", tmp / "s"], check=True, stdout=subprocess.DEVNULL)
         synth_s = time.time() - t0
-        inp, res, st, ctl, pre = (free_port() for _ in range(5))
+        inp, res, st, ctl, pre = free_ports(5)
         daemon = subprocess.Popen([BUILD / "daemon/app/mvalignd", "--set", f"camera.calibration={tmp / 's/camera.yml'}",
                                    "--set", f"camera.video_rate_hz={args.fps}", "--set", "alignment.lag_frames=30",
                                    "--set", f'inputs.endpoints=["tcp://127.0.0.1:{inp}"]', "--set", f"recording.path={tmp / 'd.mcap'}",

@@ -21,12 +21,14 @@ struct OnlineRun {
 
 // Worker threads as the daemon runs them, in data time: a window step handed out comes back
 // `window_delay` keypoint frames later and a camera step `camera_delay` frames later (a busy
-// machine), or not before frame `stalled_until` if handed out after `stalled_from` (the machine
-// froze); frames `overdue_frames` behind the newest go out regardless (-1: never).
+// machine), an acquisition `acquire_delay` frames later, or not before frame `stalled_until` if
+// handed out after `stalled_from` (the machine froze); frames `overdue_frames` behind the newest go
+// out regardless (-1: never).
 struct Workers {
   int window_delay = 0, camera_delay = 0;
   int overdue_frames = -1;
   std::int64_t stalled_from = -1, stalled_until = -1;
+  int acquire_delay = 0;  // an acquisition comes back this many frames after it was handed out
 };
 
 // Feeds a session's mocap and keypoint messages in log-time order, as the daemon would.
@@ -40,7 +42,8 @@ OnlineRun run_online(const sim::SessionOptions& so, OnlineAlignOptions oo, bool 
   if (reference) online.set_reference(run.session.mocap.mocap);
   std::optional<WindowJob> window;
   std::optional<CameraJob> camera;
-  std::int64_t window_due = 0, camera_due = 0;
+  std::optional<AcquireJob> acquisition;
+  std::int64_t window_due = 0, camera_due = 0, acquire_due = 0;
   auto keep = [&](std::vector<AlignmentResult> results) {
     for (AlignmentResult& r : results) run.results.push_back(std::move(r));
   };
@@ -59,6 +62,12 @@ OnlineRun run_online(const sim::SessionOptions& so, OnlineAlignOptions oo, bool 
     const std::int64_t newest = online.newest_frame();
     for (bool progress = true; progress;) {  // as the daemon's loop: hand back what is done, hand out what is due
       progress = false;
+      if (acquisition && newest >= acquire_due) {
+        keep(online.apply_acquire(OnlineAligner::solve_acquire(*acquisition)));
+        acquisition.reset();
+        progress = true;
+      }
+      if (!acquisition && (acquisition = online.prepare_acquire())) acquire_due = due(newest, workers->acquire_delay), progress = true;
       if (camera && newest >= camera_due) online.apply_camera(OnlineAligner::solve_camera(*camera)), camera.reset(), progress = true;
       if (window && newest >= window_due) keep(online.apply_window(OnlineAligner::solve_window(*window))), window.reset(), progress = true;
       if (!camera && (camera = online.prepare_camera())) camera_due = due(newest, workers->camera_delay), progress = true;
@@ -147,6 +156,7 @@ TEST(OnlineAligner, LateWorkersDelayResultsButDoNotChangeThem) {
   expect_same_results(at_once, run_online(so, {}, false, Workers{0, 0}), "prompt workers");
   expect_same_results(at_once, run_online(so, {}, false, Workers{7, 25}), "late workers");
   expect_same_results(at_once, run_online(so, {}, false, Workers{0, 0, -1, 900, 1500}), "frozen for 20 s");
+  expect_same_results(at_once, run_online(so, {}, false, Workers{3, 10, -1, -1, -1, 240}), "acquisition 8 s late");
   // A caller's deadline commits on the warp as it stands instead of waiting: every frame still
   // goes out once, in order.
   const OnlineRun overdue = run_online(so, {}, false, Workers{1000000, 0, 60});

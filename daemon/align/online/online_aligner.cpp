@@ -64,7 +64,8 @@ OnlineAligner::OnlineAligner(const OnlineAlignOptions& options) : options_(optio
 
 void OnlineAligner::start_epoch() {
   ++epoch_;
-  window_out_ = camera_out_ = camera_handed_ = false;
+  window_out_ = camera_out_ = camera_handed_ = acquire_handed_ = false;
+  acquire_jobs_.clear();
   camera_job_.reset();
   held_camera_.reset();
 }
@@ -169,19 +170,18 @@ std::vector<AlignmentResult> OnlineAligner::feed_keypoints(const KeypointFrame& 
     for (int j = 0; j < kJointCount; ++j) video_.keypoints[KeypointSequence::at(row, joint_at(j))] = p->keypoints[static_cast<std::size_t>(j)];
     video_.person_count[static_cast<std::size_t>(row)] = static_cast<std::uint8_t>(std::min<std::size_t>(frame.persons.size(), 255));
   }
-  const std::int64_t newest = newest_frame();
   if (state_ == OnlineState::kAcquiring) {
-    if (!acquire(false)) return {};
-    return commit_burst(newest - options_.lag_frames, newest);
+    schedule_acquire();
+    return options_.external_steps ? std::vector<AlignmentResult>{} : run_acquisitions_inline();
   }
-  std::vector<AlignmentResult> out = maybe_reacquire();
-  if (!options_.external_steps) append(&out, run_steps_inline());
-  return out;
+  maybe_reacquire();
+  return options_.external_steps ? std::vector<AlignmentResult>{} : run_steps_inline();
 }
 
 std::vector<AlignmentResult> OnlineAligner::run_steps_inline() {
   std::vector<AlignmentResult> out;
   for (;;) {
+    append(&out, run_acquisitions_inline());
     if (std::optional<CameraJob> c = prepare_camera()) apply_camera(solve_camera(*c));
     std::optional<WindowJob> w = prepare_window();
     if (!w) return out;
@@ -189,32 +189,6 @@ std::vector<AlignmentResult> OnlineAligner::run_steps_inline() {
   }
 }
 
-bool OnlineAligner::acquire(bool force) {
-  const int rows = video_.frame_count();
-  if (!force) {
-    if (rows < options_.acquire_s * options_.video_rate_hz || mocap_.frame_count < 0.5 * options_.acquire_s * mocap_.rate_hz) return false;
-    // Retry every `acquire_retry_s` of video, not every frame.
-    const int retry = std::max(1, static_cast<int>(options_.acquire_retry_s * options_.video_rate_hz));
-    if ((rows - static_cast<int>(options_.acquire_s * options_.video_rate_hz)) % retry != 0) return false;
-  }
-  AlignInput in{&mocap_, &video_, options_.video_rate_hz, options_.intrinsics, camera_ ? std::optional(camera_->camera.cam_from_world) : std::nullopt};
-  Result<AlignmentRecord> rec = align_offline(in, options_.acquire);
-  if (!rec) return false;
-  const bool patient = rows < 3 * options_.acquire_s * options_.video_rate_hz;
-  if (!force && rec->global.confidence < options_.min_confidence && patient && rec->start.rfind("head-height", 0) == 0) return false;
-  start_epoch();
-  confidence_ = rec->global.confidence;
-  camera_ = rec->camera;
-  options_.intrinsics = rec->camera.camera.intrinsics;  // with the focal length if it was estimated
-  camera_level_px_ = rec->camera.mean_distance_px;
-  for (int r = committed_until_ - first_index_ > 0 ? row_of(committed_until_) : 0; r < rows; ++r)
-    warp_s_[static_cast<std::size_t>(r)] = rec->frames[static_cast<std::size_t>(r)].mocap_time_s;
-  cleaned_ = std::move(rec->cleaned);
-  cleaned_first_ = first_index_;
-  last_step_ = last_camera_ = newest_frame();
-  state_ = OnlineState::kTracking;
-  return true;
-}
 
 bool OnlineAligner::window_blocked() const {
   const std::int64_t next = next_step();
@@ -250,7 +224,7 @@ std::vector<AlignmentResult> OnlineAligner::apply_window(WindowSolution w) {
     last_camera_ = w.end;
     schedule_camera();
   }
-  append(&out, maybe_reacquire());
+  maybe_reacquire();
   return out;
 }
 
@@ -339,14 +313,6 @@ void OnlineAligner::watch_residual(double residual_px) {
     lost_since_ = committed_until_ - static_cast<std::int64_t>(recent_residual_px_.size() / 2);  // where the median crossed
 }
 
-std::vector<AlignmentResult> OnlineAligner::maybe_reacquire() {
-  if (!lost_since_ || window_out_) return {};
-  // At a fixed frame, once the steps before it are done: the same data whatever the timing.
-  const std::int64_t at = reacquire_at();
-  if (newest_frame() < at || next_step() <= at) return {};
-  reacquire(at);
-  return commit_burst(at - options_.lag_frames, at);
-}
 
 std::vector<AlignmentResult> OnlineAligner::commit_burst(std::int64_t last, std::int64_t mocap_at) {
   std::vector<AlignmentResult> out = commit_until(last, mocap_at);
@@ -357,42 +323,16 @@ std::vector<AlignmentResult> OnlineAligner::commit_burst(std::int64_t last, std:
   return out;
 }
 
-bool OnlineAligner::reacquire(std::int64_t until) {
-  const int rows = static_cast<int>(until - std::max(first_index_, *lost_since_) + 1);
-  start_epoch();
-  last_step_ = until;
-  const int first = row_of(until) - rows + 1;
-  const KeypointSequence recent = rows_of(video_, first, rows);
-  // The mocap that had arrived with frame `until`, not what came in since: the same data however
-  // late this runs (a copy only when more has come in).
-  std::optional<MocapSequence> earlier;
-  if (const int arrived = arrived_mocap(until); arrived < mocap_.frame_count) {
-    earlier = mocap_;
-    earlier->frame_count = arrived;
-    earlier->joint_in_world_m.resize(static_cast<std::size_t>(arrived) * kJointCount);
-    earlier->valid.resize(static_cast<std::size_t>(arrived) * kJointCount);
-  }
-  AlignInput in{earlier ? &*earlier : &mocap_, &recent, options_.video_rate_hz, options_.intrinsics, std::optional(camera_->camera.cam_from_world)};
-  Result<AlignmentRecord> rec = align_offline(in, options_.acquire);
-  if (!rec) return false;
-  ++reacquisitions_;
-  warp_from_ = committed_until_;
-  camera_ = rec->camera;
-  camera_level_px_ = rec->camera.mean_distance_px;
-  for (int i = 0; i < rows; ++i)
-    if (first_index_ + first + i >= committed_until_) warp_s_[static_cast<std::size_t>(first + i)] = rec->frames[static_cast<std::size_t>(i)].mocap_time_s;
-  cleaned_ = std::move(rec->cleaned);
-  cleaned_first_ = first_index_ + first;
-  return true;
-}
 
 std::vector<AlignmentResult> OnlineAligner::flush() {
   if (video_.frame_count() == 0) return {};
   const std::int64_t newest = newest_frame();
-  std::vector<AlignmentResult> out;
+  // What was scheduled is done first, as the schedule had it (a worker's answer will be stale).
+  acquire_handed_ = false;
+  std::vector<AlignmentResult> out = run_acquisitions_inline();
   if (state_ == OnlineState::kAcquiring) {
     // The input ended before acquisition: align whatever arrived (two seconds at least).
-    if (video_.frame_count() < 2 * options_.video_rate_hz || !acquire(true)) return {};
+    if (video_.frame_count() < 2 * options_.video_rate_hz || !acquire_now()) return out;
   } else {
     finish_in_flight();
     lost_since_.reset();  // too late to acquire again

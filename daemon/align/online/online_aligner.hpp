@@ -15,9 +15,10 @@
 //             moved: relocalise from scratch;
 //   lost      committed residuals far above their level after acquisition: acquire again on the
 //             video since then, `reacquire_s` later.
-// Deterministic in data time: window and camera steps are data (WindowJob, CameraJob) that the
-// caller may solve on worker threads and hand back whenever they are done; that changes when results
-// come out, never what they are (unless the caller commits frames early: commit_overdue).
+// Deterministic in data time: acquisitions, window and camera steps are data (AcquireJob,
+// WindowJob, CameraJob) that the caller may solve on worker threads and hand back whenever they
+// are done; that changes when results come out, never what they are (unless the caller commits
+// frames early: commit_overdue).
 // Memory is bounded: live mocap older than `mocap_keep_s` and video rows behind the window go.
 #pragma once
 
@@ -93,6 +94,28 @@ struct WindowSolution {
   bool ok = false;
 };
 
+// One acquisition (the first, a retry while the offset is not yet confident, or again after a
+// loss), as data: the offline method on what had arrived at its scheduled frame.
+struct AcquireJob {
+  std::uint64_t epoch = 0;
+  std::int64_t at = 0;              // the newest video frame when it was scheduled
+  std::int64_t first = 0;           // video frame of row 0 of `video`
+  bool again = false;               // after a loss: replaces the warp of the frames not yet committed
+  bool accept_any = false;          // take the result whatever its offset's confidence
+  MocapSequence mocap;              // the live mocap as it had arrived, or the reference
+  KeypointSequence video;
+  double video_rate_hz = 30;
+  Intrinsics intrinsics;
+  std::optional<Rigid3> start;      // camera pose to start from
+  OfflineAlignOptions align;
+  double min_confidence = 0;
+};
+struct AcquireSolution {
+  std::uint64_t epoch = 0;
+  std::int64_t at = 0;
+  std::optional<AlignmentRecord> record;  // none: it failed, or is not confident enough yet
+};
+
 // One camera refresh (or, after a moved camera, relocalisation), as data.
 struct CameraJob {
   std::uint64_t epoch = 0;
@@ -127,6 +150,9 @@ class OnlineAligner {
   std::optional<WindowJob> prepare_window();
   static WindowSolution solve_window(const WindowJob& job);
   std::vector<AlignmentResult> apply_window(WindowSolution solution);  // returns what it commits
+  std::optional<AcquireJob> prepare_acquire();
+  static AcquireSolution solve_acquire(const AcquireJob& job);
+  std::vector<AlignmentResult> apply_acquire(AcquireSolution solution);  // returns what it commits
   std::optional<CameraJob> prepare_camera();
   static CameraSolution solve_camera(const CameraJob& job);
   void apply_camera(CameraSolution solution);  // held until it takes effect
@@ -146,10 +172,13 @@ class OnlineAligner {
   std::size_t video_rows() const { return static_cast<std::size_t>(video_.frame_count()); }
 
  private:
-  bool acquire(bool force);  // force: now, on whatever there is (end of input)
+  void schedule_acquire();   // an attempt is due at the newest frame: its job, from the state now
+  AcquireJob first_acquire_job(bool accept_any) const;  // on everything held now
+  bool acquire_now();        // end of input: on whatever there is, at once
+  std::vector<AlignmentResult> run_acquisitions_inline();  // every job queued, in order
   std::vector<AlignmentResult> run_steps_inline();
-  std::vector<AlignmentResult> maybe_reacquire();
-  bool reacquire(std::int64_t until);
+  void maybe_reacquire();    // schedules the reacquisition once its frame has come
+  void install_acquisition(const AcquireJob& job, AlignmentRecord record);
   std::int64_t next_step() const { return last_step_ + options_.step_frames; }
   bool window_blocked() const;      // by a camera refresh about to take effect, or a reacquisition
   std::int64_t reacquire_at() const;  // the frame a pending reacquisition aligns up to (lost_since_ set)
@@ -187,6 +216,8 @@ class OnlineAligner {
   std::uint64_t epoch_ = 0;
   bool window_out_ = false, camera_out_ = false;  // a step handed out and not yet back
   bool camera_handed_ = false;                    // camera_job_ went to the caller
+  std::deque<AcquireJob> acquire_jobs_;           // scheduled, in order, until applied (kept for the end of input)
+  bool acquire_handed_ = false;                   // the first of them went to the caller
   std::optional<CameraJob> camera_job_;           // the refresh scheduled (kept for the end of input)
   std::optional<CameraSolution> held_camera_;
   std::int64_t camera_effect_at_ = 0;             // the window step from which it counts

@@ -104,8 +104,11 @@ class DaemonImpl final : public Daemon {
       s.bind(endpoint);
       return s;
     };
-    // The acquisition commits its whole window at once: the queue must hold that burst.
-    const int burst = static_cast<int>(2 * (config_.acquire_s + 5) * config_.video_rate_hz);
+    // An acquisition commits its whole window at once, and the frames that came while it ran
+    // follow as fast as the window steps catch up: the queue must hold that burst. The longest is
+    // an acquisition that waited for a confident offset (3 x acquire_s) on a replay faster than
+    // real time.
+    const int burst = static_cast<int>(2 * (3 * config_.acquire_s + 5) * config_.video_rate_hz);
     results_ = bind_pub(config_.results_endpoint, std::max(config_.send_hwm, burst));
     status_ = bind_pub(config_.status_endpoint, 100);
     preview_ = bind_pub(config_.preview_endpoint, 2);  // latest-frame semantics: a slow viewer skips
@@ -187,6 +190,11 @@ class DaemonImpl final : public Daemon {
     for (bool progress = true; progress;) {
       progress = false;
       double solve_ms = 0;
+      if (std::optional<AcquireSolution> a = acquisitions_.take(&solve_ms)) {
+        acquire_ms_.add(solve_ms);
+        publish_results(aligner_.apply_acquire(std::move(*a)), false);  // a burst: not a latency
+        progress = true;
+      }
       if (std::optional<CameraSolution> c = cameras_.take(&solve_ms)) {
         camera_ms_.add(solve_ms);
         aligner_.apply_camera(std::move(*c));
@@ -197,6 +205,8 @@ class DaemonImpl final : public Daemon {
         publish_results(aligner_.apply_window(std::move(*w)));
         progress = true;
       }
+      if (!acquisitions_.busy())
+        if (std::optional<AcquireJob> job = aligner_.prepare_acquire()) acquisitions_.submit(std::move(*job)), progress = true;
       if (!cameras_.busy())
         if (std::optional<CameraJob> job = aligner_.prepare_camera()) cameras_.submit(std::move(*job)), progress = true;
       if (!windows_.busy())
@@ -302,7 +312,8 @@ class DaemonImpl final : public Daemon {
     s.latencies = {{"align", static_cast<float>(align_ms_.percentile(0.5)), static_cast<float>(align_ms_.percentile(0.99))},
                    {"ingest_to_publish", static_cast<float>(ingest_ms_.percentile(0.5)), static_cast<float>(ingest_ms_.percentile(0.99))},
                    {"window_step", static_cast<float>(window_ms_.percentile(0.5)), static_cast<float>(window_ms_.percentile(0.99))},
-                   {"camera_step", static_cast<float>(camera_ms_.percentile(0.5)), static_cast<float>(camera_ms_.percentile(0.99))}};
+                   {"camera_step", static_cast<float>(camera_ms_.percentile(0.5)), static_cast<float>(camera_ms_.percentile(0.99))},
+                   {"acquisition", static_cast<float>(acquire_ms_.percentile(0.5)), static_cast<float>(acquire_ms_.percentile(0.99))}};
     s.sync_confidence = static_cast<float>(aligner_.temporal_confidence());
     if (aligner_.camera()) {
       s.camera_rotation_sd_deg = aligner_.camera()->rotation_sd_deg;
@@ -450,7 +461,7 @@ class DaemonImpl final : public Daemon {
   std::optional<recording::Recorder> recorder_;
   StreamMonitor mocap_{"mocap"}, keypoints_{"keypoints"}, video_{"video"}, sync_{"sync"};
   std::map<const StreamMonitor*, ClockWatch> clocks_;
-  LatencySummary align_ms_, ingest_ms_, window_ms_, camera_ms_;  // [ms]: per frame on the loop, beyond the lag, worker solves
+  LatencySummary align_ms_, ingest_ms_, window_ms_, camera_ms_, acquire_ms_;  // [ms]: per frame on the loop, beyond the lag, worker solves
   std::map<std::int64_t, std::int64_t> received_at_;  // video frame -> when its keypoints arrived [ns]
   std::uint64_t results_seq_ = 0, status_seq_ = 0, control_seq_ = 0, published_ = 0;
   std::int64_t started_ns_ = 0;
@@ -459,6 +470,7 @@ class DaemonImpl final : public Daemon {
   // Window and camera steps, each on its own thread (declared after ctx_: they go first).
   StepWorker<WindowJob, WindowSolution> windows_{ctx_, kStepsDoneEndpoint, &OnlineAligner::solve_window};
   StepWorker<CameraJob, CameraSolution> cameras_{ctx_, kStepsDoneEndpoint, &OnlineAligner::solve_camera};
+  StepWorker<AcquireJob, AcquireSolution> acquisitions_{ctx_, kStepsDoneEndpoint, &OnlineAligner::solve_acquire};
   std::int64_t window_submitted_ns_ = 0;
 };
 
@@ -474,7 +486,7 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& c) {
   o.camera_every_s = c.camera_every_s;
   o.mocap_keep_s = c.mocap_keep_s;
   o.video_rate_hz = c.video_rate_hz;
-  o.external_steps = true;  // window and camera steps on the daemon's worker threads
+  o.external_steps = true;  // acquisitions, window and camera steps on the daemon's worker threads
   if (!c.calibration.empty()) {
     Result<CalibrationSet> set = read_calibration(c.calibration);
     if (!set) return set.status().with_context("camera.calibration");

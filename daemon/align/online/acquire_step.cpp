@@ -1,0 +1,139 @@
+// Acquisition as a step of the online aligner: the offline method on the first `acquire_s` of
+// video (retried while its offset is not confident), or again on the video since a loss. Each
+// attempt is scheduled at a fixed frame and built from what had arrived by then, so a worker may
+// solve it late without changing what it finds.
+#include <algorithm>
+
+#include "align/online/keypoint_rows.hpp"
+#include "align/online/online_aligner.hpp"
+
+namespace mvalign {
+namespace {
+
+void append(std::vector<AlignmentResult>* out, std::vector<AlignmentResult> more) {
+  for (AlignmentResult& r : more) out->push_back(std::move(r));
+}
+
+}  // namespace
+
+void OnlineAligner::schedule_acquire() {
+  const int rows = video_.frame_count();
+  const int first_rows = static_cast<int>(options_.acquire_s * options_.video_rate_hz);
+  if (rows < first_rows || mocap_.frame_count < 0.5 * options_.acquire_s * mocap_.rate_hz) return;
+  // Retry every `acquire_retry_s` of video, not every frame.
+  const int retry = std::max(1, static_cast<int>(options_.acquire_retry_s * options_.video_rate_hz));
+  if ((rows - first_rows) % retry != 0) return;
+  acquire_jobs_.push_back(first_acquire_job(rows >= 3 * first_rows));  // waited long enough: take what it finds
+}
+
+AcquireJob OnlineAligner::first_acquire_job(bool accept_any) const {
+  AcquireJob job;
+  job.epoch = epoch_;
+  job.at = newest_frame();
+  job.first = first_index_;
+  job.accept_any = accept_any;
+  job.mocap = mocap_;
+  job.video = video_;
+  job.video_rate_hz = options_.video_rate_hz;
+  job.intrinsics = options_.intrinsics;
+  if (camera_) job.start = camera_->camera.cam_from_world;
+  job.align = options_.acquire;
+  job.min_confidence = options_.min_confidence;
+  return job;
+}
+
+void OnlineAligner::maybe_reacquire() {
+  if (!lost_since_ || window_out_ || !acquire_jobs_.empty()) return;
+  // At a fixed frame, once the steps before it are done: the same data whatever the timing.
+  const std::int64_t at = reacquire_at();
+  if (newest_frame() < at || next_step() <= at) return;
+  const int rows = static_cast<int>(at - std::max(first_index_, *lost_since_) + 1);
+  start_epoch();  // what is in flight belongs to the warp that was lost
+  last_step_ = at;
+  AcquireJob job;
+  job.epoch = epoch_;
+  job.at = at;
+  job.again = true;
+  job.accept_any = true;
+  const int first = row_of(at) - rows + 1;
+  job.first = first_index_ + first;
+  job.video = rows_of(video_, first, rows);
+  // The mocap that had arrived with frame `at`, not what came in since.
+  job.mocap = mocap_;
+  if (const int arrived = arrived_mocap(at); arrived < job.mocap.frame_count) {
+    job.mocap.frame_count = arrived;
+    job.mocap.joint_in_world_m.resize(static_cast<std::size_t>(arrived) * kJointCount);
+    job.mocap.valid.resize(static_cast<std::size_t>(arrived) * kJointCount);
+  }
+  job.video_rate_hz = options_.video_rate_hz;
+  job.intrinsics = options_.intrinsics;
+  job.start = camera_->camera.cam_from_world;
+  job.align = options_.acquire;
+  acquire_jobs_.push_back(std::move(job));
+}
+
+std::optional<AcquireJob> OnlineAligner::prepare_acquire() {
+  if (acquire_jobs_.empty() || acquire_handed_) return std::nullopt;
+  acquire_handed_ = true;
+  return acquire_jobs_.front();  // a copy: the end of input may have to solve it here
+}
+
+AcquireSolution OnlineAligner::solve_acquire(const AcquireJob& job) {
+  AcquireSolution out{job.epoch, job.at, std::nullopt};
+  const AlignInput in{&job.mocap, &job.video, job.video_rate_hz, job.intrinsics, job.start};
+  Result<AlignmentRecord> rec = align_offline(in, job.align);
+  if (!rec) return out;
+  // A head-height offset of low confidence may be a wrong peak: wait for more video.
+  if (!job.accept_any && rec->global.confidence < job.min_confidence && rec->start.rfind("head-height", 0) == 0) return out;
+  out.record = std::move(*rec);
+  return out;
+}
+
+std::vector<AlignmentResult> OnlineAligner::apply_acquire(AcquireSolution solution) {
+  if (acquire_jobs_.empty() || solution.epoch != epoch_ || solution.at != acquire_jobs_.front().at) return {};  // stale
+  const AcquireJob job = std::move(acquire_jobs_.front());
+  acquire_jobs_.pop_front();
+  acquire_handed_ = false;
+  if (!job.again && !solution.record) return {};  // still acquiring: the next attempt will tell
+  if (solution.record) install_acquisition(job, std::move(*solution.record));
+  return commit_burst(job.at - options_.lag_frames, job.at);
+}
+
+void OnlineAligner::install_acquisition(const AcquireJob& job, AlignmentRecord rec) {
+  if (job.again) {
+    ++reacquisitions_;
+    warp_from_ = committed_until_;
+  } else {
+    start_epoch();  // later attempts still queued are not needed
+    confidence_ = rec.global.confidence;
+    options_.intrinsics = rec.camera.camera.intrinsics;  // with the focal length if it was estimated
+    last_step_ = last_camera_ = job.at;
+    state_ = OnlineState::kTracking;
+  }
+  camera_ = rec.camera;
+  camera_level_px_ = rec.camera.mean_distance_px;
+  // Committed frames are final; the others take the new warp.
+  for (int i = 0; i < job.video.frame_count(); ++i) {
+    const std::int64_t index = job.first + i;
+    if (index < std::max(committed_until_, first_index_) || row_of(index) >= static_cast<int>(warp_s_.size())) continue;
+    warp_s_[static_cast<std::size_t>(row_of(index))] = rec.frames[static_cast<std::size_t>(i)].mocap_time_s;
+  }
+  cleaned_ = std::move(rec.cleaned);
+  cleaned_first_ = job.first;
+}
+
+std::vector<AlignmentResult> OnlineAligner::run_acquisitions_inline() {
+  std::vector<AlignmentResult> out;
+  while (!acquire_jobs_.empty() && !acquire_handed_) append(&out, apply_acquire(solve_acquire(acquire_jobs_.front())));
+  return out;
+}
+
+bool OnlineAligner::acquire_now() {
+  const AcquireJob job = first_acquire_job(true);
+  AcquireSolution s = solve_acquire(job);
+  if (!s.record) return false;
+  install_acquisition(job, std::move(*s.record));
+  return true;
+}
+
+}  // namespace mvalign
