@@ -94,14 +94,21 @@ def main():
         out = subprocess.run([BUILD / "sim/mvalign-sim", "replay", tmp / "s/session.mcap", "--endpoint", f"tcp://127.0.0.1:{inp}",
                               "--speed", args.speed, "--topics", "/mocap,/keypoints"], capture_output=True, text=True, check=True)
         replay_s = time.time() - t0
-        time.sleep(3.0)
+        # Until every result is in, or none came for 5 s (a daemon running behind still delivers).
+        frames = json.loads(out.stdout)["sent"]["/keypoints"]
+        last_count, last_change = -1, time.time()
+        while len(got) < frames and time.time() - last_change < 5.0:
+            time.sleep(0.2)
+            if len(got) != last_count:
+                last_count, last_change = len(got), time.time()
+        drained_s = time.time() - t0 - replay_s
+        time.sleep(1.0)
         done.set()
         for t in threads:
             t.join()
         daemon.terminate()
         daemon.wait(timeout=30)
         report = json.loads(out.stdout)
-        frames = report["sent"]["/keypoints"]
         lat = {x["name"]: x for x in last[0].latencies}
         print(f"mvalignd, {args.minutes:g}-minute session, video {args.fps:g} fps + mocap 100 Hz, replayed at {args.speed} x "
               f"({report['log_span_s'] / replay_s:.1f} x real time achieved; synth {synth_s:.1f} s):")
@@ -111,7 +118,7 @@ def main():
             if stage in lat:
                 print(f"  {stage} solve on its worker p50 {lat[stage]['p50_ms']:.1f} ms, p99 {lat[stage]['p99_ms']:.1f} ms")
         print(f"  results {len(got)} of {frames} video frames ({'no loss' if len(got) == frames else 'LOSS'}), "
-              f"not taken by the daemon {report['not_taken']}")
+              f"not taken by the daemon {report['not_taken']}; the last came {drained_s:.1f} s after the replay ended")
         if args.waits:
             # From the results' own stamps: publish of v minus receipt of v + lag [ms], the worst ones.
             waits = sorted(((stamps[v][1] - stamps[v + 30][0]) * 1e-6, v) for v in stamps if v + 30 in stamps and v > args.waits_after)

@@ -189,7 +189,6 @@ std::vector<AlignmentResult> OnlineAligner::run_steps_inline() {
   }
 }
 
-
 bool OnlineAligner::window_blocked() const {
   const std::int64_t next = next_step();
   // A camera refresh in flight must take effect before the step it is due at.
@@ -313,7 +312,6 @@ void OnlineAligner::watch_residual(double residual_px) {
     lost_since_ = committed_until_ - static_cast<std::int64_t>(recent_residual_px_.size() / 2);  // where the median crossed
 }
 
-
 std::vector<AlignmentResult> OnlineAligner::commit_burst(std::int64_t last, std::int64_t mocap_at) {
   std::vector<AlignmentResult> out = commit_until(last, mocap_at);
   // An acquisition's own frames say nothing of being lost later; the level they are held to is
@@ -322,7 +320,6 @@ std::vector<AlignmentResult> OnlineAligner::commit_burst(std::int64_t last, std:
   lost_since_.reset();
   return out;
 }
-
 
 std::vector<AlignmentResult> OnlineAligner::flush() {
   if (video_.frame_count() == 0) return {};

@@ -467,7 +467,7 @@ class DaemonImpl final : public Daemon {
   std::int64_t started_ns_ = 0;
   bool flushed_since_last_keypoints_ = false;
   std::map<std::string, std::pair<std::uint64_t, std::string>> problems_;
-  // Window and camera steps, each on its own thread (declared after ctx_: they go first).
+  // Acquisitions, window and camera steps, each kind on its own thread (declared after ctx_: they go first).
   StepWorker<WindowJob, WindowSolution> windows_{ctx_, kStepsDoneEndpoint, &OnlineAligner::solve_window};
   StepWorker<CameraJob, CameraSolution> cameras_{ctx_, kStepsDoneEndpoint, &OnlineAligner::solve_camera};
   StepWorker<AcquireJob, AcquireSolution> acquisitions_{ctx_, kStepsDoneEndpoint, &OnlineAligner::solve_acquire};
