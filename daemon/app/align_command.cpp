@@ -63,12 +63,25 @@ int run_align(const std::vector<std::string>& argv) {
   if (!mocap) return fail(mocap.status().message());
   KeypointReadOptions ko;
   if (const auto* l = a.get("layout")) ko.layout = *l;
+  double rate_given = 0;
   if (const auto* r = a.get("rate")) {
-    if (!parse_positive(*r, &ko.rate_hz)) return fail("--rate " + *r + " is not a positive number");
+    if (!parse_positive(*r, &rate_given)) return fail("--rate " + *r + " is not a positive number");
   }
   std::fprintf(stderr, "reading %s\n", a.get("keypoints")->c_str());
   Result<KeypointSequence> kp = load_keypoints(*a.get("keypoints"), ko);
   if (!kp) return fail(kp.status().message());
+  // Frame rates that disagree would stretch every time: refuse rather than guess which is right.
+  const auto disagree = [](double x, double y) { return x > 0 && y > 0 && std::abs(x - y) > 0.001 * std::max(x, y); };
+  if (disagree(rate_given, kp->rate_hz))
+    return fail("--rate " + *a.get("rate") + " disagrees with " + *a.get("keypoints") + ", which states " + std::to_string(kp->rate_hz) + " Hz");
+  if (rate_given > 0) kp->rate_hz = rate_given;
+  if (const auto* v = a.get("video")) {
+    Result<double> fps = video_frame_rate(*v);
+    if (!fps) return fail(fps.status().message());
+    if (*fps > 0 && kp->rate_hz > 0 && std::abs(*fps - kp->rate_hz) > 0.01 * *fps)
+      return fail("frame rates disagree: " + *v + " runs at " + std::to_string(*fps) + " Hz, the keypoints at " + std::to_string(kp->rate_hz) + " Hz");
+    if (!(kp->rate_hz > 0)) kp->rate_hz = *fps;
+  }
 
   AlignInput in;
   in.mocap = &*mocap;

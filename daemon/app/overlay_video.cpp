@@ -1,5 +1,7 @@
 #include "app/overlay_video.hpp"
 
+#include <cmath>
+
 #include <map>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
@@ -30,6 +32,17 @@ std::array<Eigen::Vector2d, kJointCount> row_points(const KeypointSequence& k, i
 }
 
 }  // namespace
+
+Result<double> video_frame_rate(const std::filesystem::path& video) {
+  try {
+    cv::VideoCapture in(video.string());
+    if (!in.isOpened()) return Status(ErrorCode::kNotFound, video.string() + ": cannot open the video");
+    const double fps = in.get(cv::CAP_PROP_FPS);
+    return fps > 0 && std::isfinite(fps) ? fps : 0.0;
+  } catch (const cv::Exception& e) {
+    return Status(ErrorCode::kIo, video.string() + ": " + e.msg);
+  }
+}
 
 Result<int> write_overlay_video(const std::filesystem::path& video, const AlignmentRecord& rec, const KeypointSequence& det,
                                 const std::filesystem::path& out) {

@@ -17,6 +17,9 @@ namespace mvalign::app {
 Result<int> write_overlay_video(const std::filesystem::path& video, const AlignmentRecord& record,
                                 const KeypointSequence& detections, const std::filesystem::path& out);
 
+// The frame rate a video file states [Hz]; 0 when it states none.
+Result<double> video_frame_rate(const std::filesystem::path& video);
+
 // Draws `joints` (one row per video frame) as a grey stick figure on a light background.
 Status write_skeleton_video(const KeypointSequence& joints, int width_px, int height_px, double rate_hz,
                             const std::filesystem::path& out);

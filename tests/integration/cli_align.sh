@@ -35,6 +35,11 @@ if "$cli" align --mocap "$work/session/mocap.c3d" --keypoints "$work/nothing" --
   echo "align accepted a missing keypoints path"; exit 1
 fi
 grep -q "no such file or folder" "$work/err.txt"
+if "$cli" align --mocap "$work/session/mocap.c3d" --keypoints "$work/session/keypoints.csv" --rate 60 \
+    --camera "$work/session/camera.yml" --out "$work/x" 2> "$work/err.txt"; then
+  echo "align accepted --rate 60 for a keypoints file that states 30 Hz"; exit 1
+fi
+grep -q "disagrees with .*keypoints.csv, which states 30.* Hz" "$work/err.txt" || { cat "$work/err.txt"; exit 1; }
 # The overlay on the session's rendered video.
 if [ "${MVALIGN_SKIP_VIDEO:-0}" != 1 ]; then
   "$cli" sample "$work/video_session" --duration 40 --video >/dev/null
@@ -45,4 +50,11 @@ if [ "${MVALIGN_SKIP_VIDEO:-0}" != 1 ]; then
   grep -q "overlay.avi ($frames frames)" "$work/overlay.log" || { echo "overlay not written"; cat "$work/overlay.log"; exit 1; }
   test -s "$work/overlay/overlay.avi"
   echo "cli_align overlay: ok"
+  # Frame rates that disagree stop with a message naming both, before any alignment.
+  if "$cli" align --mocap "$work/video_session/mocap.c3d" --keypoints "$work/video_session/openpose" --rate 25 \
+      --camera "$work/video_session/camera.yml" --video "$work/video_session/video.avi" --out "$work/x" 2> "$work/err.txt"; then
+    echo "align accepted a 25 Hz rate for a 30 Hz video"; exit 1
+  fi
+  grep -q "frame rates disagree: .*video.avi runs at 30.* Hz, the keypoints at 25.* Hz" "$work/err.txt" || { cat "$work/err.txt"; exit 1; }
+  echo "cli_align rates: ok"
 fi
