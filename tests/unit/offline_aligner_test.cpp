@@ -140,6 +140,16 @@ TEST(OfflineAligner, BadInputStopsWithAClearMessage) {
   Result<AlignmentRecord> r = align_offline(in);
   ASSERT_FALSE(r);
   EXPECT_NE(r.status().message().find("no head"), std::string::npos) << r.status().message();
+  // Only head and neck detected: a message naming the joints that are missing.
+  KeypointSequence few = s.detections;
+  for (int f = 0; f < few.frame_count(); ++f)
+    for (int j = 0; j < kJointCount; ++j)
+      if (joint_at(j) != Joint::kHead && joint_at(j) != Joint::kNeck) few.keypoints[KeypointSequence::at(f, joint_at(j))].confidence = 0;
+  in = {&s.mocap, &few, 30.0, s.camera.intrinsics, std::nullopt};
+  Result<AlignmentRecord> sparse = align_offline(in);
+  ASSERT_FALSE(sparse);
+  EXPECT_NE(sparse.status().message().find("too few joints in the keypoints: l_shoulder, r_shoulder, l_hip, r_hip detected"), std::string::npos)
+      << sparse.status().message();
 }
 
 }  // namespace

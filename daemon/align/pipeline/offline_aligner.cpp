@@ -84,6 +84,19 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
   if (!(in.video_rate_hz > 0)) return invalid_argument("the video frame rate is unknown: give it (OpenPose JSON does not carry it)");
   if (!(raw_mocap.rate_hz > 0) || raw_mocap.frame_count < 10) return Status(ErrorCode::kFailedPrecondition, "the mocap sequence is too short");
   if (raw_kp.frame_count() < 10) return Status(ErrorCode::kFailedPrecondition, "the keypoint sequence has fewer than 10 frames");
+  {
+    // Head height is measured against the torso and the camera needs spread-out points: the
+    // shoulders, hips and head must be seen in a good share of the frames.
+    std::string missing;
+    for (Joint j : {Joint::kHead, Joint::kLShoulder, Joint::kRShoulder, Joint::kLHip, Joint::kRHip}) {
+      int seen = 0;
+      for (int f = 0; f < raw_kp.frame_count(); ++f) seen += raw_kp.keypoints[KeypointSequence::at(f, j)].confidence > 0;
+      if (seen < raw_kp.frame_count() / 4) missing += (missing.empty() ? "" : ", ") + std::string(joint_name(j));
+    }
+    if (!missing.empty())
+      return Status(ErrorCode::kFailedPrecondition, "too few joints in the keypoints: " + missing +
+                                                        " detected in under a quarter of the frames (head, shoulders and hips are needed)");
+  }
   if (in.intrinsics.width_px <= 0 || in.intrinsics.height_px <= 0)
     return invalid_argument("the image size is unknown: give a camera file or the keypoints' image size");
   for (Joint j : {Joint::kNeck, Joint::kHead}) {
