@@ -116,13 +116,6 @@ def test_faults_are_survived_and_reported(simultaneous, tmp_path, request):
     assert code == 0, err
 
 
-# Online against offline on the same session: spatial ratio and temporal median [ms] held.
-# Intra-subject meets the issue's 1.2 x (1.05 x here); inter-subject does not yet (1.96 x: the
-# acquisition on 20 s of a smaller, faster performer is poorer than the offline method on all of it).
-BOUNDS_INTRA = (1.2, 40)
-BOUNDS_INTER = (2.2, 150)
-
-
 def offline_spatial(session, out):
     """Spatial mean error [px] of `mvalign align` on a session, against its truth."""
     cli = program("mvalign", "daemon/app/mvalign")
@@ -135,8 +128,10 @@ def offline_spatial(session, out):
 
 # Recorded apart: the mocap is a file given to the daemon as the reference performance (another
 # take of the same performer, or another performer), and only the video's keypoints stream in.
-@pytest.mark.parametrize("pairing, spatial_ratio, temporal_ms", [("intra", BOUNDS_INTRA[0], BOUNDS_INTRA[1]),
-                                                                 ("inter", BOUNDS_INTER[0], BOUNDS_INTER[1])])
+# Held: the spatial ratio to `mvalign align` on the same session and the temporal median [ms].
+# Intra-subject meets the issue's 1.2 x (1.05 x here); inter-subject does not yet (1.96 x: the
+# acquisition on 20 s of a smaller, faster performer is poorer than the offline method on all of it).
+@pytest.mark.parametrize("pairing, spatial_ratio, temporal_ms", [("intra", 1.2, 40), ("inter", 2.2, 150)])
 def test_recorded_apart_against_a_reference_file(pairing, spatial_ratio, temporal_ms, tmp_path, request):
     session = synth(tmp_path / pairing, "--duration", "90", "--pairing", pairing)
     d = Daemon(tmp_path, session / "camera.yml", f"alignment.reference={session / 'mocap.c3d'}")

@@ -26,6 +26,7 @@ import mvalign  # noqa: E402
 from sim_tools import free_ports  # noqa: E402
 
 BUILD = ROOT / "build"
+LAG_FRAMES = 30  # the daemon's alignment.lag_frames here
 
 
 def rss_mb(pid):
@@ -51,7 +52,7 @@ def main():
         synth_s = time.time() - t0
         inp, res, st, ctl, pre = free_ports(5)
         daemon = subprocess.Popen([BUILD / "daemon/app/mvalignd", "--set", f"camera.calibration={tmp / 's/camera.yml'}",
-                                   "--set", f"camera.video_rate_hz={args.fps}", "--set", "alignment.lag_frames=30",
+                                   "--set", f"camera.video_rate_hz={args.fps}", "--set", f"alignment.lag_frames={LAG_FRAMES}",
                                    "--set", f'inputs.endpoints=["tcp://127.0.0.1:{inp}"]', "--set", f"recording.path={tmp / 'd.mcap'}",
                                    "--set", f"outputs.results=tcp://127.0.0.1:{res}", "--set", f"outputs.status=tcp://127.0.0.1:{st}",
                                    "--set", f"outputs.control=tcp://127.0.0.1:{ctl}", "--set", f"outputs.preview=tcp://127.0.0.1:{pre}"],
@@ -101,7 +102,7 @@ def main():
             time.sleep(0.2)
             if len(got) != last_count:
                 last_count, last_change = len(got), time.time()
-        drained_s = time.time() - t0 - replay_s
+        drained_s = last_change - t0 - replay_s  # when the last result seen came
         time.sleep(1.0)
         done.set()
         for t in threads:
@@ -114,14 +115,14 @@ def main():
               f"({report['log_span_s'] / replay_s:.1f} x real time achieved; synth {synth_s:.1f} s):")
         print(f"  per-frame processing p50 {lat['align']['p50_ms']:.3f} ms, p99 {lat['align']['p99_ms']:.3f} ms")
         print(f"  ingest-to-publish beyond the lag p50 {lat['ingest_to_publish']['p50_ms']:.3f} ms, p99 {lat['ingest_to_publish']['p99_ms']:.3f} ms")
-        for stage in ("window_step", "camera_step"):
+        for stage in ("window_step", "camera_step", "acquisition"):
             if stage in lat:
                 print(f"  {stage} solve on its worker p50 {lat[stage]['p50_ms']:.1f} ms, p99 {lat[stage]['p99_ms']:.1f} ms")
         print(f"  results {len(got)} of {frames} video frames ({'no loss' if len(got) == frames else 'LOSS'}), "
               f"not taken by the daemon {report['not_taken']}; the last came {drained_s:.1f} s after the replay ended")
         if args.waits:
             # From the results' own stamps: publish of v minus receipt of v + lag [ms], the worst ones.
-            waits = sorted(((stamps[v][1] - stamps[v + 30][0]) * 1e-6, v) for v in stamps if v + 30 in stamps and v > args.waits_after)
+            waits = sorted(((stamps[v][1] - stamps[v + LAG_FRAMES][0]) * 1e-6, v) for v in stamps if v + LAG_FRAMES in stamps and v > args.waits_after)
             print("  longest waits beyond the lag [ms, frame]:", [(round(w, 1), v) for w, v in waits[-args.waits:]])
         missing = sorted(set(range(frames)) - got)
         if missing:

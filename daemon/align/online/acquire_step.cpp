@@ -8,13 +8,6 @@
 #include "align/online/online_aligner.hpp"
 
 namespace mvalign {
-namespace {
-
-void append(std::vector<AlignmentResult>* out, std::vector<AlignmentResult> more) {
-  for (AlignmentResult& r : more) out->push_back(std::move(r));
-}
-
-}  // namespace
 
 void OnlineAligner::schedule_acquire() {
   const int rows = video_.frame_count();
@@ -26,20 +19,26 @@ void OnlineAligner::schedule_acquire() {
   acquire_jobs_.push_back(first_acquire_job(rows >= 3 * first_rows));  // waited long enough: take what it finds
 }
 
-AcquireJob OnlineAligner::first_acquire_job(bool accept_any) const {
+AcquireJob OnlineAligner::acquire_job(std::int64_t at, std::int64_t first, KeypointSequence video, MocapSequence mocap,
+                                      bool again, bool accept_any) const {
   AcquireJob job;
   job.epoch = epoch_;
-  job.at = newest_frame();
-  job.first = first_index_;
+  job.at = at;
+  job.first = first;
+  job.again = again;
   job.accept_any = accept_any;
-  job.mocap = mocap_;
-  job.video = video_;
+  job.mocap = std::move(mocap);
+  job.video = std::move(video);
   job.video_rate_hz = options_.video_rate_hz;
   job.intrinsics = options_.intrinsics;
   if (camera_) job.start = camera_->camera.cam_from_world;
   job.align = options_.acquire;
   job.min_confidence = options_.min_confidence;
   return job;
+}
+
+AcquireJob OnlineAligner::first_acquire_job(bool accept_any) const {
+  return acquire_job(newest_frame(), first_index_, video_, mocap_, false, accept_any);
 }
 
 void OnlineAligner::maybe_reacquire() {
@@ -50,26 +49,15 @@ void OnlineAligner::maybe_reacquire() {
   const int rows = static_cast<int>(at - std::max(first_index_, *lost_since_) + 1);
   start_epoch();  // what is in flight belongs to the warp that was lost
   last_step_ = at;
-  AcquireJob job;
-  job.epoch = epoch_;
-  job.at = at;
-  job.again = true;
-  job.accept_any = true;
-  const int first = row_of(at) - rows + 1;
-  job.first = first_index_ + first;
-  job.video = rows_of(video_, first, rows);
   // The mocap that had arrived with frame `at`, not what came in since.
-  job.mocap = mocap_;
-  if (const int arrived = arrived_mocap(at); arrived < job.mocap.frame_count) {
-    job.mocap.frame_count = arrived;
-    job.mocap.joint_in_world_m.resize(static_cast<std::size_t>(arrived) * kJointCount);
-    job.mocap.valid.resize(static_cast<std::size_t>(arrived) * kJointCount);
+  MocapSequence mocap = mocap_;
+  if (const int arrived = arrived_mocap(at); arrived < mocap.frame_count) {
+    mocap.frame_count = arrived;
+    mocap.joint_in_world_m.resize(static_cast<std::size_t>(arrived) * kJointCount);
+    mocap.valid.resize(static_cast<std::size_t>(arrived) * kJointCount);
   }
-  job.video_rate_hz = options_.video_rate_hz;
-  job.intrinsics = options_.intrinsics;
-  job.start = camera_->camera.cam_from_world;
-  job.align = options_.acquire;
-  acquire_jobs_.push_back(std::move(job));
+  const int first = row_of(at) - rows + 1;
+  acquire_jobs_.push_back(acquire_job(at, first_index_ + first, rows_of(video_, first, rows), std::move(mocap), true, true));
 }
 
 std::optional<AcquireJob> OnlineAligner::prepare_acquire() {

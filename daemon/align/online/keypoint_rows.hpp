@@ -1,6 +1,10 @@
-// Slices of a keypoint sequence, for the online aligner's windows.
+// Small helpers shared by the online aligner's files: slices of a keypoint sequence for its
+// windows, and gathering the results its steps commit.
 #pragma once
 
+#include <vector>
+
+#include "core/messages.hpp"
 #include "core/sequence.hpp"
 
 namespace mvalign {
@@ -17,6 +21,10 @@ inline KeypointSequence rows_of(const KeypointSequence& k, int first, int count)
   out.keypoints.assign(k.keypoints.begin() + static_cast<std::ptrdiff_t>(first) * kJointCount,
                        k.keypoints.begin() + static_cast<std::ptrdiff_t>(first + count) * kJointCount);
   return out;
+}
+
+inline void append(std::vector<AlignmentResult>* out, std::vector<AlignmentResult> more) {
+  for (AlignmentResult& r : more) out->push_back(std::move(r));
 }
 
 }  // namespace mvalign

@@ -28,9 +28,6 @@ void erase_front(V& v, std::size_t n) {
   v.erase(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(std::min(n, v.size())));
 }
 
-void append(std::vector<AlignmentResult>* out, std::vector<AlignmentResult> more) {
-  for (AlignmentResult& r : more) out->push_back(std::move(r));
-}
 
 // The loss test's view of a frame: the median over joints, not the mean, so that one badly
 // detected joint (a detector's outlier the cleaning kept) does not look like a lost warp; a lost

@@ -173,6 +173,8 @@ class OnlineAligner {
 
  private:
   void schedule_acquire();   // an attempt is due at the newest frame: its job, from the state now
+  AcquireJob acquire_job(std::int64_t at, std::int64_t first, KeypointSequence video, MocapSequence mocap, bool again,
+                         bool accept_any) const;
   AcquireJob first_acquire_job(bool accept_any) const;  // on everything held now
   bool acquire_now();        // end of input: on whatever there is, at once
   std::vector<AlignmentResult> run_acquisitions_inline();  // every job queued, in order
