@@ -6,6 +6,7 @@ add_library(mvalign_align STATIC
   online/window_step.cpp
   online/acquire_step.cpp
   pipeline/offline_aligner.cpp
+  pipeline/subframe_shift.cpp
   pipeline/warp_tools.cpp
   spatial/camera_pose.cpp
   spatial/frame_offset.cpp

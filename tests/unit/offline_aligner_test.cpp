@@ -4,9 +4,11 @@
 #include <cmath>
 #include <cstdio>
 
+#include "align/online/keypoint_rows.hpp"
 #include "align/pipeline/offline_aligner.hpp"
 #include "sim/camera/observe.hpp"
 #include "sim/performer/procedural_performer.hpp"
+#include "sim/session/session.hpp"
 
 namespace mvalign {
 namespace {
@@ -126,6 +128,32 @@ TEST(OfflineAligner, FollowsARepeatedMovementWithACliff) {
               rec->frames.size(), steepest);
   EXPECT_LT(off, static_cast<int>(rec->frames.size()) / 50);
   EXPECT_GT(steepest, 3.0) << "the warp has a cliff";
+}
+
+// Live, the first alignment runs on the first 20 s of video with the mocap that has arrived by
+// then (the video starts 3 s into it): the head-height map sends the last frames past the
+// mocap's end, and a camera-free coarse warp screened better while it settled 1-3 s early over
+// frames 120-360 (median 0.45 s, p90 2.9 s). Every close start now runs every round; the best final fit wins.
+TEST(OfflineAligner, AlignsTheFirstSecondsOfALiveSession) {
+  sim::SessionOptions so;  // the built-in session's (mvalign sample)
+  so.mocap.duration_s = 300;
+  const sim::Session s = *sim::synthesize_session(so);
+  const int video_rows = 600;
+  MocapSequence mocap = s.mocap.mocap;
+  const int mocap_frames = static_cast<int>(23.0 * mocap.rate_hz);
+  mocap.frame_count = mocap_frames;
+  mocap.joint_in_world_m.resize(static_cast<std::size_t>(mocap_frames) * kJointCount);
+  mocap.valid.resize(static_cast<std::size_t>(mocap_frames) * kJointCount);
+  const KeypointSequence video = rows_of(s.seen.detected, 0, video_rows);
+  AlignInput in{&mocap, &video, so.clock.rate_hz, s.rig.nominal.intrinsics, std::nullopt};
+  Result<AlignmentRecord> rec = align_offline(in);
+  ASSERT_TRUE(rec) << rec.status().message();
+  std::vector<double> dt;
+  for (int r = 0; r < video_rows; ++r) dt.push_back(std::abs(rec->frames[static_cast<std::size_t>(r)].mocap_time_s - s.true_mocap_time_s[static_cast<std::size_t>(r)]));
+  std::sort(dt.begin(), dt.end());
+  std::printf("  first 20 s: temporal median %.1f ms, p90 %.1f ms, start: %s\n", 1e3 * dt[dt.size() / 2], 1e3 * dt[dt.size() * 9 / 10], rec->start.c_str());
+  EXPECT_LT(dt[dt.size() / 2], 0.05);
+  EXPECT_LT(dt[dt.size() * 9 / 10], 0.3) << "no stretch of seconds placed early (it was 2.9 s)";
 }
 
 TEST(OfflineAligner, BadInputStopsWithAClearMessage) {

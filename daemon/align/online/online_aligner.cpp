@@ -47,6 +47,7 @@ Status OnlineAlignOptions::check() const {
   if (lag_frames < 1 || lag_frames > 100000) return invalid_argument("online lag_frames must be in [1, 100000]");
   if (!(window_s > 1)) return invalid_argument("online window_s must be > 1 s");
   if (step_frames < 1) return invalid_argument("online step_frames must be >= 1");
+  if (!(refine_s >= 0)) return invalid_argument("online refine_s must be >= 0");
   if (camera_delay_frames < 0) return invalid_argument("online camera_delay_frames must be >= 0");
   if (!(band_s > 0 && camera_every_s > 0 && camera_history_s > 0)) return invalid_argument("online band_s, camera_every_s, camera_history_s must be > 0");
   if (!(relocalise_ratio > 1)) return invalid_argument("online relocalise_ratio must be > 1");

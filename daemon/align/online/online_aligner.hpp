@@ -53,6 +53,7 @@ struct OnlineAlignOptions {
   // can confirm itself: at 60 fps, 2 or 3 alternations per step made the warp stall behind the
   // truth and never recover (90 s session: 44 px against 4.5 px with one).
   int window_ctw_iterations = 1;
+  double refine_s = 5;              // sub-frame refinement of each window over its last this many seconds; 0: off
   bool external_steps = false;      // true: the caller runs window and camera steps (prepare, solve, apply)
   double camera_every_s = 5;        // camera refresh period [s of video]
   int camera_delay_frames = 30;     // a refresh takes effect this many video frames after it starts
@@ -80,11 +81,16 @@ struct WindowJob {
   double mocap_start_s = 0, mocap_rate_hz = 100;
   KeypointSequence rows;            // raw detections of the window
   RowMatrixXd Y;                    // projected mocap along the window
+  std::vector<std::uint8_t> y_ok;   // per Y row and joint: projected (else Y holds the image centre)
   RowMatrixXd fallback;             // projected mocap at the predicted warp, for undetected joints
   std::vector<double> predicted;    // predicted warp [Y rows]
   KeypointCleanerOptions clean;
   CtwOptions ctw;
   int smoothing_frames = 7;
+  // Sub-frame refinement over the last refine_rows rows (subframe_shift.hpp): shifts up to
+  // refine_shift_frames [video frames], joints with confidence >= min_detection_confidence, clamp [px].
+  int refine_rows = 0;
+  double refine_shift_frames = 1.5, min_detection_confidence = 0.3, clamp_px = 100;
 };
 struct WindowSolution {
   std::uint64_t epoch = 0;

@@ -4,6 +4,7 @@
 
 #include "align/online/keypoint_rows.hpp"
 #include "align/online/online_aligner.hpp"
+#include "align/pipeline/subframe_shift.hpp"
 #include "align/pipeline/warp_tools.hpp"
 
 namespace mvalign {
@@ -73,9 +74,14 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
   // The mocap projected along the window, and at the predicted warp (for undetected joints).
   const Eigen::Vector2d centre(options_.intrinsics.cx_px, options_.intrinsics.cy_px);
   job.Y.resize(m, 2 * kJointCount);
+  job.y_ok.assign(static_cast<std::size_t>(m) * kJointCount, 0);
   for (int y = 0; y < m; ++y) {
     const Projected p = project_at(mocap_, cam, job.f0 + y * per_video, arrived);
-    for (int j = 0; j < kJointCount; ++j) job.Y.row(y).segment<2>(2 * j) = p.ok[static_cast<std::size_t>(j)] ? p.px[static_cast<std::size_t>(j)] : centre;
+    for (int j = 0; j < kJointCount; ++j) {
+      const auto k = static_cast<std::size_t>(j);
+      job.Y.row(y).segment<2>(2 * j) = p.ok[k] ? p.px[k] : centre;
+      job.y_ok[static_cast<std::size_t>(y) * kJointCount + k] = p.ok[k];
+    }
   }
   job.fallback.resize(n, 2 * kJointCount);
   for (int i = 0; i < n; ++i) {
@@ -92,8 +98,48 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
   job.ctw.band_radius = band;
   job.ctw.max_iterations = options_.window_ctw_iterations;  // see the option: one, the alternation spans steps
   job.smoothing_frames = options_.acquire.warp_smoothing_frames;
+  job.refine_rows = static_cast<int>(options_.refine_s * rate);
+  job.refine_shift_frames = options_.acquire.refine_shift_frames;
+  job.min_detection_confidence = options_.acquire.min_detection_confidence;
+  job.clamp_px = options_.acquire.camera.clamp_px;
   return job;
 }
+
+namespace {
+
+// The sub-frame shift of a window's warp (`rows`: Y row per window row) that fits its last
+// refine_rows rows best, projections between Y rows interpolated linearly.
+double refine_shift(const WindowJob& job, const CleanedKeypoints& cleaned, const std::vector<double>& rows) {
+  const int n = static_cast<int>(rows.size()), m = static_cast<int>(job.Y.rows());
+  const int first = std::max(0, n - job.refine_rows);
+  auto frame_cost = [&](int i, double y) {
+    const int y0 = std::min(static_cast<int>(y), m - 2);
+    const double u = y - y0;
+    std::array<Eigen::Vector2d, kJointCount> detected, projected;
+    std::array<bool, kJointCount> use{};
+    for (int j = 0; j < kJointCount; ++j) {
+      const auto k = static_cast<std::size_t>(j);
+      const std::size_t at = KeypointSequence::at(i, joint_at(j));
+      const Keypoint2& d = cleaned.keypoints.keypoints[at];
+      detected[k] = {d.x_px, d.y_px};
+      projected[k] = (1 - u) * job.Y.row(y0).segment<2>(2 * j).transpose() + u * job.Y.row(y0 + 1).segment<2>(2 * j).transpose();
+      use[k] = d.confidence >= job.min_detection_confidence && (cleaned.flags[at] & kMeasured) &&
+               job.y_ok[static_cast<std::size_t>(y0) * kJointCount + k] && job.y_ok[static_cast<std::size_t>(y0 + 1) * kJointCount + k];
+    }
+    return offset_fit_cost(detected, projected, use, job.clamp_px).first;
+  };
+  return best_shift([&](double s) {
+    double sum = 0;
+    for (int i = first; i < n; ++i) {
+      const double y = rows[static_cast<std::size_t>(i)];
+      // Only rows that every shift keeps inside the mocap: one outside would cost nothing.
+      if (y - job.refine_shift_frames >= 0 && y + job.refine_shift_frames <= m - 1) sum += frame_cost(i, y + s);
+    }
+    return sum;
+  }, job.refine_shift_frames);
+}
+
+}  // namespace
 
 WindowSolution OnlineAligner::solve_window(const WindowJob& job) {
   WindowSolution out;
@@ -115,7 +161,15 @@ WindowSolution OnlineAligner::solve_window(const WindowJob& job) {
   const WarpPath initial = path_from_warp(clipped, m);
   Result<CtwResult> w = ctw(X, job.Y, job.ctw, &initial);
   if (!w) return out;
-  const std::vector<double> rows = smooth_warp(warp_centre(w->path, n), job.smoothing_frames);
+  std::vector<double> rows = smooth_warp(warp_centre(w->path, n), job.smoothing_frames);
+  if (job.refine_rows > 0) {
+    double shift = refine_shift(job, *cleaned, rows);
+    // At the edge of the range the warp is off by more than a frame or so: that is for the DTW
+    // of later steps to correct. Taken, it ratchets: the monotone floor keeps the forward shifts
+    // and holds the backward ones (another performer's tempo: the warp ran seconds ahead).
+    if (std::abs(shift) >= 0.999 * job.refine_shift_frames) shift = 0;
+    for (double& r : rows) r += shift;
+  }
   for (double r : rows) out.mocap_time_s.push_back(job.mocap_start_s + (job.f0 + r * job.per_video) / job.mocap_rate_hz);
   out.cleaned = std::move(*cleaned);
   out.ok = true;

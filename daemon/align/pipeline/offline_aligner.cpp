@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "align/pipeline/subframe_shift.hpp"
 #include "align/pipeline/warp_tools.hpp"
 #include "align/spatial/frame_offset.hpp"
 
@@ -72,6 +73,7 @@ Status OfflineAlignOptions::check() const {
   if (!(refine_window_s >= 0 && refine_shift_frames >= 0 && refine_shift_frames <= 10))
     return invalid_argument("refine_window_s must be >= 0 and refine_shift_frames in [0, 10]");
   if (camera_frames < 2) return invalid_argument("camera_frames must be >= 2");
+  if (!(finalist_ratio >= 1) || max_finalists < 1) return invalid_argument("finalist_ratio must be >= 1 and max_finalists >= 1");
   if (!(band_s > 0)) return invalid_argument("band_s must be > 0");
   return Status::ok();
 }
@@ -180,131 +182,182 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
     for (double w : warp_frame) n += w < 0 || w > mocap.frame_count - 1;
     return n;
   };
-  std::optional<Rigid3> chosen_pose;  // the camera that decided between candidate starts
+  // Video frames the warp sends outside the mocap count as misses at the clamp, so that a start
+  // cannot win by fitting a few frames well.
+  auto score_of = [&](double mean_distance_px) {
+    const double inside = 1.0 - static_cast<double>(frames_outside()) / rows;
+    return inside * mean_distance_px + (1 - inside) * cam_opts.clamp_px;
+  };
+
+  // 3-5. Camera and warp, alternately, from the first warp in warp_frame (left at the result),
+  // then the final camera on the final warp.
+  struct Rounds {
+    CameraPoseEstimate camera;
+    std::vector<IterationLog> history;
+    bool converged = false;
+    double score = 0;  // score_of the final camera
+  };
+  auto run_rounds = [&](std::optional<Rigid3> pose) -> Result<Rounds> {
+    Rounds out;
+    Intrinsics ri = intr;
+    for (int it = 0; it < o.max_iterations; ++it) {
+      progress("round " + std::to_string(it + 1) + ": camera pose", 0.1 + 0.8 * it / o.max_iterations);
+      IterationLog log;
+      const std::vector<Correspondence> corr = correspondences();
+      std::vector<Rigid3> starts;
+      McmcCameraOptions co = cam_opts;
+      if (pose && it > 0) {
+        starts.push_back(*pose);
+        co = warm_start(cam_opts, 2);
+      } else {
+        // A given pose may come from another world frame: it joins the search, it does not replace it.
+        starts = poses_around(corr, {2.5, 4.0, 6.0, 9.0}, 8, 0.8 * head_height);
+        if (pose) starts.insert(starts.begin(), *pose);
+      }
+      co.seed = cam_opts.seed + static_cast<std::uint32_t>(it);
+      Result<CameraPoseEstimate> est = estimate_camera_mcmc(corr, ri, starts, co);
+      if (!est) return est.status().with_context("camera pose");
+      out.camera = *est;
+      ri = est->camera.intrinsics;
+      pose = est->camera.cam_from_world;
+      log.camera_distance_px = est->mean_distance_px;
+
+      // Features: x, y of every joint. The mocap is sampled at the video rate so that the warp
+      // runs diagonally at rate 1 and the step penalty can hold it steady. Video rows take the
+      // cleaned detections; joints without one take the projection at the current warp, so that
+      // they pull neither way.
+      const CameraCalibration& cam = est->camera;
+      const double mocap_per_video = mocap.rate_hz / in.video_rate_hz;  // mocap frames per Y row
+      const int ycount = std::max(2, static_cast<int>(std::floor((mocap.frame_count - 1) / mocap_per_video)) + 1);
+      RowMatrixXd Y(ycount, 2 * kJointCount), X(rows, 2 * kJointCount);
+      for (int y = 0; y < ycount; ++y) {
+        const Projected p = project_at(mocap, cam, y * mocap_per_video);
+        for (int j = 0; j < kJointCount; ++j) {
+          const Eigen::Vector2d v = p.ok[static_cast<std::size_t>(j)] ? p.px[static_cast<std::size_t>(j)] : Eigen::Vector2d(ri.cx_px, ri.cy_px);
+          Y(y, 2 * j) = v.x();
+          Y(y, 2 * j + 1) = v.y();
+        }
+      }
+      for (int r = 0; r < rows; ++r) {
+        const Projected p = project_at(mocap, cam, warp_frame[static_cast<std::size_t>(r)]);
+        for (int j = 0; j < kJointCount; ++j) {
+          const Keypoint2& k = kp.keypoints[KeypointSequence::at(r, joint_at(j))];
+          Eigen::Vector2d v = k.confidence > 0 ? Eigen::Vector2d(k.x_px, k.y_px) : p.px[static_cast<std::size_t>(j)];
+          if (!std::isfinite(v.x()) || !std::isfinite(v.y())) v = Eigen::Vector2d(ri.cx_px, ri.cy_px);
+          X(r, 2 * j) = v.x();
+          X(r, 2 * j + 1) = v.y();
+        }
+      }
+      progress("round " + std::to_string(it + 1) + ": time warp", 0.1 + 0.8 * (it + 0.5) / o.max_iterations);
+      std::vector<double> warp_y(static_cast<std::size_t>(rows));
+      for (int r = 0; r < rows; ++r) warp_y[static_cast<std::size_t>(r)] = warp_frame[static_cast<std::size_t>(r)] / mocap_per_video;
+      CtwOptions ctw_opts = o.ctw;
+      ctw_opts.band_radius = std::max(2, static_cast<int>(o.band_s * in.video_rate_hz));
+      const WarpPath initial = path_from_warp(warp_y, ycount);
+      Result<CtwResult> warp = ctw(X, Y, ctw_opts, &initial);
+      if (!warp) return warp.status().with_context("canonical time warping");
+      log.ctw_iterations = warp->iterations;
+      const std::vector<double> next = smooth_warp(warp_centre(warp->path, rows), o.warp_smoothing_frames);
+      double change = 0;
+      for (int r = 0; r < rows; ++r) {
+        const double f = next[static_cast<std::size_t>(r)] * mocap_per_video;
+        change += std::abs(f - warp_frame[static_cast<std::size_t>(r)]);
+        warp_frame[static_cast<std::size_t>(r)] = f;
+      }
+      log.warp_change_frames = change / rows / mocap_per_video;
+      out.history.push_back(log);
+      if (log.warp_change_frames < o.converged_warp_frames) {
+        out.converged = true;
+        break;
+      }
+    }
+    Result<CameraPoseEstimate> est = estimate_camera_mcmc(correspondences(), ri, {*pose}, warm_start(cam_opts, 1));
+    if (est && est->mean_distance_px <= out.camera.mean_distance_px) out.camera = *est;
+    out.score = score_of(out.camera.mean_distance_px);
+    return out;
+  };
+
   {
     // Candidate first warps: the head-height map, its next-best peaks when it is ambiguous, and
     // the camera-free coarse CTW warp (which follows another performer's tempo). The camera fit
-    // of a short search decides between them.
-    std::vector<std::pair<std::string, std::vector<double>>> candidates;
-    candidates.emplace_back("head-height offset " + std::to_string(rec.global.offset_s) + " s", warp_frame);
+    // of a short search screens them; the close ones run every round and the final fit decides,
+    // as a start that fits a little better at first may settle much worse (a prefix of a
+    // session, live: the head-height map sends its last frames past the mocap that has arrived
+    // and loses the screen to a coarse warp that settles 1-3 s wrong).
+    struct Candidate {
+      std::string name;
+      std::vector<double> warp;
+      std::optional<Rigid3> pose;  // of the screen
+      double screen = 0;
+    };
+    std::vector<Candidate> candidates;
+    candidates.push_back({"head-height offset " + std::to_string(rec.global.offset_s) + " s", warp_frame, in.initial_cam_from_world, 0});
     if (rec.global.confidence < o.ambiguous_confidence)
       for (const auto& alternative : rec.global.alternatives) {
         set_linear_warp(1.0, alternative.first);
-        candidates.emplace_back("head-height offset " + std::to_string(alternative.first) + " s", warp_frame);
+        candidates.push_back({"head-height offset " + std::to_string(alternative.first) + " s", warp_frame, in.initial_cam_from_world, 0});
       }
     if (o.coarse_rate_hz > 0)
-      if (auto coarse = coarse_warp(mocap, kp, in.video_rate_hz, o.coarse_rate_hz, o.ctw)) candidates.emplace_back("coarse CTW", *coarse);
+      if (auto coarse = coarse_warp(mocap, kp, in.video_rate_hz, o.coarse_rate_hz, o.ctw))
+        candidates.push_back({"coarse CTW", *coarse, in.initial_cam_from_world, 0});
     progress("choosing between " + std::to_string(candidates.size()) + " starting warps", 0.07);
-    McmcCameraOptions quick = cam_opts;
-    quick.chains = 2;
-    quick.iterations = std::max(400, cam_opts.iterations / 5);
-    quick.screening_iterations = std::max(50, cam_opts.screening_iterations / 2);
-    double best_distance = std::numeric_limits<double>::infinity();
-    std::size_t best = 0;
-    for (std::size_t c = 0; c < candidates.size() && candidates.size() > 1; ++c) {
-      warp_frame = candidates[c].second;
-      const std::vector<Correspondence> corr = correspondences();
-      if (corr.size() < 6) continue;
-      std::vector<Rigid3> starts = poses_around(corr, {2.5, 4.0, 6.0, 9.0}, 8, 0.8 * head_height);
-      if (in.initial_cam_from_world) starts.insert(starts.begin(), *in.initial_cam_from_world);
-      Result<CameraPoseEstimate> est = estimate_camera_mcmc(corr, intr, starts, quick);
-      if (!est) continue;
-      // Video frames the warp sends outside the mocap count as misses at the clamp, so that a
-      // start cannot win by fitting a few frames well.
-      const double inside = 1.0 - static_cast<double>(frames_outside()) / rows;
-      const double score = inside * est->mean_distance_px + (1 - inside) * quick.clamp_px;
-      if (score < best_distance) {
-        best_distance = score;
-        best = c;
-        chosen_pose = est->camera.cam_from_world;
+    std::vector<std::size_t> finalists{0};
+    if (candidates.size() > 1) {
+      McmcCameraOptions quick = cam_opts;
+      quick.chains = 2;
+      quick.iterations = std::max(400, cam_opts.iterations / 5);
+      quick.screening_iterations = std::max(50, cam_opts.screening_iterations / 2);
+      finalists.clear();
+      for (std::size_t c = 0; c < candidates.size(); ++c) {
+        warp_frame = candidates[c].warp;
+        const std::vector<Correspondence> corr = correspondences();
+        if (corr.size() < 6) continue;
+        std::vector<Rigid3> starts = poses_around(corr, {2.5, 4.0, 6.0, 9.0}, 8, 0.8 * head_height);
+        if (in.initial_cam_from_world) starts.insert(starts.begin(), *in.initial_cam_from_world);
+        Result<CameraPoseEstimate> est = estimate_camera_mcmc(corr, intr, starts, quick);
+        if (!est) continue;
+        candidates[c].screen = score_of(est->mean_distance_px);
+        candidates[c].pose = est->camera.cam_from_world;
+        finalists.push_back(c);
+      }
+      if (finalists.empty()) finalists.push_back(0);
+      std::sort(finalists.begin(), finalists.end(), [&](std::size_t a, std::size_t b) { return candidates[a].screen < candidates[b].screen; });
+      const double cut = o.finalist_ratio * candidates[finalists[0]].screen;
+      while (finalists.size() > std::max<std::size_t>(1, static_cast<std::size_t>(o.max_finalists)) || (finalists.size() > 1 && candidates[finalists.back()].screen > cut))
+        finalists.pop_back();
+    }
+    std::optional<Rounds> best;
+    std::size_t best_c = 0;
+    std::vector<double> best_warp;
+    int most_outside = 0;
+    for (std::size_t c : finalists) {
+      warp_frame = candidates[c].warp;
+      if (const int outside = frames_outside(); outside > rows / 2) {
+        most_outside = std::max(most_outside, outside);
+        continue;
+      }
+      Result<Rounds> r = run_rounds(candidates[c].pose);
+      if (!r) {
+        if (finalists.size() == 1) return r.status();
+        continue;
+      }
+      if (!best || r->score < best->score) {
+        best = std::move(*r);
+        best_c = c;
+        best_warp = warp_frame;
       }
     }
-    warp_frame = candidates[best].second;
-    rec.start = candidates[best].first;
-    if (const int outside = frames_outside(); outside > rows / 2)
-      return Status(ErrorCode::kFailedPrecondition, "most video frames fall outside the mocap in time (" + std::to_string(outside) +
+    if (!best && most_outside > 0)
+      return Status(ErrorCode::kFailedPrecondition, "most video frames fall outside the mocap in time (" + std::to_string(most_outside) +
                                                         " of " + std::to_string(rows) + "): no overlap to align");
-    if (best != 0) rec.warnings.push_back("the head-height map was not the best start; used " + candidates[best].first);
-  }
-
-  // 3-5. Camera and warp, alternately.
-  std::optional<Rigid3> pose = chosen_pose ? chosen_pose : in.initial_cam_from_world;
-  for (int it = 0; it < o.max_iterations; ++it) {
-    progress("round " + std::to_string(it + 1) + ": camera pose", 0.1 + 0.8 * it / o.max_iterations);
-    IterationLog log;
-    const std::vector<Correspondence> corr = correspondences();
-    std::vector<Rigid3> starts;
-    McmcCameraOptions co = cam_opts;
-    if (pose && it > 0) {
-      starts.push_back(*pose);
-      co = warm_start(cam_opts, 2);
-    } else {
-      // A given pose may come from another world frame: it joins the search, it does not replace it.
-      starts = poses_around(corr, {2.5, 4.0, 6.0, 9.0}, 8, 0.8 * head_height);
-      if (pose) starts.insert(starts.begin(), *pose);
-    }
-    co.seed = cam_opts.seed + static_cast<std::uint32_t>(it);
-    Result<CameraPoseEstimate> est = estimate_camera_mcmc(corr, intr, starts, co);
-    if (!est) return est.status().with_context("camera pose");
-    rec.camera = *est;
-    intr = est->camera.intrinsics;
-    pose = est->camera.cam_from_world;
-    log.camera_distance_px = est->mean_distance_px;
-
-    // Features: x, y of every joint. The mocap is sampled at the video rate so that the warp
-    // runs diagonally at rate 1 and the step penalty can hold it steady. Video rows take the
-    // cleaned detections; joints without one take the projection at the current warp, so that
-    // they pull neither way.
-    const CameraCalibration& cam = est->camera;
-    const double mocap_per_video = mocap.rate_hz / in.video_rate_hz;  // mocap frames per Y row
-    const int ycount = std::max(2, static_cast<int>(std::floor((mocap.frame_count - 1) / mocap_per_video)) + 1);
-    RowMatrixXd Y(ycount, 2 * kJointCount), X(rows, 2 * kJointCount);
-    for (int y = 0; y < ycount; ++y) {
-      const Projected p = project_at(mocap, cam, y * mocap_per_video);
-      for (int j = 0; j < kJointCount; ++j) {
-        const Eigen::Vector2d v = p.ok[static_cast<std::size_t>(j)] ? p.px[static_cast<std::size_t>(j)] : Eigen::Vector2d(intr.cx_px, intr.cy_px);
-        Y(y, 2 * j) = v.x();
-        Y(y, 2 * j + 1) = v.y();
-      }
-    }
-    for (int r = 0; r < rows; ++r) {
-      const Projected p = project_at(mocap, cam, warp_frame[static_cast<std::size_t>(r)]);
-      for (int j = 0; j < kJointCount; ++j) {
-        const Keypoint2& k = kp.keypoints[KeypointSequence::at(r, joint_at(j))];
-        Eigen::Vector2d v = k.confidence > 0 ? Eigen::Vector2d(k.x_px, k.y_px) : p.px[static_cast<std::size_t>(j)];
-        if (!std::isfinite(v.x()) || !std::isfinite(v.y())) v = Eigen::Vector2d(intr.cx_px, intr.cy_px);
-        X(r, 2 * j) = v.x();
-        X(r, 2 * j + 1) = v.y();
-      }
-    }
-    progress("round " + std::to_string(it + 1) + ": time warp", 0.1 + 0.8 * (it + 0.5) / o.max_iterations);
-    std::vector<double> warp_y(static_cast<std::size_t>(rows));
-    for (int r = 0; r < rows; ++r) warp_y[static_cast<std::size_t>(r)] = warp_frame[static_cast<std::size_t>(r)] / mocap_per_video;
-    CtwOptions ctw_opts = o.ctw;
-    ctw_opts.band_radius = std::max(2, static_cast<int>(o.band_s * in.video_rate_hz));
-    const WarpPath initial = path_from_warp(warp_y, ycount);
-    Result<CtwResult> warp = ctw(X, Y, ctw_opts, &initial);
-    if (!warp) return warp.status().with_context("canonical time warping");
-    log.ctw_iterations = warp->iterations;
-    const std::vector<double> next = smooth_warp(warp_centre(warp->path, rows), o.warp_smoothing_frames);
-    double change = 0;
-    for (int r = 0; r < rows; ++r) {
-      const double f = next[static_cast<std::size_t>(r)] * mocap_per_video;
-      change += std::abs(f - warp_frame[static_cast<std::size_t>(r)]);
-      warp_frame[static_cast<std::size_t>(r)] = f;
-    }
-    log.warp_change_frames = change / rows / mocap_per_video;
-    rec.history.push_back(log);
-    if (log.warp_change_frames < o.converged_warp_frames) {
-      rec.converged = true;
-      break;
-    }
-  }
-  // Final camera on the final warp (local refinement of the last pose).
-  progress("final camera", 0.9);
-  {
-    Result<CameraPoseEstimate> est = estimate_camera_mcmc(correspondences(), intr, {*pose}, warm_start(cam_opts, 1));
-    if (est && est->mean_distance_px <= rec.camera.mean_distance_px) rec.camera = *est;
+    if (!best) return Status(ErrorCode::kFailedPrecondition, "no starting warp gave a camera pose");
+    warp_frame = std::move(best_warp);
+    rec.camera = best->camera;
+    rec.history = std::move(best->history);
+    rec.converged = best->converged;
+    rec.start = candidates[best_c].name;
+    intr = rec.camera.camera.intrinsics;
+    if (best_c != 0) rec.warnings.push_back("the head-height map was not the best start; used " + candidates[best_c].name);
   }
   if (!rec.converged) rec.warnings.push_back("the warp had not settled after " + std::to_string(o.max_iterations) + " rounds");
 
@@ -362,47 +415,31 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
     progress("sub-frame warp", 0.97);
     const double mocap_per_video = mocap.rate_hz / in.video_rate_hz;
     const int window = std::max(10, static_cast<int>(o.refine_window_s * in.video_rate_hz));
-    const int steps = 8;  // shifts of refine_shift_frames / steps
     // Cost of frame r at mocap frame f: clamped residuals after the frame's median offset.
     auto frame_cost = [&](int r, double f) {
       const Projected p = project_at(mocap, rec.camera.camera, f);
-      std::vector<double> dx, dy;
-      std::vector<std::size_t> used;
+      std::array<Eigen::Vector2d, kJointCount> detected;
+      std::array<bool, kJointCount> use{};
       for (int j = 0; j < kJointCount; ++j) {
         const auto k = static_cast<std::size_t>(j);
-        if (!p.ok[k] || !usable(r, joint_at(j))) continue;
         const Keypoint2& d = kp.keypoints[KeypointSequence::at(r, joint_at(j))];
-        dx.push_back(d.x_px - p.px[k].x());
-        dy.push_back(d.y_px - p.px[k].y());
-        used.push_back(k);
+        detected[k] = {d.x_px, d.y_px};
+        use[k] = p.ok[k] && usable(r, joint_at(j));
       }
-      if (used.size() < 3) return std::pair<double, int>(0, 0);
-      const Eigen::Vector2d offset(median_of(dx), median_of(dy));
-      double sum = 0;
-      for (std::size_t i = 0; i < used.size(); ++i) sum += std::min((Eigen::Vector2d(dx[i], dy[i]) - offset).norm(), cam_opts.clamp_px);
-      return std::pair<double, int>(sum, static_cast<int>(used.size()));
+      return offset_fit_cost(detected, p.px, use, cam_opts.clamp_px).first;
     };
     std::vector<double> centre, shift;
     for (int start = 0; start < rows; start += window / 2) {
       const int end = std::min(rows, start + window);
-      std::vector<double> cost(2 * steps + 1, 0);
-      for (int s = -steps; s <= steps; ++s) {
-        const double delta = o.refine_shift_frames * s / steps * mocap_per_video;
+      shift.push_back(mocap_per_video * best_shift([&](double s) {
+        double sum = 0;
         for (int r = start; r < end; ++r) {
-          const double f = warp_frame[static_cast<std::size_t>(r)] + delta;
-          if (f < 0 || f > mocap.frame_count - 1) continue;
-          cost[static_cast<std::size_t>(s + steps)] += frame_cost(r, f).first;
+          const double f = warp_frame[static_cast<std::size_t>(r)] + s * mocap_per_video;
+          if (f >= 0 && f <= mocap.frame_count - 1) sum += frame_cost(r, f);
         }
-      }
-      const auto best = static_cast<int>(std::min_element(cost.begin(), cost.end()) - cost.begin());
-      double at = best - steps;
-      if (cost[static_cast<std::size_t>(best)] > 0.997 * cost[static_cast<std::size_t>(steps)]) at = 0;  // flat: motion too slow to tell
-      else if (best > 0 && best < 2 * steps) {  // parabola through the minimum and its neighbours
-        const double a = cost[static_cast<std::size_t>(best - 1)], b = cost[static_cast<std::size_t>(best)], c = cost[static_cast<std::size_t>(best + 1)];
-        if (a + c - 2 * b > 0) at += 0.5 * (a - c) / (a + c - 2 * b);
-      }
+        return sum;
+      }, o.refine_shift_frames));
       centre.push_back(0.5 * (start + end - 1));
-      shift.push_back(o.refine_shift_frames * at / steps * mocap_per_video);
       if (end == rows) break;
     }
     for (int r = 0; r < rows; ++r) {

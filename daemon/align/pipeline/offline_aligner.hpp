@@ -44,6 +44,10 @@ struct OfflineAlignOptions {
   double min_temporal_confidence = 0.05;  // below: the result says it cannot be trusted
   double ambiguous_confidence = 0.5;      // below: the next-best head-height offsets are candidates too
   double coarse_rate_hz = 10;             // camera-free coarse CTW as a candidate start; 0: off
+  // Starts whose screening camera fit is within finalist_ratio of the best run every round; the
+  // best final fit wins (at most max_finalists of them: each costs a whole alignment).
+  double finalist_ratio = 1.25;
+  int max_finalists = 2;
   FrameOffsetOptions frame_offset;        // step 6
   int offset_camera_rounds = 8;           // camera refits under the per-frame offsets; 0: off
   double refine_window_s = 10;            // step 7: sub-frame warp shift per window [s]; 0: off

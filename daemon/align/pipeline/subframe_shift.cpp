@@ -1,0 +1,40 @@
+#include "align/pipeline/subframe_shift.hpp"
+
+#include <algorithm>
+#include <vector>
+
+#include "align/pipeline/warp_tools.hpp"
+
+namespace mvalign {
+
+std::pair<double, int> offset_fit_cost(const std::array<Eigen::Vector2d, kJointCount>& detected_px,
+                                       const std::array<Eigen::Vector2d, kJointCount>& projected_px,
+                                       const std::array<bool, kJointCount>& usable, double clamp_px) {
+  std::vector<double> dx, dy;
+  for (std::size_t k = 0; k < static_cast<std::size_t>(kJointCount); ++k)
+    if (usable[k]) {
+      dx.push_back(detected_px[k].x() - projected_px[k].x());
+      dy.push_back(detected_px[k].y() - projected_px[k].y());
+    }
+  if (dx.size() < 3) return {0.0, 0};
+  const Eigen::Vector2d offset(median_of(dx), median_of(dy));
+  double sum = 0;
+  for (std::size_t i = 0; i < dx.size(); ++i) sum += std::min((Eigen::Vector2d(dx[i], dy[i]) - offset).norm(), clamp_px);
+  return {sum, static_cast<int>(dx.size())};
+}
+
+double best_shift(const std::function<double(double)>& cost, double max_shift, int steps) {
+  if (!(max_shift > 0) || steps < 1) return 0;
+  std::vector<double> c(static_cast<std::size_t>(2 * steps + 1));
+  for (int s = -steps; s <= steps; ++s) c[static_cast<std::size_t>(s + steps)] = cost(max_shift * s / steps);
+  const auto best = static_cast<int>(std::min_element(c.begin(), c.end()) - c.begin());
+  if (c[static_cast<std::size_t>(best)] > 0.997 * c[static_cast<std::size_t>(steps)]) return 0;  // flat
+  double at = best - steps;
+  if (best > 0 && best < 2 * steps) {
+    const double a = c[static_cast<std::size_t>(best - 1)], b = c[static_cast<std::size_t>(best)], d = c[static_cast<std::size_t>(best + 1)];
+    if (a + d - 2 * b > 0) at += 0.5 * (a - d) / (a + d - 2 * b);
+  }
+  return max_shift * at / steps;
+}
+
+}  // namespace mvalign

@@ -1,0 +1,27 @@
+// Sub-frame refinement of a warp (DESIGN section 5, step 7): DTW pairs whole frames, so over a
+// stretch of frames try small shifts of the warp and keep the one the joints fit best. Used on
+// the whole recording offline and on every sliding window live.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <functional>
+#include <utility>
+
+#include "core/joints.hpp"
+
+namespace mvalign {
+
+// How well one frame fits: each usable joint's detection against its projection after the
+// frame's median offset (step 6), clamped to clamp_px. Returns {summed distance [px], joints
+// used}; {0, 0} with fewer than 3 usable joints.
+std::pair<double, int> offset_fit_cost(const std::array<Eigen::Vector2d, kJointCount>& detected_px,
+                                       const std::array<Eigen::Vector2d, kJointCount>& projected_px,
+                                       const std::array<bool, kJointCount>& usable, double clamp_px);
+
+// The shift in [-max_shift, max_shift] that minimises cost(shift), tried at `steps` points each
+// side and refined by a parabola through the best and its neighbours; 0 where no shift gains
+// more than 0.3 % (motion too slow to tell).
+double best_shift(const std::function<double(double)>& cost, double max_shift, int steps = 8);
+
+}  // namespace mvalign
