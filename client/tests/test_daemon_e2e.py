@@ -129,9 +129,9 @@ def offline_spatial(session, out):
 # Recorded apart: the mocap is a file given to the daemon as the reference performance (another
 # take of the same performer, or another performer), and only the video's keypoints stream in.
 # Held: the spatial ratio to `mvalign align` on the same session and the temporal median [ms].
-# Intra-subject meets the 1.2 x (1.05 x here); inter-subject does not yet (1.96 x: the
-# acquisition on 20 s of a smaller, faster performer is poorer than the offline method on all of it).
-@pytest.mark.parametrize("pairing, spatial_ratio, temporal_ms", [("intra", 1.2, 40), ("inter", 2.2, 150)])
+# Both meet the 1.2 x (here: intra 1.02 x, inter 1.10 x; inter waits for a first
+# alignment that fits, about 60 s of video of a smaller, faster performer).
+@pytest.mark.parametrize("pairing, spatial_ratio, temporal_ms", [("intra", 1.2, 40), ("inter", 1.2, 60)])
 def test_recorded_apart_against_a_reference_file(pairing, spatial_ratio, temporal_ms, tmp_path, request):
     session = synth(tmp_path / pairing, "--duration", "90", "--pairing", pairing)
     d = Daemon(tmp_path, session / "camera.yml", f"alignment.reference={session / 'mocap.c3d'}")

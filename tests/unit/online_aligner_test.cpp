@@ -175,6 +175,21 @@ TEST(OnlineAligner, FollowsAnotherTake) {
   EXPECT_LT(e.spatial_mean_px, 14.0);
 }
 
+// Another performer, 8 % faster: the first 20-45 s of video are aligned seconds wrong (the camera
+// fits a quarter of the joints), and the frames committed from them were 2 s off. The first
+// alignment now waits for one that fits (60 s here).
+TEST(OnlineAligner, WaitsForAFirstAlignmentThatFitsAnotherPerformer) {
+  sim::SessionOptions so;
+  so.pairing = sim::Pairing::kInterSubject;
+  so.mocap.duration_s = 90;
+  const OnlineRun run = run_online(so, {}, true);
+  ASSERT_EQ(run.results.size(), run.session.frames.size());
+  const Errors e = errors(run);
+  std::printf("  online inter-subject: spatial mean %.2f px, temporal median %.1f ms\n", e.spatial_mean_px, e.temporal_median_ms);
+  EXPECT_LT(e.spatial_mean_px, 18.0) << "offline: 14.5 px; taking the first 20 s: 28.1 px";
+  EXPECT_LT(e.temporal_median_ms, 50.0) << "taking the first 20 s: 72 ms";
+}
+
 TEST(OnlineAligner, MemoryStaysBoundedOnALongStream) {
   sim::SessionOptions so;
   so.mocap.duration_s = 300;

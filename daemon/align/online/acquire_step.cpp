@@ -34,6 +34,7 @@ AcquireJob OnlineAligner::acquire_job(std::int64_t at, std::int64_t first, Keypo
   if (camera_) job.start = camera_->camera.cam_from_world;
   job.align = options_.acquire;
   job.min_confidence = options_.min_confidence;
+  job.min_inliers = options_.min_inliers;
   return job;
 }
 
@@ -73,6 +74,8 @@ AcquireSolution OnlineAligner::solve_acquire(const AcquireJob& job) {
   if (!rec) return out;
   // A head-height offset of low confidence may be a wrong peak: wait for more video.
   if (!job.accept_any && rec->global.confidence < job.min_confidence && rec->start.rfind("head-height", 0) == 0) return out;
+  // A camera that fits few joints: the warp is wrong somewhere (too little video to tell).
+  if (!job.accept_any && rec->camera.inlier_fraction < job.min_inliers) return out;
   out.record = std::move(*rec);
   return out;
 }

@@ -48,6 +48,7 @@ Status OnlineAlignOptions::check() const {
   if (!(window_s > 1)) return invalid_argument("online window_s must be > 1 s");
   if (step_frames < 1) return invalid_argument("online step_frames must be >= 1");
   if (!(refine_s >= 0)) return invalid_argument("online refine_s must be >= 0");
+  if (!(min_inliers >= 0 && min_inliers <= 1)) return invalid_argument("online min_inliers must be in [0, 1]");
   if (camera_delay_frames < 0) return invalid_argument("online camera_delay_frames must be >= 0");
   if (!(band_s > 0 && camera_every_s > 0 && camera_history_s > 0)) return invalid_argument("online band_s, camera_every_s, camera_history_s must be > 0");
   if (!(relocalise_ratio > 1)) return invalid_argument("online relocalise_ratio must be > 1");

@@ -42,6 +42,9 @@ struct OnlineAlignOptions {
   }();
   double acquire_s = 20;            // video before the first alignment [s]
   double min_confidence = 0.3;      // of the global offset; below, wait for more (up to 3 x acquire_s)
+  // ... and of the camera correspondences within a quarter of the clamp (inter-subject, 20-45 s
+  // of video: 14-31 %, placed seconds wrong; 60 s: 77 %; simultaneous and intra, 20 s: 85-91 %).
+  double min_inliers = 0.5;
   double acquire_retry_s = 5;       // how often to try again meanwhile [s of video]
   int lag_frames = 30;              // committed results trail the newest video frame [video frames]
   double window_s = 10;             // sliding CTW window [s of video]
@@ -114,7 +117,7 @@ struct AcquireJob {
   Intrinsics intrinsics;
   std::optional<Rigid3> start;      // camera pose to start from
   OfflineAlignOptions align;
-  double min_confidence = 0;
+  double min_confidence = 0, min_inliers = 0;
 };
 struct AcquireSolution {
   std::uint64_t epoch = 0;
