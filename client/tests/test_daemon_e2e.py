@@ -57,6 +57,25 @@ def test_simultaneous_session_live(simultaneous, tmp_path, request):
     assert counts["/keypoints"] == frames and counts["/results"] == frames and counts["/mocap"] == report["sent"]["/mocap"]
 
 
+def test_sync_box_gives_the_warp(tmp_path, request):
+    # A sync box timestamps camera exposures and mocap frames on its clock: the warp is known,
+    # the first alignment needs 5 s of video (the camera) instead of 20.
+    session = synth(tmp_path / "synced", "--duration", "60", "--sync-box")
+    d = Daemon(tmp_path, session / "camera.yml")
+    request.addfinalizer(lambda: d.__exit__())
+    d.pump(1.0)
+    report = replay(session / "session.mcap", d.input, "--speed", "20", topics="/mocap,/keypoints,/sync")
+    d.pump(3.0)
+    assert len(d.by_frame) == report["sent"]["/keypoints"]
+    spatial, temporal_ms, _ = errors(d.by_frame, session / "truth.csv")
+    print(f"live with a sync box: spatial mean {spatial:.2f} px, temporal median {temporal_ms:.2f} ms")
+    assert temporal_ms < 0.5 and spatial < 8.5
+    status = d.statuses[-1]
+    streams = {s["name"]: s for s in status.streams}
+    assert streams["sync"]["received"] == report["sent"]["/sync"]
+    assert status.sync_confidence == 1.0
+
+
 def test_online_matches_offline(simultaneous, tmp_path, request):
     cli = program("mvalign", "daemon/app/mvalign")
     subprocess.run([cli, "align", "--mocap", str(simultaneous / "mocap.c3d"), "--keypoints", str(simultaneous / "keypoints.csv"),
@@ -77,8 +96,8 @@ def test_online_matches_offline(simultaneous, tmp_path, request):
     print(f"online {spatial_online:.2f} px vs offline {spatial_offline:.2f} px; warp within 2 frames: {within.mean():.3f}")
     # The daemon's results do not depend on how fast its worker threads are (the aligner's steps
     # follow a schedule in data time), so these bounds hold under load too. The issue asks for
-    # 1.2 x: 1.22 x here (5.00 vs 4.11 px on this session).
-    assert spatial_online <= 1.25 * spatial_offline
+    # 1.2 x and 95%: 1.07 x and 97.1% here (4.39 vs 4.11 px on this session).
+    assert spatial_online <= 1.2 * spatial_offline
     assert within.mean() >= 0.95
 
 

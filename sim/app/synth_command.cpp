@@ -61,14 +61,16 @@ SessionOptions session_options_from(Args* a) {
 int run_synth(const std::vector<std::string>& argv) {
   std::vector<std::string> names = kSessionOptionNames;
   names.push_back("out");
-  Args a = parse_args(argv, names, {"video", "no-openpose", "no-recording", "video-in-recording"});
+  Args a = parse_args(argv, names, {"video", "no-openpose", "no-recording", "video-in-recording", "sync-box"});
   SessionOptions o = session_options_from(&a);
+  o.sync_box = a.has("sync-box");
   if (!a.error.empty() || !a.positional.empty() || !a.get("out")) {
     std::fprintf(stderr, "%s%susage: mvalign-sim synth --out DIR [options]\n%s"
                  "  --video                 render video.avi (shaded body, MJPG)\n"
                  "  --video-in-recording    also put the frames (JPEG) into session.mcap\n"
                  "  --no-openpose           skip the OpenPose JSON folder\n"
-                 "  --no-recording          skip session.mcap\n",
+                 "  --no-recording          skip session.mcap\n"
+                 "  --sync-box              a sync box's edges in session.mcap (/sync: camera channel 0, mocap 1; simultaneous)\n",
                  a.error.c_str(), a.error.empty() ? "" : "\n\n", kSessionOptionsHelp);
     return 2;
   }

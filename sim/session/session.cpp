@@ -30,6 +30,7 @@ Status SessionOptions::check() const {
   MVALIGN_RETURN_IF_ERROR(detector.check());
   if (pairing == Pairing::kSimultaneous && (video || mistake_by_video || !video_files.empty()))
     return invalid_argument("a simultaneous session has one performance: no separate video performer or video mistake");
+  if (sync_box && pairing != Pairing::kSimultaneous) return invalid_argument("a sync box needs a simultaneous session (camera and mocap recording together)");
   if (!mocap_files.empty() && mistake != Mistake::kNone) return invalid_argument("mistakes are made in the Taiji score, not in mocap files");
   if (!mocap_files.empty() && pairing != Pairing::kSimultaneous && video_files.size() != mocap_files.size())
     return invalid_argument("with mocap files, another pairing needs as many video performer files (the same clips, in order)");

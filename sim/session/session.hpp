@@ -34,6 +34,10 @@ struct SessionOptions {
   VideoClockOptions clock;
   std::optional<double> video_start_s;  // default: 3 s into the mocap (simultaneous), 1 s otherwise
   DetectorModel detector = DetectorModel::cpm_like();
+  // Simultaneous only: a sync box timestamps every camera exposure (channel 0, its counter the
+  // frame number the detector's frames carry) and every mocap frame (channel 1, counter = frame
+  // number) on a clock of its own (offset and drift against both).
+  bool sync_box = false;
   std::uint32_t seed = 1;
   Status check() const;
 };

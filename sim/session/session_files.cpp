@@ -74,9 +74,25 @@ JointTable oracle_table(const Session& s) {
 
 }  // namespace
 
+namespace {
+
+// The sync box's clock: its own origin, 20 ppm fast, at microsecond resolution [ns].
+std::int64_t sync_box_ns(double mocap_timeline_s) {
+  const double t = (mocap_timeline_s + 41.25) * (1 + 20e-6);
+  return static_cast<std::int64_t>(std::llround(t * 1e6)) * 1000;
+}
+
+SyncEvent sync_edge(std::uint8_t channel, std::int64_t counter, double mocap_timeline_s) {
+  return SyncEvent{channel, true, static_cast<std::uint64_t>(counter), sync_box_ns(mocap_timeline_s)};
+}
+
+}  // namespace
+
 std::vector<recording::RecordedMessage> session_messages(const Session& s) {
   std::vector<recording::RecordedMessage> out;
   const MocapSequence& m = s.mocap.mocap;
+  const bool sync = s.options.sync_box;
+  std::vector<std::pair<std::int64_t, SyncEvent>> edges;  // [log time ns, edge]: one stream, numbered in time order
   out.reserve(static_cast<std::size_t>(m.frame_count) + 2 * s.frames.size());
   for (int f = 0; f < m.frame_count; ++f) {
     MocapFrame frame;
@@ -90,11 +106,14 @@ std::vector<recording::RecordedMessage> session_messages(const Session& s) {
       frame.occluded[static_cast<std::size_t>(j)] = !m.has(f, joint_at(j));
     }
     out.push_back(envelope(recording::kMocapTopic, to_ns(f / m.rate_hz), static_cast<std::uint64_t>(f), "sim-mocap", frame));
+    if (sync) edges.emplace_back(to_ns(f / m.rate_hz), sync_edge(1, f, f / m.rate_hz));
   }
   std::size_t other = 0;
   for (std::size_t i = 0; i < s.frames.size(); ++i) {
     const DeliveredFrame& d = s.frames[i];
     const int row = static_cast<int>(i);
+    // The exposure (simultaneous: the mocap moment the frame shows), once per frame.
+    if (sync && !d.duplicate) edges.emplace_back(to_ns(d.true_time_s), sync_edge(0, d.index, s.true_mocap_time_s[i]));
     KeypointFrame k;
     k.video_frame_index = d.index;
     k.capture_t_ns = d.stamp_ns;
@@ -118,6 +137,8 @@ std::vector<recording::RecordedMessage> session_messages(const Session& s) {
     t.duplicate = d.duplicate;
     out.push_back(envelope(recording::kTruthTopic, to_ns(d.true_time_s), static_cast<std::uint64_t>(i), "sim-truth", t));
   }
+  std::stable_sort(edges.begin(), edges.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (std::size_t e = 0; e < edges.size(); ++e) out.push_back(envelope(recording::kSyncTopic, edges[e].first, e, "sim-sync", edges[e].second));
   std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.log_time_ns < b.log_time_ns; });
   return out;
 }

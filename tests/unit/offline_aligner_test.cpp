@@ -156,6 +156,25 @@ TEST(OfflineAligner, AlignsTheFirstSecondsOfALiveSession) {
   EXPECT_LT(dt[dt.size() * 9 / 10], 0.3) << "no stretch of seconds placed early (it was 2.9 s)";
 }
 
+// Sync-box timestamps give the warp (here the true one, a slow nonlinear warp): the method only
+// fits the camera, and the warp comes out as it went in.
+TEST(OfflineAligner, AKnownWarpIsKept) {
+  const Scene s = make_scene(0.8, 5);
+  AlignInput in{&s.mocap, &s.detections, 30.0, s.camera.intrinsics, std::nullopt, &s.true_mocap_time};
+  Result<AlignmentRecord> rec = align_offline(in);
+  ASSERT_TRUE(rec) << rec.status().message();
+  EXPECT_EQ(rec->start, "sync-box timestamps");
+  EXPECT_DOUBLE_EQ(rec->global.confidence, 1.0);
+  EXPECT_NEAR(rec->global.offset_s, 6.0, 0.5) << "the line through a warp that swings 0.8 s";
+  const Errors e = evaluate(s, *rec);
+  EXPECT_LT(e.temporal_p95_ms, 0.01);
+  EXPECT_LT(e.spatial_mean_px, 8.5);
+  EXPECT_LT(rotation_error_deg(rec->camera.camera.cam_from_world.rotation, s.camera.cam_from_world.rotation), 1.0);
+  std::vector<double> short_warp(s.true_mocap_time.begin(), s.true_mocap_time.begin() + 10);
+  in.known_mocap_time_s = &short_warp;
+  EXPECT_FALSE(align_offline(in)) << "one mocap time per keypoint row";
+}
+
 TEST(OfflineAligner, BadInputStopsWithAClearMessage) {
   Scene s = make_scene(0.0, 7);
   AlignInput in{&s.mocap, &s.detections, 0.0, s.camera.intrinsics, std::nullopt};

@@ -55,6 +55,7 @@ OnlineRun run_online(const sim::SessionOptions& so, OnlineAlignOptions oo, bool 
     Result<Message> msg = wire::decode(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(m.envelope.data()), m.envelope.size()));
     if (!msg) continue;
     if (const auto* f = std::get_if<MocapFrame>(&msg->payload)) online.feed_mocap(*f);
+    if (const auto* e = std::get_if<SyncEvent>(&msg->payload)) online.feed_sync(*e);
     const auto* k = std::get_if<KeypointFrame>(&msg->payload);
     if (!k) continue;
     keep(online.feed_keypoints(*k));
@@ -173,6 +174,22 @@ TEST(OnlineAligner, FollowsAnotherTake) {
   const Errors e = errors(run);
   std::printf("  online intra-subject: spatial mean %.2f px, temporal median %.1f ms\n", e.spatial_mean_px, e.temporal_median_ms);
   EXPECT_LT(e.spatial_mean_px, 14.0);
+}
+
+// With a sync box the warp is known: the first alignment comes after 5 s (the camera is all it
+// fits) and every committed frame shows the mocap moment it was exposed with.
+TEST(OnlineAligner, TakesTheWarpFromASyncBox) {
+  sim::SessionOptions so;
+  so.mocap.duration_s = 60;
+  so.sync_box = true;
+  so.clock.drift_ppm = 80;  // the camera's own clock drifts: the box's edges do not care
+  const OnlineRun run = run_online(so, {});
+  ASSERT_EQ(run.results.size(), run.session.frames.size());
+  const Errors e = errors(run);
+  std::printf("  online with a sync box: spatial mean %.2f px, temporal median %.2f ms\n", e.spatial_mean_px, e.temporal_median_ms);
+  EXPECT_LT(e.temporal_median_ms, 0.5) << "the box's microsecond timestamps, not a frame's 33 ms";
+  EXPECT_LT(e.spatial_mean_px, 8.5);
+  EXPECT_DOUBLE_EQ(run.results.back().temporal_confidence, 1.0);
 }
 
 // Another performer, 8 % faster: the first 20-45 s of video are aligned seconds wrong (the camera

@@ -11,8 +11,9 @@ namespace mvalign {
 
 void OnlineAligner::schedule_acquire() {
   const int rows = video_.frame_count();
-  const int first_rows = static_cast<int>(options_.acquire_s * options_.video_rate_hz);
-  if (rows < first_rows || mocap_.frame_count < 0.5 * options_.acquire_s * mocap_.rate_hz) return;
+  const double seconds = synced() ? options_.sync_acquire_s : options_.acquire_s;
+  const int first_rows = static_cast<int>(seconds * options_.video_rate_hz);
+  if (rows < first_rows || mocap_.frame_count < 0.5 * seconds * mocap_.rate_hz) return;
   // Retry every `acquire_retry_s` of video, not every frame.
   const int retry = std::max(1, static_cast<int>(options_.acquire_retry_s * options_.video_rate_hz));
   if ((rows - first_rows) % retry != 0) return;
@@ -32,6 +33,7 @@ AcquireJob OnlineAligner::acquire_job(std::int64_t at, std::int64_t first, Keypo
   job.video_rate_hz = options_.video_rate_hz;
   job.intrinsics = options_.intrinsics;
   if (camera_) job.start = camera_->camera.cam_from_world;
+  job.known_mocap_time_s = synced_mocap_time_s(first, job.video.frame_count());
   job.align = options_.acquire;
   job.min_confidence = options_.min_confidence;
   job.min_inliers = options_.min_inliers;
@@ -69,7 +71,8 @@ std::optional<AcquireJob> OnlineAligner::prepare_acquire() {
 
 AcquireSolution OnlineAligner::solve_acquire(const AcquireJob& job) {
   AcquireSolution out{job.epoch, job.at, std::nullopt};
-  const AlignInput in{&job.mocap, &job.video, job.video_rate_hz, job.intrinsics, job.start};
+  const AlignInput in{&job.mocap, &job.video, job.video_rate_hz, job.intrinsics, job.start,
+                      job.known_mocap_time_s.empty() ? nullptr : &job.known_mocap_time_s};
   Result<AlignmentRecord> rec = align_offline(in, job.align);
   if (!rec) return out;
   // A head-height offset of low confidence may be a wrong peak: wait for more video.

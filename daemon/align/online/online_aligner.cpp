@@ -43,7 +43,7 @@ double median_joint_residual_px(const AlignmentResult& r) {
 
 Status OnlineAlignOptions::check() const {
   MVALIGN_RETURN_IF_ERROR(acquire.check());
-  if (!(acquire_s >= 2)) return invalid_argument("online acquire_s must be >= 2 s");
+  if (!(acquire_s >= 2 && sync_acquire_s >= 2)) return invalid_argument("online acquire_s and sync_acquire_s must be >= 2 s");
   if (lag_frames < 1 || lag_frames > 100000) return invalid_argument("online lag_frames must be in [1, 100000]");
   if (!(window_s > 1)) return invalid_argument("online window_s must be > 1 s");
   if (step_frames < 1) return invalid_argument("online step_frames must be >= 1");
@@ -59,7 +59,16 @@ Status OnlineAlignOptions::check() const {
   return Status::ok();
 }
 
-OnlineAligner::OnlineAligner(const OnlineAlignOptions& options) : options_(options) {}
+OnlineAligner::OnlineAligner(const OnlineAlignOptions& options) : options_(options), sync_(options.sync) {}
+
+void OnlineAligner::feed_sync(const SyncEvent& event) { sync_.feed(event); }
+
+std::vector<double> OnlineAligner::synced_mocap_time_s(std::int64_t first, int count) const {
+  std::vector<double> out;
+  if (!synced() || !(mocap_.rate_hz > 0)) return out;
+  for (int i = 0; i < count; ++i) out.push_back(*sync_.mocap_frame_of(first + i) / mocap_.rate_hz);
+  return out;
+}
 
 void OnlineAligner::start_epoch() {
   ++epoch_;

@@ -27,6 +27,7 @@
 #include <optional>
 #include <vector>
 
+#include "align/online/sync_clock.hpp"
 #include "align/pipeline/offline_aligner.hpp"
 #include "core/messages.hpp"
 #include "core/sequence.hpp"
@@ -41,6 +42,8 @@ struct OnlineAlignOptions {
     return o;
   }();
   double acquire_s = 20;            // video before the first alignment [s]
+  double sync_acquire_s = 5;        // ... with a sync box's timestamps (the warp is known: only the camera to fit) [s]
+  SyncClockOptions sync;
   double min_confidence = 0.3;      // of the global offset; below, wait for more (up to 3 x acquire_s)
   // ... and of the camera correspondences within a quarter of the clamp (inter-subject, 20-45 s
   // of video: 14-31 %, placed seconds wrong; 60 s: 77 %; simultaneous and intra, 20 s: 85-91 %).
@@ -87,6 +90,7 @@ struct WindowJob {
   std::vector<std::uint8_t> y_ok;   // per Y row and joint: projected (else Y holds the image centre)
   RowMatrixXd fallback;             // projected mocap at the predicted warp, for undetected joints
   std::vector<double> predicted;    // predicted warp [Y rows]
+  bool known = false;               // the prediction is the sync box's: no CTW, only the cleaning
   KeypointCleanerOptions clean;
   CtwOptions ctw;
   int smoothing_frames = 7;
@@ -116,6 +120,7 @@ struct AcquireJob {
   double video_rate_hz = 30;
   Intrinsics intrinsics;
   std::optional<Rigid3> start;      // camera pose to start from
+  std::vector<double> known_mocap_time_s;  // per video row, from the sync box; empty: none
   OfflineAlignOptions align;
   double min_confidence = 0, min_inliers = 0;
 };
@@ -149,6 +154,10 @@ class OnlineAligner {
   // A fixed reference performance (inter-subject sessions); live mocap frames are then ignored.
   void set_reference(MocapSequence reference);
   void feed_mocap(const MocapFrame& frame);
+  // A sync box's edge: once camera and mocap frames are both on its clock the warp is known
+  // (simultaneous sessions; ignored with a reference performance).
+  void feed_sync(const SyncEvent& event);
+  bool synced() const { return !fixed_reference_ && sync_.ready(); }
   // The main person of a keypoint frame; returns the results this frame lets us commit.
   std::vector<AlignmentResult> feed_keypoints(const KeypointFrame& frame);
   std::vector<AlignmentResult> flush();  // end of input: commit what is left
@@ -193,6 +202,8 @@ class OnlineAligner {
   std::int64_t next_step() const { return last_step_ + options_.step_frames; }
   bool window_blocked() const;      // by a camera refresh about to take effect, or a reacquisition
   std::int64_t reacquire_at() const;  // the frame a pending reacquisition aligns up to (lost_since_ set)
+  // Mocap time [s] of video frames [first, first + count) by the sync box; empty when not synced.
+  std::vector<double> synced_mocap_time_s(std::int64_t first, int count) const;
   void schedule_camera();           // a refresh is due: its job, from the state now
   void use_held_camera();           // a refresh takes effect
   void finish_in_flight();          // at the end of input
@@ -239,6 +250,7 @@ class OnlineAligner {
   double acquired_level_px_ = 0;           // their median soon after (re)acquisition
   std::optional<std::int64_t> lost_since_; // first frame of the residuals that said we are lost
   double confidence_ = 0;
+  SyncClock sync_;
   OnlineState state_ = OnlineState::kAcquiring;
 };
 

@@ -65,6 +65,11 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
     slope = std::clamp((last_known - job.predicted[static_cast<std::size_t>(known - 30)]) / 30.0, 0.5, 2.0);
   }
   for (int i = known + 1; i < n; ++i) job.predicted[static_cast<std::size_t>(i)] = last_known + slope * (i - known);
+  // With a sync box the warp is known: the window only cleans its detections.
+  if (const std::vector<double> synced = synced_mocap_time_s(anchor, n); !synced.empty()) {
+    for (int i = 0; i < n; ++i) job.predicted[static_cast<std::size_t>(i)] = (mocap_frame_of(synced[static_cast<std::size_t>(i)]) - job.f0) / per_video;
+    job.known = true;
+  }
   const int band = std::max(2, static_cast<int>(options_.band_s * rate));
   int m = static_cast<int>(std::ceil(job.predicted.back())) + band + 1;
   // Only the mocap that had arrived with the step's frame: the same window however late it runs.
@@ -150,6 +155,12 @@ WindowSolution OnlineAligner::solve_window(const WindowJob& job) {
   if (n == 0 || m == 0) return out;  // a step with nothing to solve
   Result<CleanedKeypoints> cleaned = clean_keypoints(job.rows, job.clean);
   if (!cleaned) return out;
+  if (job.known) {
+    for (double r : job.predicted) out.mocap_time_s.push_back(job.mocap_start_s + (job.f0 + std::clamp(r, 0.0, m - 1.0) * job.per_video) / job.mocap_rate_hz);
+    out.cleaned = std::move(*cleaned);
+    out.ok = true;
+    return out;
+  }
   RowMatrixXd X(n, 2 * kJointCount);
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < kJointCount; ++j) {

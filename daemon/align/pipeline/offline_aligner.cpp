@@ -60,6 +60,22 @@ std::optional<std::vector<double>> coarse_warp(const MocapSequence& mocap, const
   return out;
 }
 
+// The linear map a known warp follows (least squares), with full confidence.
+LinearTimeMap fit_time_map(const KeypointSequence& kp, double video_rate_hz, const std::vector<double>& mocap_time_s) {
+  double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (std::size_t r = 0; r < mocap_time_s.size(); ++r) {
+    const double x = static_cast<double>(kp.frame_index[r]) / video_rate_hz, y = mocap_time_s[r];
+    n += 1, sx += x, sy += y, sxx += x * x, sxy += x * y;
+  }
+  LinearTimeMap map;
+  const double det = n * sxx - sx * sx;
+  map.scale = det > 0 ? (n * sxy - sx * sy) / det : 1.0;
+  map.offset_s = n > 0 ? (sy - map.scale * sx) / n : 0.0;
+  map.drift_ppm = (map.scale - 1) * 1e6;
+  map.confidence = 1;
+  return map;
+}
+
 }  // namespace
 
 Status OfflineAlignOptions::check() const {
@@ -125,13 +141,19 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
     return kp.keypoints[k].confidence >= o.min_detection_confidence && (rec.cleaned.flags[k] & kMeasured);
   };
 
-  // 2. Global temporal alignment.
+  // 2. Global temporal alignment: from the sync box's timestamps, or from head height.
   progress("global temporal alignment", 0.05);
-  const SampledSignal hm = mocap_head_height(mocap);
-  const SampledSignal hv = video_head_height(kp, in.video_rate_hz);
-  Result<LinearTimeMap> global = estimate_global_offset(hm, hv, o.temporal);
-  if (!global) return global.status().with_context("global temporal alignment");
-  rec.global = *global;
+  const bool known_warp = in.known_mocap_time_s != nullptr;
+  if (known_warp) {
+    if (static_cast<int>(in.known_mocap_time_s->size()) != rows) return invalid_argument("the known warp needs one mocap time per keypoint row");
+    rec.global = fit_time_map(kp, in.video_rate_hz, *in.known_mocap_time_s);
+  } else {
+    const SampledSignal hm = mocap_head_height(mocap);
+    const SampledSignal hv = video_head_height(kp, in.video_rate_hz);
+    Result<LinearTimeMap> global = estimate_global_offset(hm, hv, o.temporal);
+    if (!global) return global.status().with_context("global temporal alignment");
+    rec.global = *global;
+  }
   if (rec.global.confidence < o.min_temporal_confidence)
     rec.warnings.push_back("global temporal alignment is ambiguous (confidence " + std::to_string(rec.global.confidence) + ")");
   std::vector<double> warp_frame(static_cast<std::size_t>(rows));  // mocap frame per keypoint row
@@ -140,6 +162,8 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
       warp_frame[static_cast<std::size_t>(r)] = (scale * video_time(r) + offset_s - mocap.start_time_s) * mocap.rate_hz;
   };
   set_linear_warp(rec.global.scale, rec.global.offset_s);
+  if (known_warp)
+    for (int r = 0; r < rows; ++r) warp_frame[static_cast<std::size_t>(r)] = ((*in.known_mocap_time_s)[static_cast<std::size_t>(r)] - mocap.start_time_s) * mocap.rate_hz;
 
   Intrinsics intr = in.intrinsics;
   McmcCameraOptions cam_opts = o.camera;
@@ -248,6 +272,11 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
           X(r, 2 * j + 1) = v.y();
         }
       }
+      if (known_warp) {  // the camera on the known warp is all there is to fit
+        out.converged = true;
+        out.history.push_back(log);
+        break;
+      }
       progress("round " + std::to_string(it + 1) + ": time warp", 0.1 + 0.8 * (it + 0.5) / o.max_iterations);
       std::vector<double> warp_y(static_cast<std::size_t>(rows));
       for (int r = 0; r < rows; ++r) warp_y[static_cast<std::size_t>(r)] = warp_frame[static_cast<std::size_t>(r)] / mocap_per_video;
@@ -291,13 +320,14 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
       double screen = 0;
     };
     std::vector<Candidate> candidates;
-    candidates.push_back({"head-height offset " + std::to_string(rec.global.offset_s) + " s", warp_frame, in.initial_cam_from_world, 0});
-    if (rec.global.confidence < o.ambiguous_confidence)
+    candidates.push_back({known_warp ? "sync-box timestamps" : "head-height offset " + std::to_string(rec.global.offset_s) + " s", warp_frame,
+                          in.initial_cam_from_world, 0});
+    if (!known_warp && rec.global.confidence < o.ambiguous_confidence)
       for (const auto& alternative : rec.global.alternatives) {
         set_linear_warp(1.0, alternative.first);
         candidates.push_back({"head-height offset " + std::to_string(alternative.first) + " s", warp_frame, in.initial_cam_from_world, 0});
       }
-    if (o.coarse_rate_hz > 0)
+    if (!known_warp && o.coarse_rate_hz > 0)
       if (auto coarse = coarse_warp(mocap, kp, in.video_rate_hz, o.coarse_rate_hz, o.ctw))
         candidates.push_back({"coarse CTW", *coarse, in.initial_cam_from_world, 0});
     progress("choosing between " + std::to_string(candidates.size()) + " starting warps", 0.07);
@@ -411,7 +441,7 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
 
   // 7. Sub-frame refinement of the warp: DTW works on whole video frames, so in windows of
   // `refine_window_s` try small shifts of the mocap time and keep the one that fits best.
-  if (o.refine_window_s > 0 && o.refine_shift_frames > 0) {
+  if (!known_warp && o.refine_window_s > 0 && o.refine_shift_frames > 0) {
     progress("sub-frame warp", 0.97);
     const double mocap_per_video = mocap.rate_hz / in.video_rate_hz;
     const int window = std::max(10, static_cast<int>(o.refine_window_s * in.video_rate_hz));

@@ -63,6 +63,9 @@ struct AlignInput {
   double video_rate_hz = 0;
   Intrinsics intrinsics;                       // width/height required; fx_px <= 0: focal unknown
   std::optional<Rigid3> initial_cam_from_world;
+  // Mocap time [s] of every keypoint row from a sync box (camera and mocap on one clock): the
+  // warp is then known. Steps 2 and 4 (and 7) are skipped; the camera is fitted on it.
+  const std::vector<double>* known_mocap_time_s = nullptr;
 };
 
 struct FrameAlignment {

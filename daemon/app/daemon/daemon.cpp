@@ -269,6 +269,8 @@ class DaemonImpl final : public Daemon {
     if (!running_) return;
     if (const auto* f = std::get_if<MocapFrame>(&m->payload)) {
       aligner_.feed_mocap(*f);
+    } else if (const auto* e = std::get_if<SyncEvent>(&m->payload)) {
+      aligner_.feed_sync(*e);
     } else if (const auto* k = std::get_if<KeypointFrame>(&m->payload)) {
       flushed_since_last_keypoints_ = false;
       received_at_[k->video_frame_index] = now;
@@ -483,6 +485,8 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& c) {
   o.window_s = c.window_s;
   o.step_frames = c.step_frames;
   o.acquire_s = c.acquire_s;
+  o.sync.camera_channel = c.sync_camera_channel;
+  o.sync.mocap_channel = c.sync_mocap_channel;
   o.camera_every_s = c.camera_every_s;
   o.mocap_keep_s = c.mocap_keep_s;
   o.video_rate_hz = c.video_rate_hz;

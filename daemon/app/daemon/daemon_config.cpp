@@ -72,6 +72,8 @@ const std::vector<Key>& keys() {
       INT_KEY("alignment.step_frames", step_frames, "a CTW step every this many video frames"),
       NUMBER_KEY("alignment.window_wait_ms", window_wait_ms, "a window step that takes longer (an overloaded machine) no longer holds results back: they go out on the predicted warp [ms]"),
       NUMBER_KEY("alignment.acquire_s", acquire_s, "video before the first alignment [s]"),
+      INT_KEY("sync.camera_channel", sync_camera_channel, "the sync box's channel of the camera exposures (counter = the keypoint frames' frame number)"),
+      INT_KEY("sync.mocap_channel", sync_mocap_channel, "the sync box's channel of the mocap frames (counter = the mocap frame number)"),
       NUMBER_KEY("alignment.camera_every_s", camera_every_s, "camera refresh period [s]"),
       NUMBER_KEY("alignment.mocap_keep_s", mocap_keep_s, "live mocap kept in memory [s]"),
       BOOL_KEY("recording.enabled", record, "record every input and output to MCAP"),
@@ -167,6 +169,9 @@ Status check_config(const DaemonConfig& c) {
   if (c.step_frames < 1) return invalid_argument("alignment.step_frames must be >= 1");
   if (!(c.window_wait_ms >= 0)) return invalid_argument("alignment.window_wait_ms must be >= 0");
   if (!(c.acquire_s >= 2)) return invalid_argument("alignment.acquire_s must be >= 2");
+  for (const auto& [name, channel] : {std::pair<const char*, int>{"sync.camera_channel", c.sync_camera_channel}, {"sync.mocap_channel", c.sync_mocap_channel}})
+    if (channel < 0 || channel > 255) return invalid_argument(std::string(name) + " must be in [0, 255]");
+  if (c.sync_camera_channel == c.sync_mocap_channel) return invalid_argument("sync.camera_channel and sync.mocap_channel must differ");
   if (!(c.camera_every_s > 0)) return invalid_argument("alignment.camera_every_s must be > 0");
   if (!(c.mocap_keep_s >= 2 * c.window_s)) return invalid_argument("alignment.mocap_keep_s must be at least twice alignment.window_s");
   if (!c.curve_secret_key.empty()) {
