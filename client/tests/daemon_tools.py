@@ -47,7 +47,8 @@ class Daemon:
         self.status.setsockopt(zmq.SUBSCRIBE, b"")
         self.control = ctx.socket(zmq.DEALER)
         self.control.connect(f"tcp://127.0.0.1:{ports['control']}")
-        self.by_frame = {}
+        self.by_frame = {}       # committed results
+        self.acquiring = set()   # frames that had an "acquiring" result
         self.statuses = []
 
     def pump(self, seconds):
@@ -65,6 +66,10 @@ class Daemon:
                     except zmq.Again:
                         break
                     r = mvalign.decode(buf).payload
+                    if r.state == "acquiring":  # before the first alignment, once per frame, ahead of its committed one
+                        assert r.video_frame_index not in self.by_frame and r.video_frame_index not in self.acquiring
+                        self.acquiring.add(r.video_frame_index)
+                        continue
                     assert r.video_frame_index not in self.by_frame, "committed results are sent once"
                     self.by_frame[r.video_frame_index] = r
             if self.status in events:

@@ -35,17 +35,24 @@ def daemon(session, tmp_path, request):
     return d
 
 
-def collect(sub, count, timeout_s=30.0, quiet_s=1.0):
-    """Messages until `count` of them (or `quiet_s` without one after that many, or the timeout)."""
+def collect(sub, count, timeout_s=30.0, quiet_s=1.0, keep=lambda m: True):
+    """Messages (those `keep` takes) until `count` of them (or `quiet_s` without one after that many,
+    or the timeout)."""
     out = []
     end = time.monotonic() + timeout_s
     while time.monotonic() < end:
         m = sub.receive(timeout_s=quiet_s if len(out) >= count else 0.2)
         if m is not None:
-            out.append(m)
+            if keep(m):
+                out.append(m)
         elif len(out) >= count:
             break
     return out
+
+
+def committed(m):
+    """Results after the first alignment ("acquiring" ones come before it, once per frame)."""
+    return m.payload.state == "committed"
 
 
 def test_control_client_commands(daemon, tmp_path):
@@ -74,12 +81,12 @@ def test_subscribers_get_every_result_and_status(daemon, session):
             mvalign.Subscriber(daemon.endpoints.status, "/status") as status:
         time.sleep(0.5)  # let the subscriptions reach the daemon
         report = replay(session / "session.mcap", daemon.input, "--speed", "20")
-        got = collect(results, report["sent"]["/keypoints"])
+        got = collect(results, report["sent"]["/keypoints"], keep=committed)
         statuses = collect(status, 1)
     frames = sorted(m.payload.video_frame_index for m in got)
     assert frames == list(range(report["sent"]["/keypoints"])), "every video frame, once, in order"
     health = results.health["mvalignd"]
-    assert health.gaps == 0 and health.restarts == 0 and health.received == len(frames)
+    assert health.gaps == 0 and health.restarts == 0 and health.received >= len(frames)
     assert statuses and isinstance(statuses[-1].payload, mvalign.Status)
     table = mvalign.ResultTable.from_results(m.payload for m in got)
     assert len(table) == len(frames) and table.per_joint()[-1]["located_pct"] > 90
@@ -92,7 +99,7 @@ def test_a_subscriber_follows_a_restarted_daemon(session, tmp_path, request):
     request.addfinalizer(sub.close)
     time.sleep(0.5)
     sent = replay(session / "session.mcap", first.input, "--speed", "20")["sent"]["/keypoints"]
-    before = collect(sub, sent)
+    before = collect(sub, sent, keep=committed)
     assert len(before) == sent
     first.stop()
     (tmp_path / "second").mkdir()
@@ -100,7 +107,7 @@ def test_a_subscriber_follows_a_restarted_daemon(session, tmp_path, request):
     request.addfinalizer(second.__exit__)
     time.sleep(1.0)  # the subscriber reconnects by itself (reconnect_ivl 100 ms)
     replay(session / "session.mcap", second.input, "--speed", "20")
-    after = collect(sub, sent)
+    after = collect(sub, sent, keep=committed)
     assert len(after) == sent, "results of the new daemon arrive on the same subscriber"
     assert sub.health["mvalignd"].restarts == 1
 
@@ -115,7 +122,8 @@ def test_asyncio_subscriber_and_control(daemon, session):
         replaying = loop.run_in_executor(None, lambda: replay(session / "session.mcap", daemon.input, "--speed", "20"))
         frames = []
         async for m in sub:
-            frames.append(m.payload.video_frame_index)
+            if committed(m):
+                frames.append(m.payload.video_frame_index)
             if replaying.done() and len(frames) >= replaying.result()["sent"]["/keypoints"]:
                 break
         report = await replaying
@@ -252,7 +260,7 @@ def test_curve_keys(session, tmp_path, request):
             mvalign.Subscriber(d.endpoints.results, "/results") as eavesdropper:
         time.sleep(0.5)
         sent = replay(session / "session.mcap", d.input, "--speed", "20")["sent"]["/keypoints"]
-        assert len(collect(results, sent)) == sent
+        assert len(collect(results, sent, keep=committed)) == sent
         assert eavesdropper.receive(timeout_s=0.5) is None
     bad = subprocess.run([program("mvalignd", "daemon/app/mvalignd"), "--check-config", "--set", 'security.curve_secret_key="short"',
                           "--set", f"camera.calibration={session / 'camera.yml'}"], capture_output=True, text=True, timeout=30)

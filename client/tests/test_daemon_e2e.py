@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
+import mvalign
 from daemon_tools import Daemon, replay, synth
 from sim_tools import program
 
@@ -49,12 +50,17 @@ def test_simultaneous_session_live(simultaneous, tmp_path, request):
     assert reply.ok and reply.state == "tracking"
     code, err = d.stop()
     assert code == 0, err
-    # The recording is complete: every input and every result.
+    # The recording is complete: every input and every result (a committed one per frame, after the
+    # "acquiring" ones of the frames before the first alignment).
     with open(d.recording, "rb") as f:
-        counts = {}
-        for _, channel, _ in make_reader(f).iter_messages():
+        counts, states = {}, {}
+        for _, channel, message in make_reader(f).iter_messages():
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
-    assert counts["/keypoints"] == frames and counts["/results"] == frames and counts["/mocap"] == report["sent"]["/mocap"]
+            if channel.topic == "/results":
+                state = mvalign.decode(message.data).payload.state
+                states[state] = states.get(state, 0) + 1
+    assert counts["/keypoints"] == frames and counts["/mocap"] == report["sent"]["/mocap"]
+    assert states["committed"] == frames and states["acquiring"] >= 20 * 30 - 30 and counts["/results"] == sum(states.values())
 
 
 def test_sync_box_gives_the_warp(tmp_path, request):

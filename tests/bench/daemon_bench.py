@@ -81,7 +81,7 @@ def main():
                 for sock, _ in poller.poll(100):
                     _, buf = sock.recv_multipart()
                     m = mvalign.decode(buf).payload
-                    if sock is results:
+                    if sock is results and m.state == "committed":  # "acquiring" results come first until the first alignment
                         got.add(m.video_frame_index)
                         stamps[m.video_frame_index] = (m.stage_times_ns[0], m.stage_times_ns[3])
                     else:
@@ -95,10 +95,11 @@ def main():
         out = subprocess.run([BUILD / "sim/mvalign-sim", "replay", tmp / "s/session.mcap", "--endpoint", f"tcp://127.0.0.1:{inp}",
                               "--speed", args.speed, "--topics", "/mocap,/keypoints"], capture_output=True, text=True, check=True)
         replay_s = time.time() - t0
-        # Until every result is in, or none came for 5 s (a daemon running behind still delivers).
+        # Until every result is in, or none came for 20 s (a daemon running behind still delivers; at the
+        # end of input it finishes inline what its workers held, a reacquisition included).
         frames = json.loads(out.stdout)["sent"]["/keypoints"]
         last_count, last_change = -1, time.time()
-        while len(got) < frames and time.time() - last_change < 5.0:
+        while len(got) < frames and time.time() - last_change < 20.0:
             time.sleep(0.2)
             if len(got) != last_count:
                 last_count, last_change = len(got), time.time()
@@ -114,7 +115,8 @@ def main():
         print(f"mvalignd, {args.minutes:g}-minute session, video {args.fps:g} fps + mocap 100 Hz, replayed at {args.speed} x "
               f"({report['log_span_s'] / replay_s:.1f} x real time achieved; synth {synth_s:.1f} s):")
         print(f"  per-frame processing p50 {lat['align']['p50_ms']:.3f} ms, p99 {lat['align']['p99_ms']:.3f} ms")
-        print(f"  ingest-to-publish beyond the lag p50 {lat['ingest_to_publish']['p50_ms']:.3f} ms, p99 {lat['ingest_to_publish']['p99_ms']:.3f} ms")
+        print(f"  ingest-to-publish beyond the lag p50 {lat['ingest_to_publish']['p50_ms']:.3f} ms, p99 {lat['ingest_to_publish']['p99_ms']:.3f} ms"
+              f" (a frame's first result); ingest-to-commit p50 {lat['ingest_to_commit']['p50_ms']:.3f} ms, p99 {lat['ingest_to_commit']['p99_ms']:.3f} ms")
         for stage in ("window_step", "camera_step", "acquisition"):
             if stage in lat:
                 print(f"  {stage} solve on its worker p50 {lat[stage]['p50_ms']:.1f} ms, p99 {lat[stage]['p99_ms']:.1f} ms")

@@ -14,7 +14,8 @@ namespace mvalign {
 namespace {
 
 struct OnlineRun {
-  std::vector<AlignmentResult> results;
+  std::vector<AlignmentResult> results;    // committed
+  std::vector<AlignmentResult> acquiring;  // the "acquiring" results before the first alignment
   sim::Session session;
   int relocalisations = 0, reacquisitions = 0;
 };
@@ -34,7 +35,7 @@ struct Workers {
 // Feeds a session's mocap and keypoint messages in log-time order, as the daemon would.
 // With `reference`, the mocap is a recorded performance given whole (another take or performer).
 OnlineRun run_online(const sim::SessionOptions& so, OnlineAlignOptions oo, bool reference = false, std::optional<Workers> workers = {}) {
-  OnlineRun run{{}, *sim::synthesize_session(so)};
+  OnlineRun run{{}, {}, *sim::synthesize_session(so)};
   oo.intrinsics = run.session.rig.nominal.intrinsics;
   oo.video_rate_hz = so.clock.rate_hz;
   oo.external_steps = workers.has_value();
@@ -45,7 +46,7 @@ OnlineRun run_online(const sim::SessionOptions& so, OnlineAlignOptions oo, bool 
   std::optional<AcquireJob> acquisition;
   std::int64_t window_due = 0, camera_due = 0, acquire_due = 0;
   auto keep = [&](std::vector<AlignmentResult> results) {
-    for (AlignmentResult& r : results) run.results.push_back(std::move(r));
+    for (AlignmentResult& r : results) (r.state == ResultState::kCommitted ? run.results : run.acquiring).push_back(std::move(r));
   };
   auto due = [&](std::int64_t newest, int delay) {
     if (workers->stalled_from >= 0 && newest >= workers->stalled_from && newest < workers->stalled_until) return workers->stalled_until;
@@ -76,7 +77,7 @@ OnlineRun run_online(const sim::SessionOptions& so, OnlineAlignOptions oo, bool 
     }
     if (workers->overdue_frames >= 0) keep(online.commit_overdue(newest - workers->overdue_frames));
   }
-  for (AlignmentResult& r : online.flush()) run.results.push_back(std::move(r));
+  keep(online.flush());
   run.relocalisations = online.relocalisations();
   run.reacquisitions = online.reacquisitions();
   return run;
@@ -118,6 +119,30 @@ TEST(OnlineAligner, CommitsEveryFrameOnceInOrderAndMatchesTheTruth) {
               e.spatial_mean_px, e.temporal_median_ms, e.frames, run.relocalisations, run.reacquisitions);
   EXPECT_LT(e.spatial_mean_px, 8.5);
   EXPECT_LT(e.temporal_median_ms, 33.4);
+}
+
+// Until the first alignment lands (20 s of video or more, then its solve on a worker: 40 frames here),
+// every frame lag_frames old gets an "acquiring" result: its detections, nothing projected.
+TEST(OnlineAligner, SaysAcquiringUntilTheFirstAlignment) {
+  sim::SessionOptions so;
+  so.mocap.duration_s = 40;
+  Workers w;
+  w.acquire_delay = 40;
+  const OnlineRun run = run_online(so, {}, false, w);
+  ASSERT_EQ(run.results.size(), run.session.frames.size()) << "and then every frame committed";
+  // Frames 0 .. (600 + 40) - 30 at least (an attempt may wait for more video, up to 60 s).
+  ASSERT_GE(run.acquiring.size(), static_cast<std::size_t>(20 * 30 + 40 - 30 + 1));
+  ASSERT_LE(run.acquiring.size(), static_cast<std::size_t>(60 * 30 + 40 - 30 + 1));
+  for (std::size_t i = 0; i < run.acquiring.size(); ++i) {
+    const AlignmentResult& r = run.acquiring[i];
+    ASSERT_EQ(r.video_frame_index, static_cast<std::int64_t>(i));
+    EXPECT_TRUE(std::isnan(r.mocap_time_s));
+    const Keypoint2& k = run.session.seen.detected.keypoints[KeypointSequence::at(static_cast<int>(i), Joint::kNeck)];
+    const JointAlignment& neck = r.joints[static_cast<std::size_t>(index(Joint::kNeck))];
+    EXPECT_TRUE(std::isnan(neck.projected_px.x()));
+    EXPECT_FLOAT_EQ(neck.detected_px.x(), k.x_px);
+    EXPECT_FLOAT_EQ(neck.confidence, k.confidence);
+  }
 }
 
 // At 60 fps a window step comes every 1/6 s. With several CCA + DTW alternations per step the
@@ -220,7 +245,8 @@ TEST(OnlineAligner, MemoryStaysBoundedOnALongStream) {
   for (const auto& m : sim::session_messages(s)) {
     Result<Message> msg = wire::decode(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(m.envelope.data()), m.envelope.size()));
     if (const auto* f = std::get_if<MocapFrame>(&msg->payload)) online.feed_mocap(*f);
-    if (const auto* k = std::get_if<KeypointFrame>(&msg->payload)) committed += online.feed_keypoints(*k).size();
+    if (const auto* k = std::get_if<KeypointFrame>(&msg->payload))
+      for (const AlignmentResult& r : online.feed_keypoints(*k)) committed += r.state == ResultState::kCommitted;
     max_mocap = std::max(max_mocap, online.mocap_frames());
     max_rows = std::max(max_rows, online.video_rows());
   }
@@ -253,7 +279,8 @@ TEST(OnlineAligner, AcquiresAgainWhenLost) {
     if (!k) continue;
     KeypointFrame shown = *k;
     if (k->video_frame_index >= kCut) shown.persons = frames[k->video_frame_index + kSkip].persons;
-    for (AlignmentResult& r : online.feed_keypoints(shown)) results.push_back(std::move(r));
+    for (AlignmentResult& r : online.feed_keypoints(shown))
+      if (r.state == ResultState::kCommitted) results.push_back(std::move(r));
   }
   EXPECT_GE(online.reacquisitions(), 1);
   // Well after the jump, the warp is right again (true time: that of the frame shown).

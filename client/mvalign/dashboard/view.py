@@ -85,7 +85,8 @@ class SessionView:
             picked = frames[::step]
             if frames and picked[-1] != frames[-1]:
                 picked.append(frames[-1])
-            warp = [[f, round(self._rows[f][0], 4)] for f in picked]
+            # An "acquiring" result has no mocap time yet (NaN; JSON has none: null).
+            warp = [[f, round(self._rows[f][0], 4) if np.isfinite(self._rows[f][0]) else None] for f in picked]
             error = []
             for f in picked:
                 res = self._rows[f][3]
@@ -123,7 +124,7 @@ class SessionView:
             f = self._frames[i]
             t, projected, detected, residual = self._rows[f]
             image = self._nearest_image(f)
-        return {"video_frame": f, "mocap_time_s": round(t, 4), "projected": _finite_list(projected),
+        return {"video_frame": f, "mocap_time_s": round(t, 4) if np.isfinite(t) else None, "projected": _finite_list(projected),
                 "detected": _finite_list(detected), "residual": _finite_list(residual),
                 "image_frame": image}
 

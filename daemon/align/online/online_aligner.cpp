@@ -85,7 +85,7 @@ void OnlineAligner::reset() {
   cleaned_ = CleanedKeypoints{};
   warp_s_.clear();
   mocap_end_.clear();
-  first_index_ = committed_until_ = last_step_ = last_camera_ = cleaned_first_ = warp_from_ = 0;
+  first_index_ = committed_until_ = announced_until_ = last_step_ = last_camera_ = cleaned_first_ = warp_from_ = 0;
   camera_.reset();
   camera_level_px_ = 0;
   high_residuals_ = 0;
@@ -154,7 +154,7 @@ void OnlineAligner::feed_mocap(const MocapFrame& frame) {
 std::vector<AlignmentResult> OnlineAligner::feed_keypoints(const KeypointFrame& frame) {
   const std::int64_t index = frame.video_frame_index;
   if (video_.frame_count() == 0) {
-    first_index_ = committed_until_ = last_step_ = last_camera_ = warp_from_ = index;
+    first_index_ = committed_until_ = announced_until_ = last_step_ = last_camera_ = warp_from_ = index;
     video_.rate_hz = options_.video_rate_hz;
     video_.layout = "canonical";
     video_.image_width_px = options_.intrinsics.width_px;
@@ -180,10 +180,38 @@ std::vector<AlignmentResult> OnlineAligner::feed_keypoints(const KeypointFrame& 
   }
   if (state_ == OnlineState::kAcquiring) {
     schedule_acquire();
-    return options_.external_steps ? std::vector<AlignmentResult>{} : run_acquisitions_inline();
+    std::vector<AlignmentResult> out = options_.external_steps ? std::vector<AlignmentResult>{} : run_acquisitions_inline();
+    append(&out, announce_acquiring());
+    return out;
   }
   maybe_reacquire();
   return options_.external_steps ? std::vector<AlignmentResult>{} : run_steps_inline();
+}
+
+std::vector<AlignmentResult> OnlineAligner::announce_acquiring() {
+  std::vector<AlignmentResult> out;
+  if (!options_.announce_acquiring || state_ != OnlineState::kAcquiring) return out;
+  for (announced_until_ = std::max(announced_until_, committed_until_); announced_until_ <= newest_frame() - options_.lag_frames; ++announced_until_)
+    out.push_back(acquiring_result(row_of(announced_until_)));
+  return out;
+}
+
+AlignmentResult OnlineAligner::acquiring_result(int row) const {
+  AlignmentResult r;
+  r.video_frame_index = first_index_ + row;
+  r.mocap_time_s = kNaN;
+  r.state = ResultState::kAcquiring;
+  for (int j = 0; j < kJointCount; ++j) {
+    const Keypoint2& k = video_.keypoints[KeypointSequence::at(row, joint_at(j))];
+    JointAlignment& ja = r.joints[static_cast<std::size_t>(j)];
+    ja.projected_px = Eigen::Vector2f(NAN, NAN);
+    ja.detected_px = {k.x_px, k.y_px};
+    ja.confidence = k.confidence;
+    ja.flags = k.confidence > 0 ? kMeasured : 0;
+  }
+  r.mean_residual_px = -1.0f;
+  r.temporal_confidence = static_cast<float>(confidence_);
+  return r;
 }
 
 std::vector<AlignmentResult> OnlineAligner::run_steps_inline() {

@@ -50,6 +50,10 @@ struct OnlineAlignOptions {
   double min_inliers = 0.5;
   double acquire_retry_s = 5;       // how often to try again meanwhile [s of video]
   int lag_frames = 30;              // committed results trail the newest video frame [video frames]
+  // Until the first alignment, each frame lag_frames old gets a result saying "acquiring" (its
+  // detections, nothing projected; DESIGN section 5 item 7); its committed result follows the
+  // alignment. Clients keep a frame's last result.
+  bool announce_acquiring = true;
   double window_s = 10;             // sliding CTW window [s of video]
   int step_frames = 5;              // a CTW step every this many new video frames (5: 1.21 x offline at 30 fps, 10: 1.24 x)
   double band_s = 1.5;              // DTW band around the predicted warp [s]
@@ -197,6 +201,8 @@ class OnlineAligner {
   bool acquire_now();        // end of input: on whatever there is, at once
   std::vector<AlignmentResult> run_acquisitions_inline();  // every job queued, in order
   std::vector<AlignmentResult> run_steps_inline();
+  std::vector<AlignmentResult> announce_acquiring();  // "acquiring" results of the frames now lag_frames old
+  AlignmentResult acquiring_result(int row) const;
   void maybe_reacquire();    // schedules the reacquisition once its frame has come
   void install_acquisition(const AcquireJob& job, AlignmentRecord record);
   std::int64_t next_step() const { return last_step_ + options_.step_frames; }
@@ -230,6 +236,7 @@ class OnlineAligner {
   std::deque<double> warp_s_;       // mocap time per video row [s]; NaN where not yet estimated
   std::deque<std::int64_t> mocap_end_;  // per video row: the live mocap frame number it arrived after
   std::int64_t committed_until_ = 0;
+  std::int64_t announced_until_ = 0;  // next frame to get an "acquiring" result
   // First frame of the warp as it now runs (acquisition, or the last reacquisition): windows,
   // slopes and camera refreshes look no further back, as frames committed before a reacquisition
   // are final but belong to the warp that was lost.

@@ -275,20 +275,22 @@ class DaemonImpl final : public Daemon {
       flushed_since_last_keypoints_ = false;
       received_at_[k->video_frame_index] = now;
       const std::int64_t t0 = monotonic_ns();
-      const bool acquiring = aligner_.state() == OnlineState::kAcquiring;
-      publish_results(aligner_.feed_keypoints(*k), !acquiring);
+      publish_results(aligner_.feed_keypoints(*k));  // "acquiring" results until the first alignment
       drive_steps();
       align_ms_.add((monotonic_ns() - t0) * 1e-6);
     }
   }
 
   // Ingest-to-publish beyond the lag: from the arrival of frame v + lag_frames (which makes frame
-  // v due) to v's result going out; waiting for a window step counts. Frames committed in a burst
-  // (at acquisition, or at the end of a stream) are not counted.
+  // v due) to v's first result going out: "acquiring" until the first alignment, committed after.
+  // Ingest-to-commit: the same to v's committed result; it includes the frames that arrive while
+  // the first alignment solves, and waits for window steps. Frames committed in a burst (at
+  // acquisition, or at the end of a stream) count in neither.
   void publish_results(std::vector<AlignmentResult> results, bool count_latency = true) {
     for (AlignmentResult& r : results) {
-      const std::int64_t now = monotonic_ns();
-      auto it = received_at_.find(r.video_frame_index);
+      const std::int64_t now = monotonic_ns(), v = r.video_frame_index;
+      const bool committed = r.state == ResultState::kCommitted;
+      auto it = received_at_.find(v);
       r.stage_times.received_t_ns = it != received_at_.end() ? it->second : 0;
       r.stage_times.aligned_t_ns = now;
       r.stage_times.published_t_ns = now;
@@ -298,11 +300,14 @@ class DaemonImpl final : public Daemon {
       if (recorder_) record(recording::kResultsTopic, bytes_of(bytes));
       if (count_latency) {
         // Frames the schedule commits before frame v + lag arrives count as no wait at all.
-        auto due = received_at_.find(r.video_frame_index + options_.lag_frames);
-        ingest_ms_.add(due != received_at_.end() ? (now - due->second) * 1e-6 : 0.0);
+        auto due = received_at_.find(v + options_.lag_frames);
+        const double wait_ms = due != received_at_.end() ? (now - due->second) * 1e-6 : 0.0;
+        if (v >= first_unpublished_) ingest_ms_.add(wait_ms);
+        if (committed) commit_ms_.add(wait_ms);
       }
-      if (it != received_at_.end()) received_at_.erase(received_at_.begin(), std::next(it));
-      ++published_;
+      first_unpublished_ = std::max(first_unpublished_, v + 1);
+      if (committed && it != received_at_.end()) received_at_.erase(received_at_.begin(), std::next(it));
+      published_ += committed;
     }
   }
 
@@ -313,6 +318,7 @@ class DaemonImpl final : public Daemon {
     for (const StreamMonitor* m : {&mocap_, &keypoints_, &video_, &sync_}) s.streams.push_back(m->stats(now, config_.stall_s));
     s.latencies = {{"align", static_cast<float>(align_ms_.percentile(0.5)), static_cast<float>(align_ms_.percentile(0.99))},
                    {"ingest_to_publish", static_cast<float>(ingest_ms_.percentile(0.5)), static_cast<float>(ingest_ms_.percentile(0.99))},
+                   {"ingest_to_commit", static_cast<float>(commit_ms_.percentile(0.5)), static_cast<float>(commit_ms_.percentile(0.99))},
                    {"window_step", static_cast<float>(window_ms_.percentile(0.5)), static_cast<float>(window_ms_.percentile(0.99))},
                    {"camera_step", static_cast<float>(camera_ms_.percentile(0.5)), static_cast<float>(camera_ms_.percentile(0.99))},
                    {"acquisition", static_cast<float>(acquire_ms_.percentile(0.5)), static_cast<float>(acquire_ms_.percentile(0.99))}};
@@ -324,7 +330,7 @@ class DaemonImpl final : public Daemon {
     s.lag_frames = options_.lag_frames;
     s.recording = recorder_.has_value();
     s.recording_path = recorder_ ? recorder_->path().string() : "";
-    std::string msg = std::to_string(published_) + " results published";
+    std::string msg = std::to_string(published_) + " results committed";
     if (reference_) msg += ", reference " + reference_->source.path;
     if (aligner_.relocalisations() > 0) msg += ", camera relocalised " + std::to_string(aligner_.relocalisations()) + " times";
     for (const StreamMonitor* m : {&mocap_, &keypoints_})
@@ -364,13 +370,14 @@ class DaemonImpl final : public Daemon {
     ControlReply reply{r.request_id, true, "", DaemonState::kIdle};
     switch (r.command) {
       case ControlCommand::kStateQuery:
-        reply.message = std::to_string(published_) + " results published, " + std::to_string(keypoints_.received()) + " keypoint frames received";
+        reply.message = std::to_string(published_) + " results committed, " + std::to_string(keypoints_.received()) + " keypoint frames received";
         break;
       case ControlCommand::kStart: running_ = true; reply.message = "running"; break;
       case ControlCommand::kStop: running_ = false; reply.message = "stopped: inputs are counted and recorded, not aligned"; break;
       case ControlCommand::kReset:
         aligner_.reset();  // steps in flight belong to the old state: their solutions are dropped
         received_at_.clear();
+        first_unpublished_ = 0;  // frame numbers may start again
         reply.message = "reset: acquiring again";
         break;
       case ControlCommand::kLoadReference: {
@@ -463,7 +470,8 @@ class DaemonImpl final : public Daemon {
   std::optional<recording::Recorder> recorder_;
   StreamMonitor mocap_{"mocap"}, keypoints_{"keypoints"}, video_{"video"}, sync_{"sync"};
   std::map<const StreamMonitor*, ClockWatch> clocks_;
-  LatencySummary align_ms_, ingest_ms_, window_ms_, camera_ms_, acquire_ms_;  // [ms]: per frame on the loop, beyond the lag, worker solves
+  LatencySummary align_ms_, ingest_ms_, commit_ms_, window_ms_, camera_ms_, acquire_ms_;  // [ms]: per frame on the loop, beyond the lag (first result, committed), worker solves
+  std::int64_t first_unpublished_ = 0;  // frames before it have had a result
   std::map<std::int64_t, std::int64_t> received_at_;  // video frame -> when its keypoints arrived [ns]
   std::uint64_t results_seq_ = 0, status_seq_ = 0, control_seq_ = 0, published_ = 0;
   std::int64_t started_ns_ = 0;
