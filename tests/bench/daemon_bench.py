@@ -17,6 +17,7 @@ import tempfile
 import threading
 import time
 
+import numpy as np
 import zmq
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -65,7 +66,7 @@ def main():
         status = ctx.socket(zmq.SUB)
         status.connect(f"tcp://127.0.0.1:{st}")
         status.setsockopt(zmq.SUBSCRIBE, b"")
-        memory, got, last, stamps = [], set(), [None], {}
+        memory, got, last, stamps, first = [], set(), [None], {}, {}
         done = threading.Event()
 
         def watch():
@@ -81,9 +82,13 @@ def main():
                 for sock, _ in poller.poll(100):
                     _, buf = sock.recv_multipart()
                     m = mvalign.decode(buf).payload
-                    if sock is results and m.state == "committed":  # "acquiring" results come first until the first alignment
-                        got.add(m.video_frame_index)
-                        stamps[m.video_frame_index] = (m.stage_times_ns[0], m.stage_times_ns[3])
+                    if sock is results:
+                        # [received, published] of each frame's first result ("acquiring" until the first
+                        # alignment) and of its committed one
+                        first.setdefault(m.video_frame_index, (m.stage_times_ns[0], m.stage_times_ns[3], m.state))
+                        if m.state == "committed":
+                            got.add(m.video_frame_index)
+                            stamps[m.video_frame_index] = (m.stage_times_ns[0], m.stage_times_ns[3])
                     else:
                         last[0] = m
 
@@ -122,6 +127,15 @@ def main():
                 print(f"  {stage} solve on its worker p50 {lat[stage]['p50_ms']:.1f} ms, p99 {lat[stage]['p99_ms']:.1f} ms")
         print(f"  results {len(got)} of {frames} video frames ({'no loss' if len(got) == frames else 'LOSS'}), "
               f"not taken by the daemon {report['not_taken']}; the last came {drained_s:.1f} s after the replay ended")
+        # Over the whole run, from the results' own stamps: publish of v minus receipt of v + lag [ms].
+        def beyond_lag(table, frames_):
+            return np.array([(table[v][1] - first[v + LAG_FRAMES][0]) * 1e-6 for v in frames_ if v + LAG_FRAMES in first])
+        announced = [v for v in first if first[v][2] == "acquiring"]
+        tracked = [v for v in stamps if first[v][2] == "committed"]
+        w_first, w_tracked, w_announced = beyond_lag(first, list(first)), beyond_lag(stamps, tracked), beyond_lag(stamps, announced)
+        print(f"  over every frame: first result beyond the lag p99 {np.percentile(w_first, 99):.2f} ms, max {w_first.max():.1f} ms; "
+              f"committed, frames tracked ({len(tracked)}): p99 {np.percentile(w_tracked, 99):.2f} ms, max {w_tracked.max():.1f} ms; "
+              f"committed after an 'acquiring' result ({len(announced)} frames): max {w_announced.max() if len(w_announced) else 0:.0f} ms")
         if args.waits:
             # From the results' own stamps: publish of v minus receipt of v + lag [ms], the worst ones.
             waits = sorted(((stamps[v][1] - stamps[v + LAG_FRAMES][0]) * 1e-6, v) for v in stamps if v + LAG_FRAMES in stamps and v > args.waits_after)

@@ -35,6 +35,9 @@ AcquireJob OnlineAligner::acquire_job(std::int64_t at, std::int64_t first, Keypo
   if (camera_) job.start = camera_->camera.cam_from_world;
   job.known_mocap_time_s = synced_mocap_time_s(first, job.video.frame_count());
   job.align = options_.acquire;
+  // Again after a loss the camera is known and windows wait for the answer: the best screened
+  // start only (each finalist is a whole alignment; an hour at 20 x fell 6 s behind with two).
+  if (again) job.align.max_finalists = 1;
   job.min_confidence = options_.min_confidence;
   job.min_inliers = options_.min_inliers;
   return job;

@@ -133,9 +133,10 @@ double refine_shift(const WindowJob& job, const CleanedKeypoints& cleaned, const
     }
     return offset_fit_cost(detected, projected, use, job.clamp_px).first;
   };
+  const int stride = std::max(1, job.refine_rows / 75);  // 75 rows tell a sub-frame shift about as well as all (5 s: 150 at 30 fps, 300 at 60)
   return best_shift([&](double s) {
     double sum = 0;
-    for (int i = first; i < n; ++i) {
+    for (int i = first; i < n; i += stride) {
       const double y = rows[static_cast<std::size_t>(i)];
       // Only rows that every shift keeps inside the mocap: one outside would cost nothing.
       if (y - job.refine_shift_frames >= 0 && y + job.refine_shift_frames <= m - 1) sum += frame_cost(i, y + s);

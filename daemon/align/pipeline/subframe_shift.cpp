@@ -3,24 +3,37 @@
 #include <algorithm>
 #include <vector>
 
-#include "align/pipeline/warp_tools.hpp"
 
 namespace mvalign {
+
+namespace {
+
+// median_of (warp_tools) on the first n values of a small array: no allocation, as this runs for
+// every row and shift of every window.
+double median_first(std::array<double, kJointCount> v, std::size_t n) {
+  const auto mid = v.begin() + static_cast<long>(n / 2);
+  std::nth_element(v.begin(), mid, v.begin() + static_cast<long>(n));
+  return *mid;
+}
+
+}  // namespace
 
 std::pair<double, int> offset_fit_cost(const std::array<Eigen::Vector2d, kJointCount>& detected_px,
                                        const std::array<Eigen::Vector2d, kJointCount>& projected_px,
                                        const std::array<bool, kJointCount>& usable, double clamp_px) {
-  std::vector<double> dx, dy;
+  std::array<double, kJointCount> dx{}, dy{};
+  std::size_t n = 0;
   for (std::size_t k = 0; k < static_cast<std::size_t>(kJointCount); ++k)
     if (usable[k]) {
-      dx.push_back(detected_px[k].x() - projected_px[k].x());
-      dy.push_back(detected_px[k].y() - projected_px[k].y());
+      dx[n] = detected_px[k].x() - projected_px[k].x();
+      dy[n] = detected_px[k].y() - projected_px[k].y();
+      ++n;
     }
-  if (dx.size() < 3) return {0.0, 0};
-  const Eigen::Vector2d offset(median_of(dx), median_of(dy));
+  if (n < 3) return {0.0, 0};
+  const Eigen::Vector2d offset(median_first(dx, n), median_first(dy, n));
   double sum = 0;
-  for (std::size_t i = 0; i < dx.size(); ++i) sum += std::min((Eigen::Vector2d(dx[i], dy[i]) - offset).norm(), clamp_px);
-  return {sum, static_cast<int>(dx.size())};
+  for (std::size_t i = 0; i < n; ++i) sum += std::min((Eigen::Vector2d(dx[i], dy[i]) - offset).norm(), clamp_px);
+  return {sum, static_cast<int>(n)};
 }
 
 double best_shift(const std::function<double(double)>& cost, double max_shift, int steps) {
