@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <map>
 #include <optional>
 
@@ -190,16 +191,20 @@ TEST(OnlineAligner, LateWorkersDelayResultsButDoNotChangeThem) {
   for (std::size_t i = 0; i < overdue.results.size(); ++i) ASSERT_EQ(overdue.results[i].video_frame_index, static_cast<std::int64_t>(i));
 }
 
-TEST(OnlineAligner, FollowsAnotherTake) {
+// A 90 s session recorded apart: its mocap as the reference, every frame committed once.
+Errors run_recorded_apart(sim::Pairing pairing) {
   sim::SessionOptions so;
-  so.pairing = sim::Pairing::kIntraSubject;
+  so.pairing = pairing;
   so.mocap.duration_s = 90;
   const OnlineRun run = run_online(so, {}, true);
-  ASSERT_EQ(run.results.size(), run.session.frames.size());
+  EXPECT_EQ(run.results.size(), run.session.frames.size());
   const Errors e = errors(run);
-  std::printf("  online intra-subject: spatial mean %.2f px, temporal median %.1f ms\n", e.spatial_mean_px, e.temporal_median_ms);
-  EXPECT_LT(e.spatial_mean_px, 14.0);
+  std::printf("  online %s: spatial mean %.2f px, temporal median %.1f ms\n", std::string(sim::pairing_name(pairing)).c_str(), e.spatial_mean_px,
+              e.temporal_median_ms);
+  return e;
 }
+
+TEST(OnlineAligner, FollowsAnotherTake) { EXPECT_LT(run_recorded_apart(sim::Pairing::kIntraSubject).spatial_mean_px, 14.0); }
 
 // With a sync box the warp is known: the first alignment comes after 5 s (the camera is all it
 // fits) and every committed frame shows the mocap moment it was exposed with.
@@ -221,13 +226,7 @@ TEST(OnlineAligner, TakesTheWarpFromASyncBox) {
 // fits a quarter of the joints), and the frames committed from them were 2 s off. The first
 // alignment now waits for one that fits (60 s here).
 TEST(OnlineAligner, WaitsForAFirstAlignmentThatFitsAnotherPerformer) {
-  sim::SessionOptions so;
-  so.pairing = sim::Pairing::kInterSubject;
-  so.mocap.duration_s = 90;
-  const OnlineRun run = run_online(so, {}, true);
-  ASSERT_EQ(run.results.size(), run.session.frames.size());
-  const Errors e = errors(run);
-  std::printf("  online inter-subject: spatial mean %.2f px, temporal median %.1f ms\n", e.spatial_mean_px, e.temporal_median_ms);
+  const Errors e = run_recorded_apart(sim::Pairing::kInterSubject);
   EXPECT_LT(e.spatial_mean_px, 18.0) << "offline: 14.5 px; taking the first 20 s: 28.1 px";
   EXPECT_LT(e.temporal_median_ms, 50.0) << "taking the first 20 s: 72 ms";
 }

@@ -49,6 +49,8 @@ Status OnlineAlignOptions::check() const {
   if (step_frames < 1) return invalid_argument("online step_frames must be >= 1");
   if (!(refine_s >= 0)) return invalid_argument("online refine_s must be >= 0");
   if (!(min_inliers >= 0 && min_inliers <= 1)) return invalid_argument("online min_inliers must be in [0, 1]");
+  if (sync.min_edges < 2 || sync.max_edges < sync.min_edges || sync.camera_channel == sync.mocap_channel)
+    return invalid_argument("online sync: min_edges >= 2, max_edges >= min_edges, and two channels");
   if (camera_delay_frames < 0) return invalid_argument("online camera_delay_frames must be >= 0");
   if (!(band_s > 0 && camera_every_s > 0 && camera_history_s > 0)) return invalid_argument("online band_s, camera_every_s, camera_history_s must be > 0");
   if (!(relocalise_ratio > 1)) return invalid_argument("online relocalise_ratio must be > 1");
