@@ -72,10 +72,6 @@ JointTable oracle_table(const Session& s) {
   return t;
 }
 
-}  // namespace
-
-namespace {
-
 // The sync box's clock: its own origin, 20 ppm fast, at microsecond resolution [ns].
 std::int64_t sync_box_ns(double mocap_timeline_s) {
   const double t = (mocap_timeline_s + 41.25) * (1 + 20e-6);

@@ -245,6 +245,11 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
       ri = est->camera.intrinsics;
       pose = est->camera.cam_from_world;
       log.camera_distance_px = est->mean_distance_px;
+      if (known_warp) {  // the camera on the known warp is all there is to fit
+        out.converged = true;
+        out.history.push_back(log);
+        break;
+      }
 
       // Features: x, y of every joint. The mocap is sampled at the video rate so that the warp
       // runs diagonally at rate 1 and the step penalty can hold it steady. Video rows take the
@@ -271,11 +276,6 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
           X(r, 2 * j) = v.x();
           X(r, 2 * j + 1) = v.y();
         }
-      }
-      if (known_warp) {  // the camera on the known warp is all there is to fit
-        out.converged = true;
-        out.history.push_back(log);
-        break;
       }
       progress("round " + std::to_string(it + 1) + ": time warp", 0.1 + 0.8 * (it + 0.5) / o.max_iterations);
       std::vector<double> warp_y(static_cast<std::size_t>(rows));

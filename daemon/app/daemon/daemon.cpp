@@ -274,6 +274,9 @@ class DaemonImpl final : public Daemon {
     } else if (const auto* k = std::get_if<KeypointFrame>(&m->payload)) {
       flushed_since_last_keypoints_ = false;
       received_at_[k->video_frame_index] = now;
+      // Entries go when their frame is committed; a stream that never gets its first alignment
+      // (keypoints without mocap) must not grow this for ever.
+      if (received_at_.size() > kMaxPendingFrames) received_at_.erase(received_at_.begin());
       const std::int64_t t0 = monotonic_ns();
       publish_results(aligner_.feed_keypoints(*k));  // "acquiring" results until the first alignment
       drive_steps();
@@ -473,6 +476,7 @@ class DaemonImpl final : public Daemon {
   LatencySummary align_ms_, ingest_ms_, commit_ms_, window_ms_, camera_ms_, acquire_ms_;  // [ms]: per frame on the loop, beyond the lag (first result, committed), worker solves
   std::int64_t first_unpublished_ = 0;  // frames before it have had a result
   std::map<std::int64_t, std::int64_t> received_at_;  // video frame -> when its keypoints arrived [ns]
+  static constexpr std::size_t kMaxPendingFrames = 1 << 18;  // 73 minutes at 60 fps
   std::uint64_t results_seq_ = 0, status_seq_ = 0, control_seq_ = 0, published_ = 0;
   std::int64_t started_ns_ = 0;
   bool flushed_since_last_keypoints_ = false;
