@@ -35,14 +35,12 @@ TEST(SubframeShift, FitCostIsAfterTheMedianOffsetAndClamped) {
   }
   detected[3] += Eigen::Vector2d(3, 4);     // 5 px off the offset
   detected[9] += Eigen::Vector2d(500, 0);   // an outlier: clamped
-  const auto [sum, used] = offset_fit_cost(detected, projected, usable, 100.0);
-  EXPECT_EQ(used, kJointCount);
-  EXPECT_NEAR(sum, 5.0 + 100.0, 1e-9);
+  EXPECT_NEAR(offset_fit_cost(detected, projected, usable, 100.0), 5.0 + 100.0, 1e-9);
   usable[9] = false;
-  EXPECT_NEAR(offset_fit_cost(detected, projected, usable, 100.0).first, 5.0, 1e-9) << "unusable joints do not count";
+  EXPECT_NEAR(offset_fit_cost(detected, projected, usable, 100.0), 5.0, 1e-9) << "unusable joints do not count";
   usable.fill(false);
   usable[0] = usable[1] = true;
-  EXPECT_EQ(offset_fit_cost(detected, projected, usable, 100.0).second, 0) << "under 3 joints: no fit";
+  EXPECT_EQ(offset_fit_cost(detected, projected, usable, 100.0), 0.0) << "under 3 joints: no offset to fit";
 }
 
 }  // namespace

@@ -76,6 +76,12 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
   const int arrived = arrived_mocap(end);
   m = std::min(m, static_cast<int>(std::floor((arrived - 1 - job.f0) / per_video)) + 1);
   if (m < n / 2 || m < 10) return std::nullopt;  // the mocap is not there yet
+  job.rows = rows_of(video_, a, n);
+  job.clean = options_.acquire.clean;
+  if (job.known) {  // solve_window only cleans and clamps the warp to the mocap's m rows: nothing to project
+    job.Y.resize(m, 0);
+    return job;
+  }
   // The mocap projected along the window, and at the predicted warp (for undetected joints).
   const Eigen::Vector2d centre(options_.intrinsics.cx_px, options_.intrinsics.cy_px);
   job.Y.resize(m, 2 * kJointCount);
@@ -96,8 +102,6 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
       job.fallback.row(i).segment<2>(2 * j) = v.allFinite() ? v : centre;
     }
   }
-  job.rows = rows_of(video_, a, n);
-  job.clean = options_.acquire.clean;
   job.ctw = options_.acquire.ctw;
   job.ctw.ends = {false, true};  // anchored where the warp is final, open at the newest frame
   job.ctw.band_radius = band;
@@ -131,7 +135,7 @@ double refine_shift(const WindowJob& job, const CleanedKeypoints& cleaned, const
       use[k] = d.confidence >= job.min_detection_confidence && (cleaned.flags[at] & kMeasured) &&
                job.y_ok[static_cast<std::size_t>(y0) * kJointCount + k] && job.y_ok[static_cast<std::size_t>(y0 + 1) * kJointCount + k];
     }
-    return offset_fit_cost(detected, projected, use, job.clamp_px).first;
+    return offset_fit_cost(detected, projected, use, job.clamp_px);
   };
   const int stride = std::max(1, job.refine_rows / 75);  // 75 rows tell a sub-frame shift about as well as all (5 s: 150 at 30 fps, 300 at 60)
   return best_shift([&](double s) {

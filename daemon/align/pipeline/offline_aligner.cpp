@@ -456,7 +456,7 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
         detected[k] = {d.x_px, d.y_px};
         use[k] = p.ok[k] && usable(r, joint_at(j));
       }
-      return offset_fit_cost(detected, p.px, use, cam_opts.clamp_px).first;
+      return offset_fit_cost(detected, p.px, use, cam_opts.clamp_px);
     };
     std::vector<double> centre, shift;
     for (int start = 0; start < rows; start += window / 2) {

@@ -18,7 +18,7 @@ double median_first(std::array<double, kJointCount> v, std::size_t n) {
 
 }  // namespace
 
-std::pair<double, int> offset_fit_cost(const std::array<Eigen::Vector2d, kJointCount>& detected_px,
+double offset_fit_cost(const std::array<Eigen::Vector2d, kJointCount>& detected_px,
                                        const std::array<Eigen::Vector2d, kJointCount>& projected_px,
                                        const std::array<bool, kJointCount>& usable, double clamp_px) {
   std::array<double, kJointCount> dx{}, dy{};
@@ -29,11 +29,11 @@ std::pair<double, int> offset_fit_cost(const std::array<Eigen::Vector2d, kJointC
       dy[n] = detected_px[k].y() - projected_px[k].y();
       ++n;
     }
-  if (n < 3) return {0.0, 0};
+  if (n < 3) return 0.0;
   const Eigen::Vector2d offset(median_first(dx, n), median_first(dy, n));
   double sum = 0;
   for (std::size_t i = 0; i < n; ++i) sum += std::min((Eigen::Vector2d(dx[i], dy[i]) - offset).norm(), clamp_px);
-  return {sum, static_cast<int>(n)};
+  return sum;
 }
 
 double best_shift(const std::function<double(double)>& cost, double max_shift, int steps) {

@@ -6,16 +6,15 @@
 #include <Eigen/Core>
 #include <array>
 #include <functional>
-#include <utility>
 
 #include "core/joints.hpp"
 
 namespace mvalign {
 
 // How well one frame fits: each usable joint's detection against its projection after the
-// frame's median offset (step 6), clamped to clamp_px. Returns {summed distance [px], joints
-// used}; {0, 0} with fewer than 3 usable joints.
-std::pair<double, int> offset_fit_cost(const std::array<Eigen::Vector2d, kJointCount>& detected_px,
+// frame's median offset (step 6), clamped to clamp_px, summed [px]; 0 with fewer than 3 usable
+// joints (no offset to fit).
+double offset_fit_cost(const std::array<Eigen::Vector2d, kJointCount>& detected_px,
                                        const std::array<Eigen::Vector2d, kJointCount>& projected_px,
                                        const std::array<bool, kJointCount>& usable, double clamp_px);
 
