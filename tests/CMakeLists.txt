@@ -26,6 +26,7 @@ add_executable(mvalign_unit_tests
   unit/robustness_test.cpp
   unit/session_test.cpp
   unit/subframe_shift_test.cpp
+  unit/linear_warp_lock_test.cpp
   unit/sync_clock_test.cpp
   unit/temporal_warp_test.cpp
   unit/text_parsers_test.cpp)

@@ -5,6 +5,7 @@ add_library(mvalign_align STATIC
   online/online_aligner.cpp
   online/window_step.cpp
   online/acquire_step.cpp
+  online/linear_warp_lock.cpp
   online/sync_clock.cpp
   pipeline/offline_aligner.cpp
   pipeline/subframe_shift.cpp

@@ -18,7 +18,8 @@ struct OnlineRun {
   std::vector<AlignmentResult> results;    // committed
   std::vector<AlignmentResult> acquiring;  // the "acquiring" results before the first alignment
   sim::Session session;
-  int relocalisations = 0, reacquisitions = 0;
+  int relocalisations = 0, reacquisitions = 0, confirmed_losses = 0;
+  bool warp_locked = false;  // at the end
 };
 
 // Worker threads as the daemon runs them, in data time: a window step handed out comes back
@@ -81,18 +82,26 @@ OnlineRun run_online(const sim::SessionOptions& so, OnlineAlignOptions oo, bool 
   keep(online.flush());
   run.relocalisations = online.relocalisations();
   run.reacquisitions = online.reacquisitions();
+  run.confirmed_losses = online.confirmed_losses();
+  run.warp_locked = online.warp_locked();
   return run;
 }
 
-struct Errors { double spatial_mean_px, temporal_median_ms; std::size_t frames; };
+struct Errors {
+  double spatial_mean_px, temporal_median_ms;
+  std::size_t frames;
+  double within_2_frames;  // share of committed frames within 2 video frames of the true warp
+};
 
 Errors errors(const OnlineRun& run) {
   std::vector<double> dt;
   double sum = 0;
-  int n = 0;
+  int n = 0, within = 0;
+  const double frame_ms = 1e3 / run.session.options.clock.rate_hz;
   for (const AlignmentResult& r : run.results) {
     const int row = static_cast<int>(r.video_frame_index);  // delivered index = row
     dt.push_back(std::abs(r.mocap_time_s - run.session.true_mocap_time_s[static_cast<std::size_t>(row)]) * 1e3);
+    within += dt.back() <= 2 * frame_ms;
     for (int j = 0; j < kJointCount; ++j) {
       const Keypoint2& t = run.session.seen.truth.keypoints[KeypointSequence::at(row, joint_at(j))];
       const Eigen::Vector2f& p = r.joints[static_cast<std::size_t>(j)].projected_px;
@@ -100,7 +109,8 @@ Errors errors(const OnlineRun& run) {
     }
   }
   std::sort(dt.begin(), dt.end());
-  return {sum / std::max(n, 1), dt.empty() ? 1e9 : dt[dt.size() / 2], run.results.size()};
+  return {sum / std::max(n, 1), dt.empty() ? 1e9 : dt[dt.size() / 2], run.results.size(),
+          static_cast<double>(within) / static_cast<double>(std::max<std::size_t>(run.results.size(), 1))};
 }
 
 TEST(OnlineAligner, CommitsEveryFrameOnceInOrderAndMatchesTheTruth) {
@@ -116,10 +126,13 @@ TEST(OnlineAligner, CommitsEveryFrameOnceInOrderAndMatchesTheTruth) {
     }
   }
   const Errors e = errors(run);
-  std::printf("  online simultaneous: spatial mean %.2f px, temporal median %.1f ms over %zu frames, camera relocalised %d, warp reacquired %d\n",
-              e.spatial_mean_px, e.temporal_median_ms, e.frames, run.relocalisations, run.reacquisitions);
+  std::printf("  online simultaneous: spatial mean %.2f px, temporal median %.1f ms, within 2 frames %.1f %% over %zu frames, camera relocalised %d, warp reacquired %d, locked %d\n",
+              e.spatial_mean_px, e.temporal_median_ms, 100 * e.within_2_frames, e.frames, run.relocalisations, run.reacquisitions, run.warp_locked);
   EXPECT_LT(e.spatial_mean_px, 8.5);
   EXPECT_LT(e.temporal_median_ms, 33.4);
+  // Live mocap of the same performance: the warp is a line, and frames are committed on it.
+  EXPECT_TRUE(run.warp_locked);
+  EXPECT_GT(e.within_2_frames, 0.99) << "without the lock: 0.975 (4.49 px)";
 }
 
 // Until the first alignment lands (20 s of video or more, then its solve on a worker: 40 frames here),
@@ -155,10 +168,11 @@ TEST(OnlineAligner, KeepsTheWarpAt60FramesPerSecond) {
   const OnlineRun run = run_online(so, {});
   ASSERT_EQ(run.results.size(), run.session.frames.size());
   const Errors e = errors(run);
-  std::printf("  online simultaneous at 60 fps: spatial mean %.2f px, temporal median %.1f ms, reacquired %d\n", e.spatial_mean_px,
-              e.temporal_median_ms, run.reacquisitions);
+  std::printf("  online simultaneous at 60 fps: spatial mean %.2f px, temporal median %.1f ms, within 2 frames %.1f %%, reacquired %d\n", e.spatial_mean_px,
+              e.temporal_median_ms, 100 * e.within_2_frames, run.reacquisitions);
   EXPECT_LT(e.spatial_mean_px, 8.5);
   EXPECT_LT(e.temporal_median_ms, 16.7);
+  EXPECT_GT(e.within_2_frames, 0.98) << "without the warp lock: 0.893 (two frames are 33 ms here)";
   EXPECT_EQ(run.reacquisitions, 0);
 }
 
@@ -198,9 +212,15 @@ Errors run_recorded_apart(sim::Pairing pairing) {
   so.mocap.duration_s = 90;
   const OnlineRun run = run_online(so, {}, true);
   EXPECT_EQ(run.results.size(), run.session.frames.size());
+  EXPECT_FALSE(run.warp_locked) << "a reference performance has its own tempo";
   const Errors e = errors(run);
-  std::printf("  online %s: spatial mean %.2f px, temporal median %.1f ms\n", std::string(sim::pairing_name(pairing)).c_str(), e.spatial_mean_px,
-              e.temporal_median_ms);
+  std::printf("  online %s: spatial mean %.2f px, temporal median %.1f ms, within 2 frames %.1f %%, reacquired %d, losses confirmed %d\n",
+              std::string(sim::pairing_name(pairing)).c_str(), e.spatial_mean_px, e.temporal_median_ms, 100 * e.within_2_frames,
+              run.reacquisitions, run.confirmed_losses);
+  // The residuals rise where the other take or performer holds a pose differently (61-67 s):
+  // they say "lost", and the alignment of the video since then confirms the warp.
+  EXPECT_EQ(run.reacquisitions, 0);
+  EXPECT_GE(run.confirmed_losses, 1);
   return e;
 }
 

@@ -3,9 +3,11 @@
 // attempt is scheduled at a fixed frame and built from what had arrived by then, so a worker may
 // solve it late without changing what it finds.
 #include <algorithm>
+#include <cmath>
 
 #include "align/online/keypoint_rows.hpp"
 #include "align/online/online_aligner.hpp"
+#include "align/pipeline/warp_tools.hpp"
 
 namespace mvalign {
 
@@ -96,7 +98,25 @@ std::vector<AlignmentResult> OnlineAligner::apply_acquire(AcquireSolution soluti
   return commit_burst(job.at - options_.lag_frames, job.at);
 }
 
+bool OnlineAligner::confirms_warp(const AcquireJob& job, const AlignmentRecord& rec) const {
+  std::vector<double> gaps_s;
+  for (int i = 0; i < job.video.frame_count(); ++i) {
+    const std::int64_t index = job.first + i;
+    if (index < std::max(first_index_, warp_from_) || index >= committed_until_) continue;
+    gaps_s.push_back(std::abs(rec.frames[static_cast<std::size_t>(i)].mocap_time_s - warp_s_[static_cast<std::size_t>(row_of(index))]));
+  }
+  return !gaps_s.empty() && median_of(gaps_s) <= options_.reacquire_agree_s;
+}
+
 void OnlineAligner::install_acquisition(const AcquireJob& job, AlignmentRecord rec) {
+  if (job.again && confirms_warp(job, rec)) {
+    // The residuals rose for another reason (another performer's pose, a stretch the mocap does
+    // not match): the warp stands, and the level they are watched against is the one from now.
+    ++confirmed_losses_;
+    acquired_level_px_ = 0;
+    return;
+  }
+  lock_.clear();  // a new warp: its line, if any, is for the windows to find
   if (job.again) {
     ++reacquisitions_;
     warp_from_ = committed_until_;
@@ -109,11 +129,16 @@ void OnlineAligner::install_acquisition(const AcquireJob& job, AlignmentRecord r
   }
   camera_ = rec.camera;
   camera_level_px_ = rec.camera.mean_distance_px;
+  // The acquisition's warp is the lock's first evidence: if it is a line, frames go out on it.
+  if (lock_applies()) {
+    for (int i = 0; i < job.video.frame_count(); ++i) lock_.add_evidence(job.first + i, rec.frames[static_cast<std::size_t>(i)].mocap_time_s);
+    lock_.refit();
+  }
   // Committed frames are final; the others take the new warp.
   for (int i = 0; i < job.video.frame_count(); ++i) {
     const std::int64_t index = job.first + i;
     if (index < std::max(committed_until_, first_index_) || row_of(index) >= static_cast<int>(warp_s_.size())) continue;
-    warp_s_[static_cast<std::size_t>(row_of(index))] = rec.frames[static_cast<std::size_t>(i)].mocap_time_s;
+    warp_s_[static_cast<std::size_t>(row_of(index))] = lock_.locked() ? lock_.at(index) : rec.frames[static_cast<std::size_t>(i)].mocap_time_s;
   }
   cleaned_ = std::move(rec.cleaned);
   cleaned_first_ = job.first;

@@ -48,6 +48,9 @@ Status OnlineAlignOptions::check() const {
   if (!(window_s > 1)) return invalid_argument("online window_s must be > 1 s");
   if (step_frames < 1) return invalid_argument("online step_frames must be >= 1");
   if (!(refine_s >= 0)) return invalid_argument("online refine_s must be >= 0");
+  if (!(tempo_s > 0 && reacquire_agree_s >= 0)) return invalid_argument("online tempo_s must be > 0, reacquire_agree_s >= 0");
+  MVALIGN_RETURN_IF_ERROR(lock.check());
+  if (!(lock_evidence_back_s >= 0 && lock_evidence_back_s < window_s)) return invalid_argument("online lock_evidence_back_s must be in [0, window_s)");
   if (!(min_inliers >= 0 && min_inliers <= 1)) return invalid_argument("online min_inliers must be in [0, 1]");
   if (sync.min_edges < 2 || sync.max_edges < sync.min_edges || sync.camera_channel == sync.mocap_channel)
     return invalid_argument("online sync: min_edges >= 2, max_edges >= min_edges, and two channels");
@@ -61,7 +64,16 @@ Status OnlineAlignOptions::check() const {
   return Status::ok();
 }
 
-OnlineAligner::OnlineAligner(const OnlineAlignOptions& options) : options_(options), sync_(options.sync) {}
+namespace {
+LinearWarpLockOptions lock_options(const OnlineAlignOptions& o) {
+  LinearWarpLockOptions l = o.lock;
+  l.video_rate_hz = o.video_rate_hz;
+  return l;
+}
+}  // namespace
+
+OnlineAligner::OnlineAligner(const OnlineAlignOptions& options)
+    : options_(options), sync_(options.sync), lock_(lock_options(options)) {}
 
 void OnlineAligner::feed_sync(const SyncEvent& event) { sync_.feed(event); }
 
@@ -95,6 +107,7 @@ void OnlineAligner::reset() {
   acquired_level_px_ = 0;
   lost_since_.reset();
   confidence_ = 0;
+  lock_.clear();
   state_ = OnlineState::kAcquiring;
 }
 
@@ -242,7 +255,9 @@ std::int64_t OnlineAligner::reacquire_at() const {
 std::vector<AlignmentResult> OnlineAligner::apply_window(WindowSolution w) {
   if (w.epoch != epoch_ || !window_out_) return {};  // stale: reset, acquired again, flushed
   window_out_ = false;
+  const std::int64_t last = std::min(w.end, w.end + options_.step_frames - 1 - options_.lag_frames);
   if (w.ok && w.anchor >= first_index_) {
+    update_lock(w, last);
     // Monotone from the last committed frame on, within the warp as it now runs (a reacquisition
     // may have jumped back in mocap time).
     double floor_s = committed_until_ > std::max(first_index_, warp_from_) ? warp_s_[static_cast<std::size_t>(row_of(committed_until_ - 1))] : -1e300;
@@ -250,19 +265,35 @@ std::vector<AlignmentResult> OnlineAligner::apply_window(WindowSolution w) {
       const std::int64_t index = w.anchor + static_cast<std::int64_t>(i);
       if (index < committed_until_) continue;  // final
       if (row_of(index) >= video_.frame_count()) break;
-      floor_s = std::max(floor_s, w.mocap_time_s[i]);
+      floor_s = std::max(floor_s, lock_.locked() ? lock_.at(index) : w.mocap_time_s[i]);
       warp_s_[static_cast<std::size_t>(row_of(index))] = floor_s;
     }
     cleaned_ = std::move(w.cleaned);
     cleaned_first_ = w.anchor;
   }
-  std::vector<AlignmentResult> out = commit_until(std::min(w.end, w.end + options_.step_frames - 1 - options_.lag_frames), w.end);
+  std::vector<AlignmentResult> out = commit_until(last, w.end);
   if (w.end - last_camera_ >= static_cast<std::int64_t>(options_.camera_every_s * options_.video_rate_hz)) {
     last_camera_ = w.end;
     schedule_camera();
   }
   maybe_reacquire();
   return out;
+}
+
+void OnlineAligner::update_lock(const WindowSolution& w, std::int64_t last) {
+  if (!lock_applies()) return;
+  // Evidence: the estimates lock_evidence_back_s behind the step's end (each frame once, as the
+  // steps come every step_frames); departures: the ones about to be committed.
+  const auto back = static_cast<std::int64_t>(std::lround(options_.lock_evidence_back_s * options_.video_rate_hz));
+  for (std::size_t i = 0; i < w.mocap_time_s.size(); ++i) {
+    const std::int64_t index = w.anchor + static_cast<std::int64_t>(i);
+    if (index >= warp_from_ && index > w.end - back - options_.step_frames && index <= w.end - back) lock_.add_evidence(index, w.mocap_time_s[i]);
+  }
+  lock_.refit();
+  for (std::size_t i = 0; i < w.mocap_time_s.size(); ++i) {
+    const std::int64_t index = w.anchor + static_cast<std::int64_t>(i);
+    if (index >= committed_until_ && index <= last) lock_.check_departure(index, w.mocap_time_s[i]);
+  }
 }
 
 std::vector<AlignmentResult> OnlineAligner::commit_overdue(std::int64_t last) {
@@ -320,6 +351,7 @@ std::vector<AlignmentResult> OnlineAligner::commit_until(std::int64_t last, std:
   for (; committed_until_ <= last; ++committed_until_) {
     const int r = row_of(committed_until_);
     double& w = warp_s_[static_cast<std::size_t>(r)];
+    if (!std::isfinite(w) && lock_.locked()) w = lock_.at(committed_until_);
     if (!std::isfinite(w)) w = r > 0 && std::isfinite(warp_s_[static_cast<std::size_t>(r - 1)])
                                    ? warp_s_[static_cast<std::size_t>(r - 1)] + 1.0 / options_.video_rate_hz
                                    : mocap_.start_time_s;

@@ -10,6 +10,8 @@
 //   commit    the step ending at frame e makes frames up to e + step_frames - 1 - lag_frames final:
 //             each has seen at least lag_frames - step_frames + 1 frames beyond it, and none waits
 //             more than lag_frames for its result (the lag is the latency);
+//   lock      with live mocap the warp is a line (the same performance): once the window
+//             estimates lie on one, frames are committed on it, until the estimates leave it;
 //   camera    every `camera_every_s`, a warm-started MCMC on recent committed frames, taking effect
 //             `camera_delay_frames` later; a residual far above its running level means the camera
 //             moved: relocalise from scratch;
@@ -27,6 +29,7 @@
 #include <optional>
 #include <vector>
 
+#include "align/online/linear_warp_lock.hpp"
 #include "align/online/sync_clock.hpp"
 #include "align/pipeline/offline_aligner.hpp"
 #include "core/messages.hpp"
@@ -57,12 +60,21 @@ struct OnlineAlignOptions {
   double window_s = 10;             // sliding CTW window [s of video]
   int step_frames = 5;              // a CTW step every this many new video frames (5: 1.21 x offline at 30 fps, 10: 1.24 x)
   double band_s = 1.5;              // DTW band around the predicted warp [s]
+  // The window's mocap is sampled at the performer's tempo over the last this many seconds of
+  // committed warp (the DTW's step penalty then holds that tempo) [s]. Another performer, 90 s:
+  // 2 s: 85.5 % of frames within 2 of the offline warp; 10 s: 85.2 %; the video's rate: 83.1 %.
+  double tempo_s = 2;
   // CCA + DTW alternations per window step. One: the canonical directions come from the pairing
   // the step starts from (the committed warp and its extrapolation), and the alternation goes on
   // across steps. More let a step re-fit them to its own guess at the uncertain open end, which
   // can confirm itself: at 60 fps, 2 or 3 alternations per step made the warp stall behind the
   // truth and never recover (90 s session: 44 px against 4.5 px with one).
   int window_ctw_iterations = 1;
+  // Live mocap of the performance in the video: once the window steps' estimates lie on a line
+  // (linear_warp_lock.hpp), frames are committed on it. Not with a reference performance or a
+  // sync box (its line is known).
+  LinearWarpLockOptions lock;
+  double lock_evidence_back_s = 3;  // a window's estimate this far behind its end is the lock's evidence (well inside the window) [s]
   double refine_s = 5;              // sub-frame refinement of each window over its last this many seconds; 0: off
   bool external_steps = false;      // true: the caller runs window and camera steps (prepare, solve, apply)
   double camera_every_s = 5;        // camera refresh period [s of video]
@@ -72,6 +84,10 @@ struct OnlineAlignOptions {
   double lost_ratio = 3.0;          // committed residuals (median over joints) this far above their level after acquisition: lost, acquire again
   double lost_floor_px = 15;        // ... and above this [px]
   double reacquire_s = 20;          // video since the loss that the new alignment uses [s]
+  // A reacquired warp within this (median over the committed frames it covers) of the warp in
+  // use confirms it: the warp stands (inter-subject sessions: residuals rise where the other
+  // performer's pose differs, the warp right) [s].
+  double reacquire_agree_s = 0.1;
   double mocap_keep_s = 120;        // live mocap kept [s]
   int max_video_gap_frames = 60;    // a longer gap in frame numbers restarts acquisition
   double video_rate_hz = 30;
@@ -162,6 +178,9 @@ class OnlineAligner {
   // (simultaneous sessions; ignored with a reference performance).
   void feed_sync(const SyncEvent& event);
   bool synced() const { return !fixed_reference_ && sync_.ready(); }
+  // The warp follows a line fitted to the window steps' estimates (live mocap only).
+  bool warp_locked() const { return lock_.locked(); }
+  const LinearWarpLock& warp_lock() const { return lock_; }
   // The main person of a keypoint frame; returns the results this frame lets us commit.
   std::vector<AlignmentResult> feed_keypoints(const KeypointFrame& frame);
   std::vector<AlignmentResult> flush();  // end of input: commit what is left
@@ -188,7 +207,8 @@ class OnlineAligner {
   const std::optional<CameraPoseEstimate>& camera() const { return camera_; }
   int lag_frames() const { return options_.lag_frames; }
   int relocalisations() const { return relocalisations_; }
-  int reacquisitions() const { return reacquisitions_; }
+  int reacquisitions() const { return reacquisitions_; }  // a new warp after a loss
+  int confirmed_losses() const { return confirmed_losses_; }  // a loss whose reacquisition kept the warp
   std::int64_t committed_until() const { return committed_until_; }  // next frame to commit
   std::size_t mocap_frames() const { return static_cast<std::size_t>(mocap_.frame_count); }
   std::size_t video_rows() const { return static_cast<std::size_t>(video_.frame_count()); }
@@ -205,6 +225,7 @@ class OnlineAligner {
   AlignmentResult acquiring_result(int row) const;
   void maybe_reacquire();    // schedules the reacquisition once its frame has come
   void install_acquisition(const AcquireJob& job, AlignmentRecord record);
+  bool confirms_warp(const AcquireJob& job, const AlignmentRecord& record) const;  // a reacquisition agrees with the committed warp
   std::int64_t next_step() const { return last_step_ + options_.step_frames; }
   bool window_blocked() const;      // by a camera refresh about to take effect, or a reacquisition
   std::int64_t reacquire_at() const;  // the frame a pending reacquisition aligns up to (lost_since_ set)
@@ -212,6 +233,8 @@ class OnlineAligner {
   std::vector<double> synced_mocap_time_s(std::int64_t first, int count) const;
   void schedule_camera();           // a refresh is due: its job, from the state now
   void use_held_camera();           // a refresh takes effect
+  bool lock_applies() const { return options_.lock.enabled && !fixed_reference_ && !synced(); }
+  void update_lock(const WindowSolution& w, std::int64_t last);  // a window step's evidence; frames up to `last` are to be committed
   void finish_in_flight();          // at the end of input
   std::optional<WindowJob> window_job(std::int64_t end);
   void start_epoch();               // in-flight steps belong to the old state
@@ -252,12 +275,13 @@ class OnlineAligner {
   std::int64_t camera_effect_at_ = 0;             // the window step from which it counts
   std::optional<CameraPoseEstimate> camera_;
   double camera_level_px_ = 0;
-  int high_residuals_ = 0, relocalisations_ = 0, reacquisitions_ = 0;
+  int high_residuals_ = 0, relocalisations_ = 0, reacquisitions_ = 0, confirmed_losses_ = 0;
   std::deque<double> recent_residual_px_;  // of the latest committed frames
   double acquired_level_px_ = 0;           // their median soon after (re)acquisition
   std::optional<std::int64_t> lost_since_; // first frame of the residuals that said we are lost
   double confidence_ = 0;
   SyncClock sync_;
+  LinearWarpLock lock_;
   OnlineState state_ = OnlineState::kAcquiring;
 };
 

@@ -27,7 +27,7 @@ std::optional<WindowJob> OnlineAligner::prepare_window() {
 
 std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
   const CameraCalibration& cam = camera_->camera;
-  const double rate = options_.video_rate_hz, per_video = mocap_.rate_hz / rate;
+  const double rate = options_.video_rate_hz;
   const int window = static_cast<int>(options_.window_s * rate);
   // Anchor: a frame whose warp is final (the last committed) or known (acquisition).
   std::int64_t anchor = std::max(first_index_, end - window + 1);
@@ -36,6 +36,25 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
   while (anchor < end && !std::isfinite(warp_s_[static_cast<std::size_t>(row_of(anchor))])) ++anchor;
   const int a = row_of(anchor), n = static_cast<int>(end - anchor + 1);
   if (n < 10) return std::nullopt;
+  // The performer's recent tempo [mocap s per video s]: the line's rate when locked, else the
+  // slope of the last committed stretch (the open end of the last window bends: its mocap stops
+  // there). The mocap is sampled at it, so that the DTW's diagonal is that tempo and its step
+  // penalty holds the warp to it, not to the video's rate (another performer's faster or slower
+  // routine; a penalty toward the video's rate made the open end lag).
+  double tempo = 1;
+  const auto tempo_frames = static_cast<std::int64_t>(options_.tempo_s * rate);
+  const std::int64_t slope_to = committed_until_ - 1, slope_from = std::max({first_index_, warp_from_, slope_to - tempo_frames});
+  if (lock_.locked()) {
+    tempo = lock_.rate();
+  } else if (slope_to - slope_from >= std::min<std::int64_t>(30, tempo_frames)) {
+    const double rise_s = warp_s_[static_cast<std::size_t>(row_of(slope_to))] - warp_s_[static_cast<std::size_t>(row_of(slope_from))];
+    if (std::isfinite(rise_s)) tempo = std::clamp(rise_s * rate / static_cast<double>(slope_to - slope_from), 0.5, 2.0);
+  } else {  // just acquired: the acquisition's warp
+    int last = -1;
+    for (int i = 0; i < n; ++i) if (std::isfinite(warp_s_[static_cast<std::size_t>(a + i)])) last = i;
+    if (last >= 30) tempo = std::clamp((warp_s_[static_cast<std::size_t>(a + last)] - warp_s_[static_cast<std::size_t>(a + last - 30)]) * rate / 30.0, 0.5, 2.0);
+  }
+  const double per_video = mocap_.rate_hz / rate * tempo;  // mocap frames per Y row
   WindowJob job;
   job.anchor = anchor;
   job.end = end;
@@ -43,9 +62,9 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
   job.f0 = mocap_frame_of(warp_s_[static_cast<std::size_t>(a)]);
   job.mocap_start_s = mocap_.start_time_s;
   job.mocap_rate_hz = mocap_.rate_hz;
-  // Predicted warp: known rows as they are, then on at the recent slope.
+  // Predicted warp [Y rows]: known rows as they are, then on the line or at the tempo (one Y row a row).
   job.predicted.assign(static_cast<std::size_t>(n), 0.0);
-  double slope = 1.0, last_known = 0;
+  double last_known = 0;
   int known = 0;
   for (int i = 0; i < n; ++i) {
     const double w = warp_s_[static_cast<std::size_t>(a + i)];
@@ -55,16 +74,9 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
       last_known = job.predicted[static_cast<std::size_t>(i)];
     }
   }
-  // The recent slope, from the last committed rows: the open end of the last window bends (its
-  // mocap stops there), and the prediction may have to run far (a step after a long wait).
-  const std::int64_t slope_to = committed_until_ - 1, slope_from = std::max({first_index_, warp_from_, slope_to - 60});
-  if (slope_to - slope_from >= 30) {
-    const double rise = mocap_frame_of(warp_s_[static_cast<std::size_t>(row_of(slope_to))]) - mocap_frame_of(warp_s_[static_cast<std::size_t>(row_of(slope_from))]);
-    if (std::isfinite(rise)) slope = std::clamp(rise / per_video / static_cast<double>(slope_to - slope_from), 0.5, 2.0);
-  } else if (known >= 30) {
-    slope = std::clamp((last_known - job.predicted[static_cast<std::size_t>(known - 30)]) / 30.0, 0.5, 2.0);
-  }
-  for (int i = known + 1; i < n; ++i) job.predicted[static_cast<std::size_t>(i)] = last_known + slope * (i - known);
+  for (int i = known + 1; i < n; ++i)
+    job.predicted[static_cast<std::size_t>(i)] = lock_.locked() ? (mocap_frame_of(lock_.at(anchor + i)) - job.f0) / per_video
+                                                                : last_known + (i - known);
   // With a sync box the warp is known: the window only cleans its detections.
   if (const std::vector<double> synced = synced_mocap_time_s(anchor, n); !synced.empty()) {
     for (int i = 0; i < n; ++i) job.predicted[static_cast<std::size_t>(i)] = (mocap_frame_of(synced[static_cast<std::size_t>(i)]) - job.f0) / per_video;

@@ -338,7 +338,14 @@ class DaemonImpl final : public Daemon {
     if (aligner_.relocalisations() > 0) msg += ", camera relocalised " + std::to_string(aligner_.relocalisations()) + " times";
     for (const StreamMonitor* m : {&mocap_, &keypoints_})
       if (m->stalled(now, config_.stall_s)) msg += ", " + m->stats(now, config_.stall_s).name + " stalled";
+    if (aligner_.warp_locked()) {
+      char line[96];
+      std::snprintf(line, sizeof line, ", warp locked to a line (rate %+.0f ppm, sd %.1f ms)", (aligner_.warp_lock().rate() - 1) * 1e6, aligner_.warp_lock().residual_s() * 1e3);
+      msg += line;
+    }
+    if (aligner_.warp_lock().breaks() > 0) msg += ", warp lock broken " + std::to_string(aligner_.warp_lock().breaks()) + " times";
     if (aligner_.reacquisitions() > 0) msg += ", warp reacquired " + std::to_string(aligner_.reacquisitions()) + " times";
+    if (aligner_.confirmed_losses() > 0) msg += ", warp confirmed after " + std::to_string(aligner_.confirmed_losses()) + " rises of the residuals";
     for (const auto& [kind, seen] : problems_) msg += "; " + kind + " x" + std::to_string(seen.first) + " (last: " + seen.second + ")";
     s.message = msg;
     const std::string bytes = wire::encode(Message{{status_seq_++, wall_ns(), ClockSource::kHostRealtime, config_.source_name}, s});
@@ -497,6 +504,7 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& c) {
   o.window_s = c.window_s;
   o.step_frames = c.step_frames;
   o.acquire_s = c.acquire_s;
+  o.lock.enabled = c.warp_lock;
   o.sync.camera_channel = c.sync_camera_channel;
   o.sync.mocap_channel = c.sync_mocap_channel;
   o.camera_every_s = c.camera_every_s;

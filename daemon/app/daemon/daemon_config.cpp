@@ -72,6 +72,7 @@ const std::vector<Key>& keys() {
       INT_KEY("alignment.step_frames", step_frames, "a CTW step every this many video frames"),
       NUMBER_KEY("alignment.window_wait_ms", window_wait_ms, "a window step that takes longer (an overloaded machine) no longer holds results back: they go out on the predicted warp [ms]"),
       NUMBER_KEY("alignment.acquire_s", acquire_s, "video before the first alignment [s]"),
+      BOOL_KEY("alignment.warp_lock", warp_lock, "live mocap of the performance in the video: once the warp runs straight, frames are committed on its line (offset and clock drift) until the window estimates leave it"),
       INT_KEY("sync.camera_channel", sync_camera_channel, "the sync box's channel of the camera exposures (counter = the keypoint frames' frame number)"),
       INT_KEY("sync.mocap_channel", sync_mocap_channel, "the sync box's channel of the mocap frames (counter = the mocap frame number)"),
       NUMBER_KEY("alignment.camera_every_s", camera_every_s, "camera refresh period [s]"),

@@ -33,6 +33,7 @@ struct DaemonConfig {
   int step_frames = 5;
   double window_wait_ms = 500;      // a window step slower than this stops holding due results back
   double acquire_s = 20;
+  bool warp_lock = true;            // live mocap: once the warp runs straight, commit on its line (offset and drift)
   int sync_camera_channel = 0, sync_mocap_channel = 1;  // sync-box channels of the camera exposures and the mocap frames
   double camera_every_s = 5;
   double mocap_keep_s = 120;
