@@ -6,7 +6,12 @@
 #include <map>
 #include <optional>
 
+#include <unistd.h>
+
+#include <filesystem>
+
 #include "align/online/online_aligner.hpp"
+#include "formats/load.hpp"
 #include "io/wire/envelope_codec.hpp"
 #include "sim/session/session.hpp"
 #include "sim/session/session_files.hpp"
@@ -34,15 +39,28 @@ struct Workers {
   int acquire_delay = 0;  // an acquisition comes back this many frames after it was handed out
 };
 
+enum class Reference { kNone, kInMemory, kFromFile };  // kFromFile: as mvalignd reads it (the session's mocap.c3d: joints from markers)
+
 // Feeds a session's mocap and keypoint messages in log-time order, as the daemon would.
-// With `reference`, the mocap is a recorded performance given whole (another take or performer).
-OnlineRun run_online(const sim::SessionOptions& so, OnlineAlignOptions oo, bool reference = false, std::optional<Workers> workers = {}) {
+// With a reference, the mocap is a recorded performance given whole (another take or performer).
+OnlineRun run_online(const sim::SessionOptions& so, OnlineAlignOptions oo, Reference reference = Reference::kNone,
+                     std::optional<Workers> workers = {}) {
   OnlineRun run{{}, {}, *sim::synthesize_session(so)};
   oo.intrinsics = run.session.rig.nominal.intrinsics;
   oo.video_rate_hz = so.clock.rate_hz;
   oo.external_steps = workers.has_value();
   OnlineAligner online(oo);
-  if (reference) online.set_reference(run.session.mocap.mocap);
+  if (reference == Reference::kInMemory) online.set_reference(run.session.mocap.mocap);
+  if (reference == Reference::kFromFile) {
+    const auto dir = std::filesystem::temp_directory_path() / ("mvalign_online_reference_" + std::to_string(::getpid()));
+    sim::SessionFileOptions files;
+    files.openpose = files.recording = false;
+    EXPECT_TRUE(sim::write_session_files(run.session, dir, files));
+    Result<MocapSequence> m = load_mocap(dir / "mocap.c3d");
+    EXPECT_TRUE(m) << m.status().message();
+    if (m) online.set_reference(std::move(*m));
+    std::filesystem::remove_all(dir);
+  }
   std::optional<WindowJob> window;
   std::optional<CameraJob> camera;
   std::optional<AcquireJob> acquisition;
@@ -142,7 +160,7 @@ TEST(OnlineAligner, SaysAcquiringUntilTheFirstAlignment) {
   so.mocap.duration_s = 40;
   Workers w;
   w.acquire_delay = 40;
-  const OnlineRun run = run_online(so, {}, false, w);
+  const OnlineRun run = run_online(so, {}, Reference::kNone, w);
   ASSERT_EQ(run.results.size(), run.session.frames.size()) << "and then every frame committed";
   // Frames 0 .. (600 + 40) - 30 at least (an attempt may wait for more video, up to 60 s).
   ASSERT_GE(run.acquiring.size(), static_cast<std::size_t>(20 * 30 + 40 - 30 + 1));
@@ -194,13 +212,13 @@ TEST(OnlineAligner, LateWorkersDelayResultsButDoNotChangeThem) {
   so.mocap.duration_s = 60;
   const OnlineRun at_once = run_online(so, {});
   ASSERT_EQ(at_once.results.size(), at_once.session.frames.size());
-  expect_same_results(at_once, run_online(so, {}, false, Workers{0, 0}), "prompt workers");
-  expect_same_results(at_once, run_online(so, {}, false, Workers{7, 25}), "late workers");
-  expect_same_results(at_once, run_online(so, {}, false, Workers{0, 0, -1, 900, 1500}), "frozen for 20 s");
-  expect_same_results(at_once, run_online(so, {}, false, Workers{3, 10, -1, -1, -1, 240}), "acquisition 8 s late");
+  expect_same_results(at_once, run_online(so, {}, Reference::kNone, Workers{0, 0}), "prompt workers");
+  expect_same_results(at_once, run_online(so, {}, Reference::kNone, Workers{7, 25}), "late workers");
+  expect_same_results(at_once, run_online(so, {}, Reference::kNone, Workers{0, 0, -1, 900, 1500}), "frozen for 20 s");
+  expect_same_results(at_once, run_online(so, {}, Reference::kNone, Workers{3, 10, -1, -1, -1, 240}), "acquisition 8 s late");
   // A caller's deadline commits on the warp as it stands instead of waiting: every frame still
   // goes out once, in order.
-  const OnlineRun overdue = run_online(so, {}, false, Workers{1000000, 0, 60});
+  const OnlineRun overdue = run_online(so, {}, Reference::kNone, Workers{1000000, 0, 60});
   ASSERT_EQ(overdue.results.size(), overdue.session.frames.size());
   for (std::size_t i = 0; i < overdue.results.size(); ++i) ASSERT_EQ(overdue.results[i].video_frame_index, static_cast<std::int64_t>(i));
 }
@@ -210,7 +228,7 @@ Errors run_recorded_apart(sim::Pairing pairing) {
   sim::SessionOptions so;
   so.pairing = pairing;
   so.mocap.duration_s = 90;
-  const OnlineRun run = run_online(so, {}, true);
+  const OnlineRun run = run_online(so, {}, Reference::kInMemory);
   EXPECT_EQ(run.results.size(), run.session.frames.size());
   EXPECT_FALSE(run.warp_locked) << "a reference performance has its own tempo";
   const Errors e = errors(run);
@@ -249,6 +267,26 @@ TEST(OnlineAligner, WaitsForAFirstAlignmentThatFitsAnotherPerformer) {
   const Errors e = run_recorded_apart(sim::Pairing::kInterSubject);
   EXPECT_LT(e.spatial_mean_px, 18.0) << "offline: 14.5 px; taking the first 20 s: 28.1 px";
   EXPECT_LT(e.temporal_median_ms, 50.0) << "taking the first 20 s: 72 ms";
+}
+
+// The reference read from its file as mvalignd reads it, and a 2 s lag: the residuals rise at
+// 61 s, and the alignment of the 20 s since then (another performer: it can go wrong) put the
+// warp 3 s ahead; the last 4 s were committed on it (19.3 px). It fits no better than the warp in
+// use, which stands.
+TEST(OnlineAligner, KeepsTheWarpWhenAReacquisitionFitsNoBetter) {
+  sim::SessionOptions so;
+  so.pairing = sim::Pairing::kInterSubject;
+  so.mocap.duration_s = 90;
+  OnlineAlignOptions oo;
+  oo.lag_frames = 60;
+  const OnlineRun run = run_online(so, oo, Reference::kFromFile);
+  ASSERT_EQ(run.results.size(), run.session.frames.size());
+  const Errors e = errors(run);
+  std::printf("  online inter, 2 s lag: spatial mean %.2f px, within 2 frames %.1f %%, reacquired %d, losses confirmed %d\n", e.spatial_mean_px,
+              100 * e.within_2_frames, run.reacquisitions, run.confirmed_losses);
+  EXPECT_EQ(run.reacquisitions, 0);
+  EXPECT_GE(run.confirmed_losses, 1);
+  EXPECT_LT(e.spatial_mean_px, 16.5);
 }
 
 TEST(OnlineAligner, MemoryStaysBoundedOnALongStream) {

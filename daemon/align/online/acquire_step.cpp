@@ -98,18 +98,56 @@ std::vector<AlignmentResult> OnlineAligner::apply_acquire(AcquireSolution soluti
   return commit_burst(job.at - options_.lag_frames, job.at);
 }
 
-bool OnlineAligner::confirms_warp(const AcquireJob& job, const AlignmentRecord& rec) const {
-  std::vector<double> gaps_s;
+namespace {
+
+// How well a camera and a warp fit a stretch of video: the median over frames of the median
+// joint distance from detection to projection after the frame's median offset [px].
+double stretch_fit_px(const AcquireJob& job, const CameraCalibration& cam, const std::vector<double>& mocap_time_s, double min_confidence) {
+  std::vector<double> per_frame;
   for (int i = 0; i < job.video.frame_count(); ++i) {
-    const std::int64_t index = job.first + i;
-    if (index < std::max(first_index_, warp_from_) || index >= committed_until_) continue;
-    gaps_s.push_back(std::abs(rec.frames[static_cast<std::size_t>(i)].mocap_time_s - warp_s_[static_cast<std::size_t>(row_of(index))]));
+    const double t = mocap_time_s[static_cast<std::size_t>(i)];
+    if (!std::isfinite(t)) continue;
+    const Projected p = project_at(job.mocap, cam, (t - job.mocap.start_time_s) * job.mocap.rate_hz, job.mocap.frame_count);
+    std::vector<double> dx, dy;
+    for (int j = 0; j < kJointCount; ++j) {
+      const Keypoint2& d = job.video.keypoints[KeypointSequence::at(i, joint_at(j))];
+      if (!p.ok[static_cast<std::size_t>(j)] || d.confidence < min_confidence) continue;
+      dx.push_back(d.x_px - p.px[static_cast<std::size_t>(j)].x());
+      dy.push_back(d.y_px - p.px[static_cast<std::size_t>(j)].y());
+    }
+    if (dx.size() < 3) continue;
+    const double ox = median_of(dx), oy = median_of(dy);
+    std::vector<double> dist;
+    for (std::size_t k = 0; k < dx.size(); ++k) dist.push_back(std::hypot(dx[k] - ox, dy[k] - oy));
+    per_frame.push_back(median_of(dist));
   }
-  return !gaps_s.empty() && median_of(gaps_s) <= options_.reacquire_agree_s;
+  return per_frame.empty() ? 1e9 : median_of(per_frame);
+}
+
+}  // namespace
+
+bool OnlineAligner::keeps_warp(const AcquireJob& job, const AlignmentRecord& rec) const {
+  // Both over the frames the warp in use has reached.
+  const auto rows = static_cast<std::size_t>(job.video.frame_count());
+  std::vector<double> current(rows, NAN), found(rows, NAN), gaps_s;
+  for (std::size_t i = 0; i < rows; ++i) {
+    const std::int64_t index = job.first + static_cast<std::int64_t>(i);
+    if (index < std::max(first_index_, warp_from_) || row_of(index) >= static_cast<int>(warp_s_.size())) continue;
+    current[i] = warp_s_[static_cast<std::size_t>(row_of(index))];
+    if (!std::isfinite(current[i])) continue;
+    found[i] = rec.frames[i].mocap_time_s;
+    if (index < committed_until_) gaps_s.push_back(std::abs(found[i] - current[i]));
+  }
+  if (!gaps_s.empty() && median_of(gaps_s) <= options_.reacquire_agree_s) return true;  // the same warp
+  // Another warp: taken only if it fits the video clearly better (an alignment of 20 s of
+  // another performer can itself go wrong: one put the warp 3 s ahead).
+  const double min_confidence = options_.acquire.min_detection_confidence;
+  return stretch_fit_px(job, rec.camera.camera, found, min_confidence) >
+         options_.reacquire_better * stretch_fit_px(job, camera_->camera, current, min_confidence);
 }
 
 void OnlineAligner::install_acquisition(const AcquireJob& job, AlignmentRecord rec) {
-  if (job.again && confirms_warp(job, rec)) {
+  if (job.again && keeps_warp(job, rec)) {
     // The residuals rose for another reason (another performer's pose, a stretch the mocap does
     // not match): the warp stands, and the level they are watched against is the one from now.
     ++confirmed_losses_;

@@ -48,7 +48,8 @@ Status OnlineAlignOptions::check() const {
   if (!(window_s > 1)) return invalid_argument("online window_s must be > 1 s");
   if (step_frames < 1) return invalid_argument("online step_frames must be >= 1");
   if (!(refine_s >= 0)) return invalid_argument("online refine_s must be >= 0");
-  if (!(tempo_s > 0 && reacquire_agree_s >= 0)) return invalid_argument("online tempo_s must be > 0, reacquire_agree_s >= 0");
+  if (!(tempo_s > 0 && reacquire_agree_s >= 0 && reacquire_better > 0 && reacquire_better <= 1))
+    return invalid_argument("online tempo_s must be > 0, reacquire_agree_s >= 0, reacquire_better in (0, 1]");
   MVALIGN_RETURN_IF_ERROR(lock.check());
   if (!(lock_evidence_back_s >= 0 && lock_evidence_back_s < window_s)) return invalid_argument("online lock_evidence_back_s must be in [0, window_s)");
   if (!(min_inliers >= 0 && min_inliers <= 1)) return invalid_argument("online min_inliers must be in [0, 1]");

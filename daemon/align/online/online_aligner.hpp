@@ -88,6 +88,7 @@ struct OnlineAlignOptions {
   // use confirms it: the warp stands (inter-subject sessions: residuals rise where the other
   // performer's pose differs, the warp right) [s].
   double reacquire_agree_s = 0.1;
+  double reacquire_better = 0.8;    // ... else its fit (median residual) must be below this share of the warp in use's
   double mocap_keep_s = 120;        // live mocap kept [s]
   int max_video_gap_frames = 60;    // a longer gap in frame numbers restarts acquisition
   double video_rate_hz = 30;
@@ -208,7 +209,7 @@ class OnlineAligner {
   int lag_frames() const { return options_.lag_frames; }
   int relocalisations() const { return relocalisations_; }
   int reacquisitions() const { return reacquisitions_; }  // a new warp after a loss
-  int confirmed_losses() const { return confirmed_losses_; }  // a loss whose reacquisition kept the warp
+  int confirmed_losses() const { return confirmed_losses_; }  // a loss after which the warp stood
   std::int64_t committed_until() const { return committed_until_; }  // next frame to commit
   std::size_t mocap_frames() const { return static_cast<std::size_t>(mocap_.frame_count); }
   std::size_t video_rows() const { return static_cast<std::size_t>(video_.frame_count()); }
@@ -225,7 +226,8 @@ class OnlineAligner {
   AlignmentResult acquiring_result(int row) const;
   void maybe_reacquire();    // schedules the reacquisition once its frame has come
   void install_acquisition(const AcquireJob& job, AlignmentRecord record);
-  bool confirms_warp(const AcquireJob& job, const AlignmentRecord& record) const;  // a reacquisition agrees with the committed warp
+  // A reacquisition agrees with the committed warp, or does not fit its video clearly better.
+  bool keeps_warp(const AcquireJob& job, const AlignmentRecord& record) const;
   std::int64_t next_step() const { return last_step_ + options_.step_frames; }
   bool window_blocked() const;      // by a camera refresh about to take effect, or a reacquisition
   std::int64_t reacquire_at() const;  // the frame a pending reacquisition aligns up to (lost_since_ set)
