@@ -83,11 +83,7 @@ def test_sync_box_gives_the_warp(tmp_path, request):
 
 
 def test_online_matches_offline(simultaneous, tmp_path, request):
-    cli = program("mvalign", "daemon/app/mvalign")
-    subprocess.run([cli, "align", "--mocap", str(simultaneous / "mocap.c3d"), "--keypoints", str(simultaneous / "keypoints.csv"),
-                    "--camera", str(simultaneous / "camera.yml"), "--out", str(tmp_path / "offline")], check=True,
-                   capture_output=True, timeout=300)
-    offline = np.genfromtxt(tmp_path / "offline" / "alignment.csv", delimiter=",", skip_header=1)
+    spatial_offline, offline_warp = offline_alignment(simultaneous, tmp_path / "offline")
     d = Daemon(tmp_path, simultaneous / "camera.yml")
     request.addfinalizer(lambda: d.__exit__())
     d.pump(1.0)
@@ -95,16 +91,15 @@ def test_online_matches_offline(simultaneous, tmp_path, request):
     d.pump(3.0)
     d.stop()
     spatial_online, _, t_online = errors(d.by_frame, simultaneous / "truth.csv")
-    truth = np.genfromtxt(simultaneous / "truth.csv", delimiter=",", skip_header=1)
-    spatial_offline = np.nanmean(np.linalg.norm(offline[:, 2:].reshape(-1, 14, 2) - truth[:, 2:].reshape(-1, 14, 2), axis=2))
-    frames = np.array(sorted(d.by_frame))
-    within = np.abs(t_online - offline[frames, 1]) <= 2 / 30
+    within = np.abs(t_online - offline_warp[np.array(sorted(d.by_frame))]) <= 2 / 30
     print(f"online {spatial_online:.2f} px vs offline {spatial_offline:.2f} px; warp within 2 frames: {within.mean():.3f}")
     # The daemon's results do not depend on how fast its worker threads are (the aligner's steps
     # follow a schedule in data time), so these bounds hold under load too. The issue asks for
-    # 1.2 x and 95%: 1.07 x and 97.1% here (4.39 vs 4.11 px on this session).
+    # 1.2 x and 95%: 0.99 x and 99.1% here (4.07 vs 4.11 px; the warp is locked to its line
+    # from the first alignment on; without the lock 1.07 x and 97.1%).
     assert spatial_online <= 1.2 * spatial_offline
-    assert within.mean() >= 0.95
+    assert within.mean() >= 0.98
+    assert "warp locked to a line" in d.statuses[-1].message
 
 
 def test_faults_are_survived_and_reported(simultaneous, tmp_path, request):
@@ -141,23 +136,27 @@ def test_faults_are_survived_and_reported(simultaneous, tmp_path, request):
     assert code == 0, err
 
 
-def offline_spatial(session, out):
-    """Spatial mean error [px] of `mvalign align` on a session, against its truth."""
+def offline_alignment(session, out):
+    """`mvalign align` on a session: its spatial mean error [px] against the truth, and its warp
+    (mocap time [s] per video frame)."""
     cli = program("mvalign", "daemon/app/mvalign")
     subprocess.run([cli, "align", "--mocap", str(session / "mocap.c3d"), "--keypoints", str(session / "keypoints.csv"),
                     "--camera", str(session / "camera.yml"), "--out", str(out)], check=True, capture_output=True, timeout=300)
     offline = np.genfromtxt(out / "alignment.csv", delimiter=",", skip_header=1)
     truth = np.genfromtxt(session / "truth.csv", delimiter=",", skip_header=1)
-    return float(np.nanmean(np.linalg.norm(offline[:, 2:].reshape(-1, 14, 2) - truth[:, 2:].reshape(-1, 14, 2), axis=2)))
+    spatial = float(np.nanmean(np.linalg.norm(offline[:, 2:].reshape(-1, 14, 2) - truth[:, 2:].reshape(-1, 14, 2), axis=2)))
+    return spatial, offline[:, 1]
 
 
 # Recorded apart: the mocap is a file given to the daemon as the reference performance (another
 # take of the same performer, or another performer), and only the video's keypoints stream in.
-# Held: the spatial ratio to `mvalign align` on the same session and the temporal median [ms].
-# Both meet the issue's 1.2 x (here: intra 1.02 x, inter 1.10 x; inter waits for a first
-# alignment that fits, about 60 s of video of a smaller, faster performer).
-@pytest.mark.parametrize("pairing, spatial_ratio, temporal_ms", [("intra", 1.2, 40), ("inter", 1.2, 60)])
-def test_recorded_apart_against_a_reference_file(pairing, spatial_ratio, temporal_ms, tmp_path, request):
+# Held: the spatial ratio to `mvalign align` on the same session, the temporal median [ms] and
+# the share of frames within 2 video frames of the offline warp. The issue asks 1.2 x and 95%:
+# intra 1.00 x, 97.5%; inter 1.06 x, 85.5%: not met, though the live warp is as near the truth
+# as the offline one (within 2 frames of it: 79.6 % against 81.1 %; rms 1.81 against 1.92
+# frames); inter waits for a first alignment that fits, about 60 s of a smaller, faster performer.
+@pytest.mark.parametrize("pairing, spatial_ratio, temporal_ms, within_share", [("intra", 1.2, 40, 0.95), ("inter", 1.2, 60, 0.8)])
+def test_recorded_apart_against_a_reference_file(pairing, spatial_ratio, temporal_ms, within_share, tmp_path, request):
     session = synth(tmp_path / pairing, "--duration", "90", "--pairing", pairing)
     d = Daemon(tmp_path, session / "camera.yml", f"alignment.reference={session / 'mocap.c3d'}")
     request.addfinalizer(lambda: d.__exit__())
@@ -173,12 +172,14 @@ def test_recorded_apart_against_a_reference_file(pairing, spatial_ratio, tempora
             break
     assert len(d.by_frame) == frames
     d.stop()
-    spatial, median_ms, _ = errors(d.by_frame, session / "truth.csv")
-    offline = offline_spatial(session, tmp_path / "offline")
+    spatial, median_ms, t_live = errors(d.by_frame, session / "truth.csv")
+    offline, offline_warp = offline_alignment(session, tmp_path / "offline")
+    within = np.mean(np.abs(t_live - offline_warp[np.array(sorted(d.by_frame))]) <= 2 / 30)
     print(f"live {pairing}: spatial mean {spatial:.2f} px (offline {offline:.2f}, {spatial / offline:.2f} x), "
-          f"temporal median {median_ms:.1f} ms")
+          f"temporal median {median_ms:.1f} ms, warp within 2 frames of the offline one {within:.3f}")
     assert spatial <= spatial_ratio * offline
     assert median_ms <= temporal_ms
+    assert within >= within_share
 
 
 def test_config_errors_name_the_key(tmp_path):
