@@ -39,6 +39,7 @@ SessionOptions session_options_from(Args* a) {
   if (const std::string* f = a->get("mocap")) o.mocap_files = files(*f);
   if (const std::string* f = a->get("video-mocap")) o.video_files = files(*f);
   if (auto v = a->number("duration", 10, 3600)) o.mocap.duration_s = *v;
+  if (auto v = a->integer("repeat", 1, 100)) o.mocap.repetitions = static_cast<int>(*v);
   if (auto v = a->number("fps", 1, 1000)) o.clock.rate_hz = *v;
   if (auto v = a->integer("seed", 0, 0xffffffffLL)) o.seed = o.mocap.seed = static_cast<std::uint32_t>(*v);
   if (auto v = a->integer("width", 64, 16384)) o.camera.width_px = static_cast<int>(*v);

@@ -13,7 +13,7 @@ namespace mvalign::sim {
 // Session options from the command line (shared by synth and replay); sets args->error on a bad value.
 SessionOptions session_options_from(Args* args);
 inline const std::vector<std::string> kSessionOptionNames = {
-    "pairing", "mistake", "mistake-by", "duration", "fps", "seed", "detector", "width", "height", "focal", "pan", "zoom",
+    "pairing", "mistake", "mistake-by", "duration", "repeat", "fps", "seed", "detector", "width", "height", "focal", "pan", "zoom",
     "drift-ppm", "jitter-ms", "drop", "duplicate", "amplitude", "stature", "tempo", "video-start", "azimuth",
     "mocap", "video-mocap"};
 inline constexpr const char* kSessionOptionsHelp =
@@ -21,6 +21,7 @@ inline constexpr const char* kSessionOptionsHelp =
     "  --mistake none|repeat|skip            one repetition of cloud hands added or left out\n"
     "  --mistake-by mocap|video              who makes it (default mocap, as in paper Fig. 6)\n"
     "  --duration S                          the routine at tempo 1 [s] (default 300)\n"
+    "  --repeat N                            the routine N times, walking back to the start between (default 1)\n"
     "  --fps R                               video rate (default 30; 29.97, 50, 60 ...)\n"
     "  --seed N                              (default 1)\n"
     "  --detector cpm|simple                 CPM-like (paper Table 1) or 4 px Gaussian\n"

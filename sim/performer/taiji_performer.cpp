@@ -92,6 +92,63 @@ BodyPose apply(const BodyPose& from, const Phase& phase, const TaijiOptions& o, 
   return p;
 }
 
+// The walk back to the start after a repetition, a phase at a time from the pose it has reached
+// (feet, heading): face the start, steps of at most 0.4 m with the weight onto the stance foot
+// before each, then the routine's heading and the feet together at the start, arms at rest.
+// Headings are absolute as in the score (it ends facing 0), so a turn is at most 180 degrees.
+class WalkBack {
+ public:
+  WalkBack(const BodyPose& from, const TaijiOptions& o) : size_(o.body.stature_m / 1.70), stride_(size_ * (0.7 + 0.3 * o.amplitude)) {
+    const Vector2d mid = 0.5 * (from.foot_m[0] + from.foot_m[1]);
+    const Vector2d to_start = -mid;  // the routine starts with the feet about the origin
+    const double distance = to_start.norm();
+    heading_deg_ = std::atan2(-to_start.x(), to_start.y()) / kDeg;
+    const int steps = distance < 0.2 ? 0 : static_cast<int>(std::ceil(distance / 0.4));
+    for (int i = 1; i <= steps; ++i) {
+      const int foot = (i - 1) % 2;
+      const Vector2d h(std::cos(heading_deg_ * kDeg), std::sin(heading_deg_ * kDeg));  // the walk's right
+      targets_.push_back({foot, mid + to_start * (static_cast<double>(i) / steps) + side(foot) * 0.1 * size_ * h, heading_deg_});
+    }
+    for (int foot : {0, 1}) targets_.push_back({foot, Vector2d(side(foot) * 0.06 * size_, 0), 0.0});
+  }
+  bool done() const { return next_ >= 2 * targets_.size(); }
+  // The next phase: a weight shift, or the step after it (aimed from where the stance foot is).
+  Phase next(const BodyPose& now, int key) {
+    const Target& t = targets_[next_ / 2];
+    Phase p;
+    p.key = key;
+    if (next_++ % 2 == 0) {
+      p.seconds = 0.8 + std::abs(t.heading_deg - now.heading_deg) / 45;  // turning in place: 45 degrees a second
+      p.weight = t.foot == 1 ? 0.05 : 0.95;  // onto the other foot
+      p.face_deg = t.heading_deg;
+      p.sink = 0;
+      p.waist_deg = p.lean_deg = p.head_deg = 0;
+      p.arm = {ArmPose{}, ArmPose{}};
+      return p;
+    }
+    p.seconds = 1.0;
+    p.step_foot = t.foot;
+    p.step_lift_m = 0.05;
+    const Vector2d step = t.foot_m - now.foot_m[static_cast<std::size_t>(1 - t.foot)];
+    const double h = t.heading_deg * kDeg;
+    const Vector2d forward(-std::sin(h), std::cos(h)), right(std::cos(h), std::sin(h));
+    p.step_m = {step.dot(forward) / stride_, step.dot(right) / size_};  // apply() scales them back
+    if (next_ == 2 * targets_.size()) p.weight = 0.5;
+    return p;
+  }
+
+ private:
+  struct Target {
+    int foot;
+    Vector2d foot_m;
+    double heading_deg;
+  };
+  static double side(int foot) { return foot == 0 ? -1 : 1; }
+  double size_, stride_, heading_deg_ = 0;
+  std::vector<Target> targets_;
+  std::size_t next_ = 0;
+};
+
 }  // namespace
 
 Status TaijiOptions::check() const {
@@ -101,6 +158,7 @@ Status TaijiOptions::check() const {
   if (!(tempo_variation >= 0 && tempo_variation < 0.5)) return invalid_argument("tempo_variation must be in [0, 0.5)");
   if (!(pose_variation >= 0 && pose_variation <= 3)) return invalid_argument("pose_variation must be in [0, 3]");
   if (!(duration_s >= 10 && duration_s <= 3600)) return invalid_argument("duration_s must be in [10, 3600]");
+  if (repetitions < 1 || repetitions > 100) return invalid_argument("repetitions must be in [1, 100]");
   if (!(lead_in_s >= 0 && lead_out_s >= 0 && lead_in_s + lead_out_s < 600)) return invalid_argument("lead_in_s and lead_out_s must be >= 0");
   if (!(rate_hz >= 10 && rate_hz <= 1000)) return invalid_argument("rate_hz must be in [10, 1000]");
   return Status::ok();
@@ -113,7 +171,7 @@ Result<Performance> perform_taiji(const TaijiOptions& o) {
   double nominal_s = 0;
   for (const Phase& p : canonical) nominal_s += p.seconds;
   Performance perf;
-  perf.score = with_mistake(canonical, o.mistake, o.mistake_form);
+  const std::vector<Phase> first = with_mistake(canonical, o.mistake, o.mistake_form);  // a mistake is made once
   const SmoothProcess tempo_curve(rng, 20, 90, 12);
   std::normal_distribution<double> n(0, o.pose_variation);
 
@@ -125,13 +183,23 @@ Result<Performance> perform_taiji(const TaijiOptions& o) {
   key.push_back(flatten(pose));
   t_key.push_back(o.lead_in_s);
   double score_s = 0;
-  for (const Phase& phase : perf.score) {
+  auto perform = [&](Phase phase, double scale) {
     const double pace = o.tempo * (1 + o.tempo_variation * tempo_curve(score_s + 0.5 * phase.seconds));
-    const double seconds = phase.seconds * (o.duration_s / nominal_s) * std::clamp(1 + 0.08 * n(rng), 0.7, 1.3) / pace;
+    const double seconds = phase.seconds * scale * std::clamp(1 + 0.08 * n(rng), 0.7, 1.3) / pace;
     score_s += phase.seconds;
     pose = apply(pose, phase, o, rng);
     key.push_back(flatten(pose));
     t_key.push_back(t_key.back() + seconds);
+    perf.score.push_back(std::move(phase));
+  };
+  for (int r = 0; r < o.repetitions; ++r) {
+    for (Phase phase : r == 0 ? first : canonical) {
+      if (phase.key >= 0) phase.key += r * kRepetitionKeys;
+      perform(std::move(phase), o.duration_s / nominal_s);
+    }
+    if (r + 1 == o.repetitions) break;
+    int step = 0;
+    for (WalkBack walk(pose, o); !walk.done();) perform(walk.next(pose, r * kRepetitionKeys + kWalkKeys + step++), 1.0);
   }
   perf.phase_start_s = t_key;
   const std::vector<Channels> slope = tangents(key, t_key);

@@ -22,6 +22,9 @@ struct TaijiOptions {
   double tempo_variation = 0.12; // relative swing of the tempo curve (periods 20-90 s)
   double pose_variation = 0.5;   // take-to-take variation: 1 is about 6 deg of arm, 3 cm of step, 8% of phase time
   double duration_s = 300;       // the score is scaled to last this long at tempo 1 [s]
+  // The routine performed this many times in a row, walking back to the start between (a long
+  // session at the routine's own pace; the score's phases get keys per repetition).
+  int repetitions = 1;
   double lead_in_s = 2, lead_out_s = 2;  // standing still before and after [s]
   double rate_hz = 100;
   Eigen::Vector2d start_m{0, 0}; // where the performer starts, on the floor [m]
@@ -32,9 +35,13 @@ struct TaijiOptions {
   Status check() const;
 };
 
+// Keys of a repeated routine: repetition r's phase k has r * kRepetitionKeys + k; the walk back
+// after it r * kRepetitionKeys + kWalkKeys + step.
+constexpr int kRepetitionKeys = 10000, kWalkKeys = 5000;
+
 struct Performance {
   MocapSequence mocap;           // 0 s at frame 0
-  std::vector<Phase> score;      // as performed (with any mistake)
+  std::vector<Phase> score;      // as performed (with any mistake, and the walks back between repetitions)
   std::vector<double> phase_start_s;  // score.size() + 1 entries: starts, then the end [s]
 };
 

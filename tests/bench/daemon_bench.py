@@ -1,8 +1,10 @@
 """Benchmark of mvalignd with the simulator (figures go to the README's performance table).
 
-    .venv/bin/python tests/bench/daemon_bench.py [--minutes M] [--fps F] [--speed S]
+    .venv/bin/python tests/bench/daemon_bench.py [--minutes M] [--fps F] [--speed S] [--routine-minutes R]
 
-Synthesises a session (default 5 minutes, 60 fps video, 100 Hz mocap), starts mvalignd, replays
+Synthesises a session (default 5 minutes, 60 fps video, 100 Hz mocap; a longer one is the
+routine of about R minutes, default 5, repeated with walks back to the start between, as a
+long class would be; --routine-minutes 0: one routine stretched to M minutes), starts mvalignd, replays
 mocap and keypoints into it at S x real time, and reports: per-frame processing p50/p99 and
 ingest-to-publish p99 beyond the lag (from the daemon's own Status), whether every video frame
 got its result (no loss), and the daemon's resident memory over the run (sampled from /proc).
@@ -42,14 +44,16 @@ def main():
     ap.add_argument("--minutes", type=float, default=5)
     ap.add_argument("--fps", type=float, default=60)
     ap.add_argument("--speed", default="20")
+    ap.add_argument("--routine-minutes", type=float, default=5, help="a longer session repeats the routine (0: stretch it)")
     ap.add_argument("--waits", type=int, default=0, help="list this many of the longest waits beyond the lag")
     ap.add_argument("--waits-after", type=int, default=0, help="... among frames after this one (past the acquisition)")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = pathlib.Path(tmp)
         t0 = time.time()
-        subprocess.run([BUILD / "sim/mvalign-sim", "synth", "--duration", str(args.minutes * 60), "--fps", str(args.fps),
-                        "--no-openpose", "--out", tmp / "s"], check=True, stdout=subprocess.DEVNULL)
+        repeat = max(1, round(args.minutes / args.routine_minutes)) if args.routine_minutes > 0 else 1
+        subprocess.run([BUILD / "sim/mvalign-sim", "synth", "--duration", str(args.minutes * 60 / repeat), "--repeat", str(repeat),
+                        "--fps", str(args.fps), "--no-openpose", "--out", tmp / "s"], check=True, stdout=subprocess.DEVNULL)
         synth_s = time.time() - t0
         inp, res, st, ctl, pre = free_ports(5)
         daemon = subprocess.Popen([BUILD / "daemon/app/mvalignd", "--set", f"camera.calibration={tmp / 's/camera.yml'}",
@@ -117,7 +121,7 @@ def main():
         daemon.wait(timeout=30)
         report = json.loads(out.stdout)
         lat = {x["name"]: x for x in last[0].latencies}
-        print(f"mvalignd, {args.minutes:g}-minute session, video {args.fps:g} fps + mocap 100 Hz, replayed at {args.speed} x "
+        print(f"mvalignd, {args.minutes:g}-minute session ({repeat} x the routine), video {args.fps:g} fps + mocap 100 Hz, replayed at {args.speed} x "
               f"({report['log_span_s'] / replay_s:.1f} x real time achieved; synth {synth_s:.1f} s):")
         print(f"  per-frame processing p50 {lat['align']['p50_ms']:.3f} ms, p99 {lat['align']['p99_ms']:.3f} ms")
         print(f"  ingest-to-publish beyond the lag p50 {lat['ingest_to_publish']['p50_ms']:.3f} ms, p99 {lat['ingest_to_publish']['p99_ms']:.3f} ms"

@@ -142,6 +142,57 @@ TEST(TaijiPerformer, AnExtraRepetitionIsACliffInTheWarp) {
   EXPECT_GT(longest_hold, 5.0);
 }
 
+// A long session: the routine three times, walking back to the start between. Each repetition
+// starts where the first did, the floor used stays that of one routine, a foot stays down and the
+// motion slow throughout, and repetition r of one take matches repetition r of another.
+TEST(TaijiPerformer, RepeatsTheRoutineWalkingBackToTheStart) {
+  sim::TaijiOptions a;  // five minutes a routine, as it is meant to be performed
+  a.repetitions = 3;
+  const sim::Performance pa = *sim::perform_taiji(a);
+  const MocapSequence& m = pa.mocap;
+  sim::TaijiOptions once = a;
+  once.repetitions = 1;
+  const double single_s = sim::perform_taiji(once)->mocap.duration_s();
+  EXPECT_GT(m.duration_s(), 3 * single_s - 15);
+  EXPECT_LT(m.duration_s(), 3 * single_s + 3 * 20) << "a walk back takes seconds, not minutes";
+  const sim::BodyShape body;
+  Eigen::AlignedBox2d floor;
+  double max_speed = 0, max_min_ankle = 0;
+  for (int f = 0; f < m.frame_count; ++f) {
+    floor.extend(m.pos(f, Joint::kNeck).head<2>());
+    max_min_ankle = std::max(max_min_ankle, std::min(m.pos(f, Joint::kLAnkle).z(), m.pos(f, Joint::kRAnkle).z()) - body.ankle_height_m());
+    for (int j = 0; j < kJointCount && f > 0; ++j)
+      max_speed = std::max(max_speed, (m.pos(f, joint_at(j)) - m.pos(f - 1, joint_at(j))).norm() * m.rate_hz);
+  }
+  EXPECT_LT(floor.sizes().maxCoeff(), 4.0);
+  EXPECT_LT(max_min_ankle, 1e-9);
+  EXPECT_LT(max_speed, 2.5);
+  int starts = 0;
+  for (std::size_t k = 0; k < pa.score.size(); ++k) {
+    if (pa.score[k].key % sim::kRepetitionKeys != 0) continue;
+    const int f = static_cast<int>(pa.phase_start_s[k] * m.rate_hz);
+    for (Joint j : {Joint::kLAnkle, Joint::kRAnkle, Joint::kNeck})
+      EXPECT_LT((m.pos(f, j) - m.pos(0, j)).head<2>().norm(), 0.15) << "repetition " << starts << " starts at the start";
+    ++starts;
+  }
+  EXPECT_EQ(starts, 3);
+  sim::TaijiOptions b = a;
+  b.seed = 5;
+  b.tempo = 1.1;
+  const sim::Performance pb = *sim::perform_taiji(b);
+  double last = -1e9;
+  for (double t = 0; t < pb.mocap.duration_s(); t += 0.1) {
+    const double ta = sim::matching_time(pb, t, pa);
+    ASSERT_GE(ta, last);
+    last = ta;
+  }
+  for (std::size_t k = 0; k < pb.score.size(); ++k)
+    if (pb.score[k].key == 2 * sim::kRepetitionKeys + 100) {
+      const auto in_a = std::find_if(pa.score.begin(), pa.score.end(), [](const sim::Phase& p) { return p.key == 2 * sim::kRepetitionKeys + 100; });
+      EXPECT_NEAR(sim::matching_time(pb, pb.phase_start_s[k], pa), pa.phase_start_s[static_cast<std::size_t>(in_a - pa.score.begin())], 1e-9);
+    }
+}
+
 TEST(TaijiPerformer, RejectsBadOptions) {
   sim::TaijiOptions o;
   o.amplitude = 0;

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <vector>
 
+#include "align/pipeline/warp_tools.hpp"
+
 namespace mvalign {
 
 namespace {
@@ -12,7 +14,7 @@ struct Line {
   double a = 0, b = 1;  // y = a + b x
 };
 
-// Least squares over the points with keep[k]; nullopt-like: b stays at 1 when x does not vary.
+// Least squares over the points with keep[k] (the slope stays 1 when x does not vary).
 Line fit_line(const std::vector<double>& x, const std::vector<double>& y, const std::vector<char>& keep) {
   double n = 0, sx = 0, sy = 0;
   for (std::size_t k = 0; k < x.size(); ++k)
@@ -26,13 +28,6 @@ Line fit_line(const std::vector<double>& x, const std::vector<double>& y, const 
   if (sxx > 0) l.b = sxy / sxx;
   l.a = my - l.b * mx;
   return l;
-}
-
-double median_abs(std::vector<double> v) {
-  for (double& e : v) e = std::abs(e);
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
 }
 
 }  // namespace
@@ -80,8 +75,8 @@ void LinearWarpLock::refit() {
     for (std::size_t k = 0; k < x.size(); ++k) r[k] = y[k] - (l.a + l.b * x[k]);
     std::vector<double> kept;
     for (std::size_t k = 0; k < x.size(); ++k)
-      if (keep[k]) kept.push_back(r[k]);
-    sd = 1.4826 * median_abs(kept);
+      if (keep[k]) kept.push_back(std::abs(r[k]));
+    sd = 1.4826 * median_of(std::move(kept));
     const double cut = std::max(3 * sd, options_.outlier_s);
     for (std::size_t k = 0; k < x.size(); ++k) keep[k] = std::abs(r[k]) <= cut;
   }
@@ -104,10 +99,7 @@ void LinearWarpLock::check_departure(std::int64_t index, double mocap_time_s) {
   const auto window = static_cast<std::size_t>(std::max(1.0, options_.unlock_window_s * options_.video_rate_hz));
   while (departures_s_.size() > window) departures_s_.pop_front();
   if (departures_s_.size() < window) return;
-  std::vector<double> d(departures_s_.begin(), departures_s_.end());
-  const auto mid = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
-  std::nth_element(d.begin(), mid, d.end());
-  if (std::abs(*mid) > options_.unlock_s) {
+  if (std::abs(median_of(std::vector<double>(departures_s_.begin(), departures_s_.end()))) > options_.unlock_s) {
     ++breaks_;
     clear();
   }
