@@ -4,7 +4,9 @@
 // two (slow stretches leave its valley flat); a robust line through a minute of those estimates
 // is steadier by an order of magnitude. The lock holds while the line fits: it engages once
 // `min_span_s` of evidence lies on a line of rate near 1, and breaks when the newest DTW
-// estimates leave it (the performer in the video is not the mocap's, a counter jumped).
+// estimates leave it (the performer in the video is not the mocap's, a counter jumped). A jump
+// beyond the DTW's band about the line does not show in its estimates: the online aligner's
+// residual test says "lost" then, and the reacquisition that follows clears the lock.
 // Pure: fed warp estimates, asked for the line.
 #pragma once
 
