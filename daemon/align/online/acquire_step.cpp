@@ -3,10 +3,12 @@
 // attempt is scheduled at a fixed frame and built from what had arrived by then, so a worker may
 // solve it late without changing what it finds.
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "align/online/keypoint_rows.hpp"
 #include "align/online/online_aligner.hpp"
+#include "align/pipeline/subframe_shift.hpp"
 #include "align/pipeline/warp_tools.hpp"
 
 namespace mvalign {
@@ -100,26 +102,27 @@ std::vector<AlignmentResult> OnlineAligner::apply_acquire(AcquireSolution soluti
 
 namespace {
 
-// How well a camera and a warp fit a stretch of video: the median over frames of the median
-// joint distance from detection to projection after the frame's median offset [px].
-double stretch_fit_px(const AcquireJob& job, const CameraCalibration& cam, const std::vector<double>& mocap_time_s, double min_confidence) {
+// How well a camera and a warp fit a stretch of video: the median over frames of the mean joint
+// distance from detection to projection after the frame's median offset, clamped (step 6's
+// offset, the camera's robust cost) [px].
+double stretch_fit_px(const AcquireJob& job, const CameraCalibration& cam, const std::vector<double>& mocap_time_s, double min_confidence,
+                      double clamp_px) {
   std::vector<double> per_frame;
   for (int i = 0; i < job.video.frame_count(); ++i) {
     const double t = mocap_time_s[static_cast<std::size_t>(i)];
     if (!std::isfinite(t)) continue;
     const Projected p = project_at(job.mocap, cam, (t - job.mocap.start_time_s) * job.mocap.rate_hz, job.mocap.frame_count);
-    std::vector<double> dx, dy;
+    std::array<Eigen::Vector2d, kJointCount> detected;
+    std::array<bool, kJointCount> usable{};
+    int n = 0;
     for (int j = 0; j < kJointCount; ++j) {
+      const auto k = static_cast<std::size_t>(j);
       const Keypoint2& d = job.video.keypoints[KeypointSequence::at(i, joint_at(j))];
-      if (!p.ok[static_cast<std::size_t>(j)] || d.confidence < min_confidence) continue;
-      dx.push_back(d.x_px - p.px[static_cast<std::size_t>(j)].x());
-      dy.push_back(d.y_px - p.px[static_cast<std::size_t>(j)].y());
+      detected[k] = {d.x_px, d.y_px};
+      usable[k] = p.ok[k] && d.confidence >= min_confidence;
+      n += usable[k];
     }
-    if (dx.size() < 3) continue;
-    const double ox = median_of(dx), oy = median_of(dy);
-    std::vector<double> dist;
-    for (std::size_t k = 0; k < dx.size(); ++k) dist.push_back(std::hypot(dx[k] - ox, dy[k] - oy));
-    per_frame.push_back(median_of(dist));
+    if (n >= 3) per_frame.push_back(offset_fit_cost(detected, p.px, usable, clamp_px) / n);
   }
   return per_frame.empty() ? 1e9 : median_of(per_frame);
 }
@@ -141,9 +144,9 @@ bool OnlineAligner::keeps_warp(const AcquireJob& job, const AlignmentRecord& rec
   if (!gaps_s.empty() && median_of(gaps_s) <= options_.reacquire_agree_s) return true;  // the same warp
   // Another warp: taken only if it fits the video clearly better (an alignment of 20 s of
   // another performer can itself go wrong: one put the warp 3 s ahead).
-  const double min_confidence = options_.acquire.min_detection_confidence;
-  return stretch_fit_px(job, rec.camera.camera, found, min_confidence) >
-         options_.reacquire_better * stretch_fit_px(job, camera_->camera, current, min_confidence);
+  const double min_confidence = options_.acquire.min_detection_confidence, clamp_px = options_.acquire.camera.clamp_px;
+  return stretch_fit_px(job, rec.camera.camera, found, min_confidence, clamp_px) >
+         options_.reacquire_better * stretch_fit_px(job, camera_->camera, current, min_confidence, clamp_px);
 }
 
 void OnlineAligner::install_acquisition(const AcquireJob& job, AlignmentRecord rec) {
