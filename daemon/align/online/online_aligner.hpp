@@ -88,7 +88,7 @@ struct OnlineAlignOptions {
   // use confirms it: the warp stands (inter-subject sessions: residuals rise where the other
   // performer's pose differs, the warp right) [s].
   double reacquire_agree_s = 0.1;
-  double reacquire_better = 0.8;    // ... else its fit (median residual) must be below this share of the warp in use's
+  double reacquire_better = 0.8;    // ... else its fit (median over frames of the clamped offset fit) must be below this share of the warp in use's
   double mocap_keep_s = 120;        // live mocap kept [s]
   int max_video_gap_frames = 60;    // a longer gap in frame numbers restarts acquisition
   double video_rate_hz = 30;
