@@ -28,7 +28,7 @@ struct LinearWarpLockOptions {
   double outlier_s = 0.067;        // evidence this close to the line is never an outlier [s] (slow stretches: the DTW strays a frame or two)
   double unlock_s = 0.25;          // median departure of the newest DTW estimates that breaks the lock [s]
   double unlock_window_s = 2;      // ... over this much video [s]
-  double video_rate_hz = 30;
+  double video_rate_hz = 30;       // the online aligner sets its own
   Status check() const;
 };
 

@@ -286,15 +286,12 @@ void OnlineAligner::update_lock(const WindowSolution& w, std::int64_t last) {
   // Evidence: the estimates lock_evidence_back_s behind the step's end (each frame once, as the
   // steps come every step_frames); departures: the ones about to be committed.
   const auto back = static_cast<std::int64_t>(std::lround(options_.lock_evidence_back_s * options_.video_rate_hz));
-  for (std::size_t i = 0; i < w.mocap_time_s.size(); ++i) {
-    const std::int64_t index = w.anchor + static_cast<std::int64_t>(i);
-    if (index >= warp_from_ && index > w.end - back - options_.step_frames && index <= w.end - back) lock_.add_evidence(index, w.mocap_time_s[i]);
-  }
+  const std::int64_t rows_end = w.anchor + static_cast<std::int64_t>(w.mocap_time_s.size());  // one past the last row
+  auto estimate = [&](std::int64_t index) { return w.mocap_time_s[static_cast<std::size_t>(index - w.anchor)]; };
+  for (std::int64_t index = std::max({w.anchor, warp_from_, w.end - back - options_.step_frames + 1}); index <= w.end - back && index < rows_end; ++index)
+    lock_.add_evidence(index, estimate(index));
   lock_.refit();
-  for (std::size_t i = 0; i < w.mocap_time_s.size(); ++i) {
-    const std::int64_t index = w.anchor + static_cast<std::int64_t>(i);
-    if (index >= committed_until_ && index <= last) lock_.check_departure(index, w.mocap_time_s[i]);
-  }
+  for (std::int64_t index = std::max(w.anchor, committed_until_); index <= last && index < rows_end; ++index) lock_.check_departure(index, estimate(index));
 }
 
 std::vector<AlignmentResult> OnlineAligner::commit_overdue(std::int64_t last) {
