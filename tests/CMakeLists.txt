@@ -29,6 +29,7 @@ add_executable(mvalign_unit_tests
   unit/linear_warp_lock_test.cpp
   unit/sync_clock_test.cpp
   unit/temporal_warp_test.cpp
+  unit/warp_smoothing_test.cpp
   unit/text_parsers_test.cpp)
 target_include_directories(mvalign_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(mvalign_unit_tests PRIVATE

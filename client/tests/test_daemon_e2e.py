@@ -45,7 +45,7 @@ def test_simultaneous_session_live(simultaneous, tmp_path, request):
     status = d.statuses[-1]
     streams = {s["name"]: s for s in status.streams}
     assert streams["keypoints"]["received"] == frames and streams["mocap"]["received"] == report["sent"]["/mocap"]
-    assert status.lag_frames == 30 and status.recording
+    assert status.lag_frames == 60 and status.recording
     reply = d.ask("state_query")
     assert reply.ok and reply.state == "tracking"
     code, err = d.stop()
@@ -152,10 +152,10 @@ def offline_alignment(session, out):
 # take of the same performer, or another performer), and only the video's keypoints stream in.
 # Held: the spatial ratio to `mvalign align` on the same session, the temporal median [ms] and
 # the share of frames within 2 video frames of the offline warp. The issue asks 1.2 x and 95%:
-# intra 1.00 x, 97.5%; inter 1.06 x, 85.5%: not met, though the live warp is as near the truth
-# as the offline one (within 2 frames of it: 79.6 % against 81.1 %; rms 1.81 against 1.92
-# frames); inter waits for a first alignment that fits, about 60 s of a smaller, faster performer.
-@pytest.mark.parametrize("pairing, spatial_ratio, temporal_ms, within_share", [("intra", 1.2, 40, 0.95), ("inter", 1.2, 60, 0.8)])
+# intra 1.00 x, 98.1%; inter 1.04 x, 94.1% (most of the rest in the first and last 2 s, where
+# the other performer stands still and any mocap moment of the standing pose fits); inter waits
+# for a first alignment that fits, about 60 s of a smaller, faster performer.
+@pytest.mark.parametrize("pairing, spatial_ratio, temporal_ms, within_share", [("intra", 1.2, 40, 0.97), ("inter", 1.2, 60, 0.92)])
 def test_recorded_apart_against_a_reference_file(pairing, spatial_ratio, temporal_ms, within_share, tmp_path, request):
     session = synth(tmp_path / pairing, "--duration", "90", "--pairing", pairing)
     d = Daemon(tmp_path, session / "camera.yml", f"alignment.reference={session / 'mocap.c3d'}")
@@ -195,4 +195,4 @@ def test_config_errors_name_the_key(tmp_path):
     assert out.returncode == 2 and "camera.calibration" in out.stderr
     out = subprocess.run([daemon, "--print-config", "--set", "camera.width_px=1280", "--set", "camera.height_px=720"],
                          capture_output=True, text=True, timeout=30)
-    assert out.returncode == 0 and "lag_frames = 30" in out.stdout and "width_px = 1280" in out.stdout
+    assert out.returncode == 0 and "lag_frames = 60" in out.stdout and "width_px = 1280" in out.stdout

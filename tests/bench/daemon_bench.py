@@ -29,7 +29,7 @@ import mvalign  # noqa: E402
 from sim_tools import free_ports  # noqa: E402
 
 BUILD = ROOT / "build"
-LAG_FRAMES = 30  # the daemon's alignment.lag_frames here
+LAG_FRAMES = 60  # the daemon's alignment.lag_frames here (its default)
 
 
 def rss_mb(pid):

@@ -224,7 +224,11 @@ TEST(OnlineAligner, LateWorkersDelayResultsButDoNotChangeThem) {
 }
 
 // A 90 s session recorded apart: its mocap as the reference, every frame committed once.
-Errors run_recorded_apart(sim::Pairing pairing) {
+struct ApartRun {
+  Errors errors;
+  int confirmed_losses;
+};
+ApartRun run_recorded_apart(sim::Pairing pairing) {
   sim::SessionOptions so;
   so.pairing = pairing;
   so.mocap.duration_s = 90;
@@ -235,14 +239,13 @@ Errors run_recorded_apart(sim::Pairing pairing) {
   std::printf("  online %s: spatial mean %.2f px, temporal median %.1f ms, within 2 frames %.1f %%, reacquired %d, losses confirmed %d\n",
               std::string(sim::pairing_name(pairing)).c_str(), e.spatial_mean_px, e.temporal_median_ms, 100 * e.within_2_frames,
               run.reacquisitions, run.confirmed_losses);
-  // The residuals rise where the other take or performer holds a pose differently (61-67 s):
-  // they say "lost", and the alignment of the video since then confirms the warp.
+  // Where the residuals rise (another performer holds a pose differently, 61-67 s) and say
+  // "lost", the alignment of the video since then confirms the warp: it is never replaced.
   EXPECT_EQ(run.reacquisitions, 0);
-  EXPECT_GE(run.confirmed_losses, 1);
-  return e;
+  return {e, run.confirmed_losses};
 }
 
-TEST(OnlineAligner, FollowsAnotherTake) { EXPECT_LT(run_recorded_apart(sim::Pairing::kIntraSubject).spatial_mean_px, 14.0); }
+TEST(OnlineAligner, FollowsAnotherTake) { EXPECT_LT(run_recorded_apart(sim::Pairing::kIntraSubject).errors.spatial_mean_px, 14.0); }
 
 // With a sync box the warp is known: the first alignment comes after 5 s (the camera is all it
 // fits) and every committed frame shows the mocap moment it was exposed with.
@@ -264,7 +267,9 @@ TEST(OnlineAligner, TakesTheWarpFromASyncBox) {
 // fits a quarter of the joints), and the frames committed from them were 2 s off. The first
 // alignment now waits for one that fits (60 s here).
 TEST(OnlineAligner, WaitsForAFirstAlignmentThatFitsAnotherPerformer) {
-  const Errors e = run_recorded_apart(sim::Pairing::kInterSubject);
+  const ApartRun run = run_recorded_apart(sim::Pairing::kInterSubject);
+  const Errors& e = run.errors;
+  EXPECT_GE(run.confirmed_losses, 1) << "the residuals rise at 61 s";
   EXPECT_LT(e.spatial_mean_px, 18.0) << "offline: 14.5 px; taking the first 20 s: 28.1 px";
   EXPECT_LT(e.temporal_median_ms, 50.0) << "taking the first 20 s: 72 ms";
 }

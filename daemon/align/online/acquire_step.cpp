@@ -97,7 +97,7 @@ std::vector<AlignmentResult> OnlineAligner::apply_acquire(AcquireSolution soluti
   acquire_handed_ = false;
   if (!job.again && !solution.record) return {};  // still acquiring: the next attempt will tell
   if (solution.record) install_acquisition(job, std::move(*solution.record));
-  return commit_burst(job.at - options_.lag_frames, job.at);
+  return commit_burst(job.at - commit_lag(), job.at);
 }
 
 namespace {

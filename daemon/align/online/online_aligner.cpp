@@ -61,6 +61,8 @@ Status OnlineAlignOptions::check() const {
   if (!(mocap_keep_s >= 2 * window_s)) return invalid_argument("online mocap_keep_s must be at least twice window_s");
   if (!(video_rate_hz > 0 && video_rate_hz <= 1000)) return invalid_argument("online video_rate_hz must be in (0, 1000]");
   if (intrinsics.width_px <= 0 || intrinsics.height_px <= 0) return invalid_argument("online intrinsics need the image size");
+  if (!(window_smoothing_s >= 0 && commit_smoothing_s >= 0 && commit_smoothing_s <= 10))
+    return invalid_argument("online window_smoothing_s must be >= 0 and commit_smoothing_s in [0, 10] s");
   if (lag_frames * 2 > static_cast<int>(window_s * video_rate_hz)) return invalid_argument("online window_s must span at least twice lag_frames");
   return Status::ok();
 }
@@ -100,7 +102,7 @@ void OnlineAligner::reset() {
   cleaned_ = CleanedKeypoints{};
   warp_s_.clear();
   mocap_end_.clear();
-  first_index_ = committed_until_ = announced_until_ = last_step_ = last_camera_ = cleaned_first_ = warp_from_ = 0;
+  first_index_ = committed_until_ = published_until_ = announced_until_ = last_step_ = last_camera_ = cleaned_first_ = warp_from_ = 0;
   camera_.reset();
   camera_level_px_ = 0;
   high_residuals_ = 0;
@@ -170,7 +172,7 @@ void OnlineAligner::feed_mocap(const MocapFrame& frame) {
 std::vector<AlignmentResult> OnlineAligner::feed_keypoints(const KeypointFrame& frame) {
   const std::int64_t index = frame.video_frame_index;
   if (video_.frame_count() == 0) {
-    first_index_ = committed_until_ = announced_until_ = last_step_ = last_camera_ = warp_from_ = index;
+    first_index_ = committed_until_ = published_until_ = announced_until_ = last_step_ = last_camera_ = warp_from_ = index;
     video_.rate_hz = options_.video_rate_hz;
     video_.layout = "canonical";
     video_.image_width_px = options_.intrinsics.width_px;
@@ -179,8 +181,10 @@ std::vector<AlignmentResult> OnlineAligner::feed_keypoints(const KeypointFrame& 
   if (index < committed_until_) return {};  // late: already committed
   int row = row_of(index);
   if (row >= video_.frame_count() + options_.max_video_gap_frames) {  // a long gap: start again
+    std::vector<AlignmentResult> out = publish(newest_frame(), true);
     reset();
-    return feed_keypoints(frame);
+    append(&out, feed_keypoints(frame));
+    return out;
   }
   const std::int64_t mocap_end = fixed_reference_ ? std::numeric_limits<std::int64_t>::max() : mocap_first_number_ + mocap_.frame_count;
   while (video_.frame_count() <= row) {
@@ -207,7 +211,7 @@ std::vector<AlignmentResult> OnlineAligner::feed_keypoints(const KeypointFrame& 
 std::vector<AlignmentResult> OnlineAligner::announce_acquiring() {
   std::vector<AlignmentResult> out;
   if (!options_.announce_acquiring || state_ != OnlineState::kAcquiring) return out;
-  for (announced_until_ = std::max(announced_until_, committed_until_); announced_until_ <= newest_frame() - options_.lag_frames; ++announced_until_)
+  for (announced_until_ = std::max(announced_until_, published_until_); announced_until_ <= newest_frame() - options_.lag_frames; ++announced_until_)
     out.push_back(acquiring_result(row_of(announced_until_)));
   return out;
 }
@@ -256,7 +260,7 @@ std::int64_t OnlineAligner::reacquire_at() const {
 std::vector<AlignmentResult> OnlineAligner::apply_window(WindowSolution w) {
   if (w.epoch != epoch_ || !window_out_) return {};  // stale: reset, acquired again, flushed
   window_out_ = false;
-  const std::int64_t last = std::min(w.end, w.end + options_.step_frames - 1 - options_.lag_frames);
+  const std::int64_t last = std::min(w.end, w.end + options_.step_frames - 1 - commit_lag());
   if (w.ok && w.anchor >= first_index_) {
     update_lock(w, last);
     // Monotone from the last committed frame on, within the warp as it now runs (a reacquisition
@@ -295,13 +299,13 @@ void OnlineAligner::update_lock(const WindowSolution& w, std::int64_t last) {
 }
 
 std::vector<AlignmentResult> OnlineAligner::commit_overdue(std::int64_t last) {
-  return commit_until(std::min(last, newest_frame() - options_.lag_frames), newest_frame());
+  return commit_until(std::min(last, newest_frame() - commit_lag()), newest_frame());
 }
 
-AlignmentResult OnlineAligner::result_for(int row, int mocap_limit) const {
+AlignmentResult OnlineAligner::result_for(int row, double mocap_time_s, int mocap_limit) const {
   AlignmentResult r;
   r.video_frame_index = first_index_ + row;
-  r.mocap_time_s = warp_s_[static_cast<std::size_t>(row)];
+  r.mocap_time_s = mocap_time_s;
   r.state = ResultState::kCommitted;
   r.camera = {camera_->camera, camera_->rotation_sd_deg, camera_->position_sd_m, options_.acquire.camera.estimate_focal};
   const Projected p = project_at(mocap_, camera_->camera, mocap_frame_of(r.mocap_time_s), mocap_limit);
@@ -342,10 +346,8 @@ AlignmentResult OnlineAligner::result_for(int row, int mocap_limit) const {
 }
 
 std::vector<AlignmentResult> OnlineAligner::commit_until(std::int64_t last, std::int64_t mocap_at) {
-  std::vector<AlignmentResult> out;
-  if (state_ == OnlineState::kAcquiring || !camera_) return out;
+  if (state_ == OnlineState::kAcquiring || !camera_) return {};
   last = std::min(last, newest_frame());
-  const int mocap_limit = arrived_mocap(std::min(mocap_at, newest_frame()));
   for (; committed_until_ <= last; ++committed_until_) {
     const int r = row_of(committed_until_);
     double& w = warp_s_[static_cast<std::size_t>(r)];
@@ -355,10 +357,38 @@ std::vector<AlignmentResult> OnlineAligner::commit_until(std::int64_t last, std:
                                    : mocap_.start_time_s;
     if (r > 0 && committed_until_ > warp_from_ && std::isfinite(warp_s_[static_cast<std::size_t>(r - 1)]))
       w = std::max(w, warp_s_[static_cast<std::size_t>(r - 1)]);
-    out.push_back(result_for(r, mocap_limit));
+  }
+  std::vector<AlignmentResult> out = publish(mocap_at, false);
+  trim();
+  return out;
+}
+
+int OnlineAligner::smoothing_half() const {
+  return std::min(static_cast<int>(std::lround(options_.commit_smoothing_s * options_.video_rate_hz)), options_.lag_frames / 2);
+}
+
+double OnlineAligner::smoothed_warp_s(std::int64_t index) const {
+  // Over the committed frames of the warp the frame belongs to (a reacquisition starts another),
+  // as the offline method smooths its warp.
+  const std::int64_t from = std::max(first_index_, index >= warp_from_ ? warp_from_ : first_index_);
+  const std::int64_t to = index >= warp_from_ ? committed_until_ : warp_from_;  // one past the last
+  const auto at = [&](int r) { return warp_s_[static_cast<std::size_t>(r)]; };
+  return smoothed_warp_at(at, row_of(from), row_of(to - 1), row_of(index), smoothing_half(), options_.acquire.warp_cliff_s);
+}
+
+std::vector<AlignmentResult> OnlineAligner::publish(std::int64_t mocap_at, bool all) {
+  std::vector<AlignmentResult> out;
+  if (!camera_) return out;
+  const int mocap_limit = arrived_mocap(std::min(mocap_at, newest_frame()));
+  const std::int64_t until = all ? committed_until_ : committed_until_ - smoothing_half();
+  for (; published_until_ < until; ++published_until_) {
+    double t = smoothed_warp_s(published_until_);
+    // Never back in mocap time within a warp (fits over spans that shrink near its ends may).
+    if (published_until_ > first_index_ && published_until_ != warp_from_) t = std::max(t, last_published_s_);
+    last_published_s_ = t;
+    out.push_back(result_for(row_of(published_until_), t, mocap_limit));
     watch_residual(median_joint_residual_px(out.back()));
   }
-  trim();
   return out;
 }
 
@@ -377,7 +407,7 @@ void OnlineAligner::watch_residual(double residual_px) {
   // does not come back by itself: the residuals say so, and the video since then is aligned
   // afresh once there is enough of it (maybe_reacquire).
   if (!lost_since_ && level > std::max(options_.lost_ratio * acquired_level_px_, options_.lost_floor_px))
-    lost_since_ = committed_until_ - static_cast<std::int64_t>(recent_residual_px_.size() / 2);  // where the median crossed
+    lost_since_ = published_until_ - static_cast<std::int64_t>(recent_residual_px_.size() / 2);  // where the median crossed
 }
 
 std::vector<AlignmentResult> OnlineAligner::commit_burst(std::int64_t last, std::int64_t mocap_at) {
@@ -408,6 +438,7 @@ std::vector<AlignmentResult> OnlineAligner::flush() {
     }
   }
   append(&out, commit_until(newest, newest));
+  append(&out, publish(newest, true));
   return out;
 }
 

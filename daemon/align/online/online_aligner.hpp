@@ -52,7 +52,7 @@ struct OnlineAlignOptions {
   // of video: 14-31 %, placed seconds wrong; 60 s: 77 %; simultaneous and intra, 20 s: 85-91 %).
   double min_inliers = 0.5;
   double acquire_retry_s = 5;       // how often to try again meanwhile [s of video]
-  int lag_frames = 30;              // committed results trail the newest video frame [video frames]
+  int lag_frames = 60;              // results trail the newest video frame [video frames]
   // Until the first alignment, each frame lag_frames old gets a result saying "acquiring" (its
   // detections, nothing projected; DESIGN section 5 item 7); its committed result follows the
   // alignment. Clients keep a frame's last result.
@@ -75,6 +75,13 @@ struct OnlineAlignOptions {
   // sync box (its line is known).
   LinearWarpLockOptions lock;
   double lock_evidence_back_s = 3;  // a window's estimate this far behind its end is the lock's evidence (well inside the window) [s]
+  double window_smoothing_s = 0.23; // each window's path: local linear fit over +- this [s] (0.75 s, the offline's: another take 95.4 % within 2 frames against 97.5 %)
+  // Frames are committed (their warp final: later windows start from it) commit_smoothing_s
+  // before their results go out, and a frame's result takes the mean of the committed warp over
+  // +- commit_smoothing_s around it (within lag_frames: at most half of it goes to smoothing).
+  // Each frame's estimate comes from another window step and wanders inside the cost's valley;
+  // the mean does not (the offline warp is smoothed as much, acquire.warp_smoothing_s) [s].
+  double commit_smoothing_s = 0.75;
   double refine_s = 5;              // sub-frame refinement of each window over its last this many seconds; 0: off
   bool external_steps = false;      // true: the caller runs window and camera steps (prepare, solve, apply)
   double camera_every_s = 5;        // camera refresh period [s of video]
@@ -115,6 +122,7 @@ struct WindowJob {
   KeypointCleanerOptions clean;
   CtwOptions ctw;
   int smoothing_frames = 7;
+  double cliff_rows = 3;            // smooth_warp's
   // Sub-frame refinement over the last refine_rows rows (subframe_shift.hpp): shifts up to
   // refine_shift_frames [video frames], joints with confidence >= min_detection_confidence, clamp [px].
   int refine_rows = 0;
@@ -240,10 +248,16 @@ class OnlineAligner {
   void finish_in_flight();          // at the end of input
   std::optional<WindowJob> window_job(std::int64_t end);
   void start_epoch();               // in-flight steps belong to the old state
-  // Commits frames up to `last_index`, projecting the mocap that had arrived with frame `mocap_at`.
+  // Commits frames up to `last_index` and publishes the ones whose smoothing span is committed.
   std::vector<AlignmentResult> commit_until(std::int64_t last_index, std::int64_t mocap_at);
   std::vector<AlignmentResult> commit_burst(std::int64_t last_index, std::int64_t mocap_at);  // after an acquisition
-  AlignmentResult result_for(int row, int mocap_limit) const;
+  AlignmentResult result_for(int row, double mocap_time_s, int mocap_limit) const;
+  // Committed frames whose smoothing span is committed (all: every one, at the end of input or
+  // before a restart) go out, projecting the mocap that had arrived with frame `mocap_at`.
+  std::vector<AlignmentResult> publish(std::int64_t mocap_at, bool all);
+  double smoothed_warp_s(std::int64_t index) const;  // see commit_smoothing_s
+  int smoothing_half() const;       // [video frames]
+  int commit_lag() const { return options_.lag_frames - smoothing_half(); }  // [video frames]
   int arrived_mocap(std::int64_t index) const;  // live mocap frames held when frame `index` arrived
   int row_of(std::int64_t index) const { return static_cast<int>(index - first_index_); }
   double mocap_frame_of(double mocap_time_s) const { return (mocap_time_s - mocap_.start_time_s) * mocap_.rate_hz; }
@@ -260,7 +274,9 @@ class OnlineAligner {
   std::int64_t first_index_ = 0;
   std::deque<double> warp_s_;       // mocap time per video row [s]; NaN where not yet estimated
   std::deque<std::int64_t> mocap_end_;  // per video row: the live mocap frame number it arrived after
-  std::int64_t committed_until_ = 0;
+  std::int64_t committed_until_ = 0;  // next frame to commit (its warp becomes final)
+  std::int64_t published_until_ = 0;  // next committed frame to go out
+  double last_published_s_ = 0;       // the mocap time of the one before [s]
   std::int64_t announced_until_ = 0;  // next frame to get an "acquiring" result
   // First frame of the warp as it now runs (acquisition, or the last reacquisition): windows,
   // slopes and camera refreshes look no further back, as frames committed before a reacquisition

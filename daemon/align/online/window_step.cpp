@@ -118,7 +118,8 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
   job.ctw.ends = {false, true};  // anchored where the warp is final, open at the newest frame
   job.ctw.band_radius = band;
   job.ctw.max_iterations = options_.window_ctw_iterations;  // see the option: one, the alternation spans steps
-  job.smoothing_frames = options_.acquire.warp_smoothing_frames;
+  job.smoothing_frames = static_cast<int>(std::lround(options_.window_smoothing_s * rate));
+  job.cliff_rows = options_.acquire.warp_cliff_s * rate;
   job.refine_rows = static_cast<int>(options_.refine_s * rate);
   job.refine_shift_frames = options_.acquire.refine_shift_frames;
   job.min_detection_confidence = options_.acquire.min_detection_confidence;
@@ -189,7 +190,7 @@ WindowSolution OnlineAligner::solve_window(const WindowJob& job) {
   const WarpPath initial = path_from_warp(clipped, m);
   Result<CtwResult> w = ctw(X, job.Y, job.ctw, &initial);
   if (!w) return out;
-  std::vector<double> rows = smooth_warp(warp_centre(w->path, n), job.smoothing_frames);
+  std::vector<double> rows = smooth_warp(warp_centre(w->path, n), job.smoothing_frames, job.cliff_rows);
   if (job.refine_rows > 0) {
     double shift = refine_shift(job, *cleaned, rows);
     // At the edge of the range the warp is off by more than a frame or so: that is for the DTW

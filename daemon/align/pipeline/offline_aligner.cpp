@@ -91,6 +91,7 @@ Status OfflineAlignOptions::check() const {
   if (camera_frames < 2) return invalid_argument("camera_frames must be >= 2");
   if (!(finalist_ratio >= 1) || max_finalists < 1) return invalid_argument("finalist_ratio must be >= 1 and max_finalists >= 1");
   if (!(band_s > 0)) return invalid_argument("band_s must be > 0");
+  if (!(warp_smoothing_s >= 0 && warp_smoothing_s <= 10 && warp_cliff_s > 0)) return invalid_argument("warp_smoothing_s must be in [0, 10] s and warp_cliff_s > 0");
   return Status::ok();
 }
 
@@ -286,7 +287,8 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
       Result<CtwResult> warp = ctw(X, Y, ctw_opts, &initial);
       if (!warp) return warp.status().with_context("canonical time warping");
       log.ctw_iterations = warp->iterations;
-      const std::vector<double> next = smooth_warp(warp_centre(warp->path, rows), o.warp_smoothing_frames);
+      const std::vector<double> next = smooth_warp(warp_centre(warp->path, rows), static_cast<int>(std::lround(o.warp_smoothing_s * in.video_rate_hz)),
+                                                     o.warp_cliff_s * in.video_rate_hz);
       double change = 0;
       for (int r = 0; r < rows; ++r) {
         const double f = next[static_cast<std::size_t>(r)] * mocap_per_video;

@@ -39,7 +39,12 @@ struct OfflineAlignOptions {
   int camera_frames = 60;             // video frames, spread over the sequence, for the pose
   double min_detection_confidence = 0.3;
   double band_s = 3.0;                // DTW band half-width around the current warp [s]
-  int warp_smoothing_frames = 7;      // local linear fit of the warp over +- this [video frames]
+  // Local linear fit of each round's warp over +- this [s]: a performer's tempo changes over
+  // seconds, while the DTW path wanders inside the cost's valley from frame to frame. 90 s
+  // sessions, frames within 2 of the true warp at 0.23 s / 0.75 s: another performer 81 / 86 %,
+  // another take 93 / 94 %, simultaneous 99.1 / 100 %; spatial error within 0.2 px.
+  double warp_smoothing_s = 0.75;
+  double warp_cliff_s = 0.1;          // ... except where the warp leaves the local line by more (rms): a jump, kept sharp [s]
   double mocap_max_gap_s = 0.5;       // mocap gaps up to this are interpolated
   double min_temporal_confidence = 0.05;  // below: the result says it cannot be trusted
   double ambiguous_confidence = 0.5;      // below: the next-best head-height offsets are candidates too

@@ -75,22 +75,41 @@ WarpPath path_from_warp(const std::vector<double>& w, int m) {
 
 // Local linear fit over +-half rows: sub-frame precision from the integer DTW path. A cliff
 // (a repeated or skipped movement) longer than the window survives; its corners round off.
-std::vector<double> smooth_warp(const std::vector<double>& w, int half) {
+namespace {
+struct LineAt {
+  double value = 0;        // of the fit at the row asked for
+  double rms_residual = 0;
+};
+LineAt fit_line_at(const std::function<double(int)>& w, int lo, int hi, int at) {
+  double sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0;
+  const double n = hi - lo + 1, y0 = w(at);  // about (at, w(at)): small sums, no cancellation
+  for (int k = lo; k <= hi; ++k) {
+    const double x = k - at, y = w(k) - y0;
+    sx += x; sy += y; sxx += x * x; sxy += x * y; syy += y * y;
+  }
+  const double den = n * sxx - sx * sx;
+  const double slope = den > 0 ? (n * sxy - sx * sy) / den : 0;
+  const double value = (sy - slope * sx) / n;
+  // Sum of squared residuals of y = value + slope x, from the sums.
+  const double ssr = syy - 2 * value * sy - 2 * slope * sxy + n * value * value + 2 * value * slope * sx + slope * slope * sxx;
+  return {y0 + value, std::sqrt(std::max(0.0, ssr) / n)};
+}
+}  // namespace
+
+double smoothed_warp_at(const std::function<double(int)>& w, int first, int last, int at, int half, double cliff_rows) {
+  if (half <= 0 || last <= first) return w(at);
+  const LineAt centred = fit_line_at(w, std::max(first, at - half), std::min(last, at + half), at);
+  if (centred.rms_residual <= cliff_rows) return centred.value;
+  const LineAt before = fit_line_at(w, std::max(first, at - half), at, at), after = fit_line_at(w, at, std::min(last, at + half), at);
+  return before.rms_residual <= after.rms_residual ? before.value : after.value;
+}
+
+std::vector<double> smooth_warp(const std::vector<double>& w, int half, double cliff_rows) {
   const int n = static_cast<int>(w.size());
   if (half <= 0 || n < 3) return w;
+  const auto at = [&](int r) { return w[static_cast<std::size_t>(r)]; };
   std::vector<double> out(w.size());
-  for (int i = 0; i < n; ++i) {
-    const int lo = std::max(0, i - half), hi = std::min(n - 1, i + half);
-    double sx = 0, sy = 0, sxx = 0, sxy = 0;
-    const double cnt = hi - lo + 1;
-    for (int k = lo; k <= hi; ++k) {
-      const double x = k - i, y = w[static_cast<std::size_t>(k)];
-      sx += x; sy += y; sxx += x * x; sxy += x * y;
-    }
-    const double den = cnt * sxx - sx * sx;
-    const double slope = den > 0 ? (cnt * sxy - sx * sy) / den : 0;
-    out[static_cast<std::size_t>(i)] = (sy - slope * sx) / cnt;  // the fit at x = 0
-  }
+  for (int i = 0; i < n; ++i) out[static_cast<std::size_t>(i)] = smoothed_warp_at(at, 0, n - 1, i, half, cliff_rows);
   for (int i = 1; i < n; ++i) out[static_cast<std::size_t>(i)] = std::max(out[static_cast<std::size_t>(i)], out[static_cast<std::size_t>(i - 1)]);
   return out;
 }

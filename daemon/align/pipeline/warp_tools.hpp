@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <functional>
 #include <vector>
 
 #include "align/spatial/camera_pose.hpp"
@@ -32,10 +33,15 @@ Projected project_at(const MocapSequence& m, const CameraCalibration& cam, doubl
 // A DTW-legal path through the cells nearest a warp given as a fractional Y index per X row.
 WarpPath path_from_warp(const std::vector<double>& w, int m);
 
-// Local linear fit over +-half rows: sub-frame precision from the integer DTW path. A cliff
-// (a repeated or skipped movement) longer than the window survives; its corners round off.
-// The result never decreases.
-std::vector<double> smooth_warp(const std::vector<double>& w, int half);
+// The warp at row `at` from a line fitted over rows [at - half, at + half] within [first, last]
+// (`w(row)`: the warp there). Where the warp jumps inside that span (a repeated or skipped
+// movement: the fit's rms residual above `cliff_rows`), the fit over the side of `at` that
+// follows it better, [at - half, at] or [at, at + half]: the cliff keeps its corners.
+double smoothed_warp_at(const std::function<double(int)>& w, int first, int last, int at, int half, double cliff_rows);
+
+// smoothed_warp_at over every row, never decreasing: sub-frame precision from the integer DTW
+// path, and a warp that does not wander inside the cost's valley from frame to frame.
+std::vector<double> smooth_warp(const std::vector<double>& w, int half, double cliff_rows);
 
 // Options for a short local chain from a known pose: cool start, small location steps.
 McmcCameraOptions warm_start(const McmcCameraOptions& base, int chains);

@@ -505,6 +505,7 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& c) {
   o.step_frames = c.step_frames;
   o.acquire_s = c.acquire_s;
   o.lock.enabled = c.warp_lock;
+  o.commit_smoothing_s = c.commit_smoothing_s;
   o.sync.camera_channel = c.sync_camera_channel;
   o.sync.mocap_channel = c.sync_mocap_channel;
   o.camera_every_s = c.camera_every_s;

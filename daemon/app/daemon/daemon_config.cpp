@@ -68,6 +68,7 @@ const std::vector<Key>& keys() {
       NUMBER_KEY("camera.video_rate_hz", video_rate_hz, "video frame rate [Hz]"),
       STRING_KEY("alignment.reference", reference, "a mocap file (C3D, BVH, TRC, CSV) as the reference performance; the mocap stream is then ignored"),
       INT_KEY("alignment.lag_frames", lag_frames, "committed results trail the newest video frame by this: the latency [video frames]"),
+      NUMBER_KEY("alignment.commit_smoothing_s", commit_smoothing_s, "a result's warp is the mean of the committed warp over +- this around its frame, within the lag (at most half of it) [s]"),
       NUMBER_KEY("alignment.window_s", window_s, "sliding CTW window [s]"),
       INT_KEY("alignment.step_frames", step_frames, "a CTW step every this many video frames"),
       NUMBER_KEY("alignment.window_wait_ms", window_wait_ms, "a window step that takes longer (an overloaded machine) no longer holds results back: they go out on the predicted warp [ms]"),
@@ -174,6 +175,7 @@ Status check_config(const DaemonConfig& c) {
     if (channel < 0 || channel > 255) return invalid_argument(std::string(name) + " must be in [0, 255]");
   if (c.sync_camera_channel == c.sync_mocap_channel) return invalid_argument("sync.camera_channel and sync.mocap_channel must differ");
   if (!(c.camera_every_s > 0)) return invalid_argument("alignment.camera_every_s must be > 0");
+  if (!(c.commit_smoothing_s >= 0 && c.commit_smoothing_s <= 10)) return invalid_argument("alignment.commit_smoothing_s must be in [0, 10] s");
   if (!(c.mocap_keep_s >= 2 * c.window_s)) return invalid_argument("alignment.mocap_keep_s must be at least twice alignment.window_s");
   if (!c.curve_secret_key.empty()) {
     constexpr std::string_view kZ85 = "0123456789abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ.-:+=^!/*?&<>()[]{}@%$#";

@@ -28,7 +28,8 @@ struct DaemonConfig {
   double video_rate_hz = 30;
   // [alignment]
   std::string reference;            // a mocap file: the reference performance; the mocap stream is then ignored
-  int lag_frames = 30;
+  int lag_frames = 60;
+  double commit_smoothing_s = 0.75; // see OnlineAlignOptions
   double window_s = 10;
   int step_frames = 5;
   double window_wait_ms = 500;      // a window step slower than this stops holding due results back
