@@ -39,11 +39,10 @@
 namespace mvalign {
 
 struct OnlineAlignOptions {
-  OfflineAlignOptions acquire = [] {
-    OfflineAlignOptions o;
-    o.refine_window_s = 5;
-    return o;
-  }();
+  // The first alignment, and one after a loss: the offline method, as `mvalign align` runs it
+  // (its sub-frame refinement over 5 s windows instead of 10 s: another performer 90 s, 94.1 %
+  // of frames within 2 of the offline warp against 95.9 %).
+  OfflineAlignOptions acquire;
   double acquire_s = 20;            // video before the first alignment [s]
   double sync_acquire_s = 5;        // ... with a sync box's timestamps (the warp is known: only the camera to fit) [s]
   SyncClockOptions sync;
