@@ -152,9 +152,9 @@ def offline_alignment(session, out):
 # take of the same performer, or another performer), and only the video's keypoints stream in.
 # Held: the spatial ratio to `mvalign align` on the same session, the temporal median [ms] and
 # the share of frames within 2 video frames of the offline warp. The issue asks 1.2 x and 95%:
-# intra 1.01 x, 97.9%; inter 1.04 x, 95.9% (most of the rest in the first and last 2 s, where
-# the other performer stands still and any mocap moment of the standing pose fits); inter waits
-# for a first alignment that fits, about 60 s of a smaller, faster performer.
+# intra 1.01 x, 97.9%; inter 1.04 x, 95.9% (the rest in the last 15 s, half of it in the last
+# 2 s, where the other performer stands still and any moment of the standing pose fits); inter
+# waits for a first alignment that fits, about 60 s of a smaller, faster performer.
 @pytest.mark.parametrize("pairing, spatial_ratio, temporal_ms, within_share", [("intra", 1.2, 40, 0.97), ("inter", 1.2, 60, 0.95)])
 def test_recorded_apart_against_a_reference_file(pairing, spatial_ratio, temporal_ms, within_share, tmp_path, request):
     session = synth(tmp_path / pairing, "--duration", "90", "--pairing", pairing)

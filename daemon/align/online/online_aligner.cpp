@@ -372,7 +372,7 @@ double OnlineAligner::smoothed_warp_s(std::int64_t index) const {
   // as the offline method smooths its warp.
   const std::int64_t from = std::max(first_index_, index >= warp_from_ ? warp_from_ : first_index_);
   const std::int64_t to = index >= warp_from_ ? committed_until_ : warp_from_;  // one past the last
-  const auto at = [&](int r) { return warp_s_[static_cast<std::size_t>(r)]; };
+  const auto at = [&](int r) { return warp_s_[static_cast<std::size_t>(r)]; };  // [s]: the jump threshold is in seconds too
   return smoothed_warp_at(at, row_of(from), row_of(to - 1), row_of(index), smoothing_half(), options_.acquire.warp_cliff_s);
 }
 

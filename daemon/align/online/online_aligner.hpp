@@ -74,12 +74,13 @@ struct OnlineAlignOptions {
   // sync box (its line is known).
   LinearWarpLockOptions lock;
   double lock_evidence_back_s = 3;  // a window's estimate this far behind its end is the lock's evidence (well inside the window) [s]
-  double window_smoothing_s = 0.23; // each window's path: local linear fit over +- this [s] (0.75 s, the offline's: another take 95.4 % within 2 frames against 97.5 %)
+  double window_smoothing_s = 0.23; // each window's path: local line over +- this [s] (0.75 s, the offline's, before the commit smoothing: another take 95.4 % against 97.5 % within 2 frames)
   // Frames are committed (their warp final: later windows start from it) commit_smoothing_s
-  // before their results go out, and a frame's result takes the mean of the committed warp over
-  // +- commit_smoothing_s around it (within lag_frames: at most half of it goes to smoothing).
-  // Each frame's estimate comes from another window step and wanders inside the cost's valley;
-  // the mean does not (the offline warp is smoothed as much, acquire.warp_smoothing_s) [s].
+  // before their results go out, and a frame's result takes a line fitted to the committed warp
+  // over +- commit_smoothing_s around it (smoothed_warp_at; at most half of lag_frames goes to
+  // this). Each frame's estimate comes from another window step and wanders in the DTW cost's
+  // valley; the line does not (the offline warp is smoothed as much, acquire.warp_smoothing_s).
+  // Another performer, 90 s: 85.5 % of frames within 2 of the offline warp -> 94.1 % [s].
   double commit_smoothing_s = 0.75;
   double refine_s = 5;              // sub-frame refinement of each window over its last this many seconds; 0: off
   bool external_steps = false;      // true: the caller runs window and camera steps (prepare, solve, apply)
@@ -121,7 +122,7 @@ struct WindowJob {
   KeypointCleanerOptions clean;
   CtwOptions ctw;
   int smoothing_frames = 7;
-  double cliff_rows = 3;            // smooth_warp's
+  double cliff_rows = 3;            // smooth_warp's jump threshold [Y rows]
   // Sub-frame refinement over the last refine_rows rows (subframe_shift.hpp): shifts up to
   // refine_shift_frames [video frames], joints with confidence >= min_detection_confidence, clamp [px].
   int refine_rows = 0;

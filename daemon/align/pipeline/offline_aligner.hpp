@@ -41,7 +41,7 @@ struct OfflineAlignOptions {
   double band_s = 3.0;                // DTW band half-width around the current warp [s]
   // Local linear fit of each round's warp over +- this [s]: a performer's tempo changes over
   // seconds, while the DTW path wanders inside the cost's valley from frame to frame. 90 s
-  // sessions, frames within 2 of the true warp at 0.23 s / 0.75 s: another performer 81 / 86 %,
+  // sessions, frames within 2 of the true warp at 0.23 s / 0.75 s: another performer 81 / 85 %,
   // another take 93 / 94 %, simultaneous 99.1 / 100 %; spatial error within 0.2 px.
   double warp_smoothing_s = 0.75;
   double warp_cliff_s = 0.1;          // ... except where the warp leaves the local line by more (rms): a jump, kept sharp [s]

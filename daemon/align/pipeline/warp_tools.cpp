@@ -73,8 +73,6 @@ WarpPath path_from_warp(const std::vector<double>& w, int m) {
   return p;
 }
 
-// Local linear fit over +-half rows: sub-frame precision from the integer DTW path. A cliff
-// (a repeated or skipped movement) longer than the window survives; its corners round off.
 namespace {
 struct LineAt {
   double value = 0;        // of the fit at the row asked for
