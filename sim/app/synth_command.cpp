@@ -48,6 +48,8 @@ SessionOptions session_options_from(Args* a) {
   if (auto v = a->number("azimuth", -360, 360)) o.camera.azimuth_deg = *v;
   if (auto v = a->number("pan", -89, 89)) o.camera.pan_deg = *v;
   if (auto v = a->number("zoom", 0, 0.49)) o.camera.zoom = *v;
+  if (auto v = a->number("bump-at", 0, 36000)) o.camera.bump_at_s = *v;
+  if (auto v = a->number("bump-deg", -180, 180)) o.camera.bump_deg = *v;
   if (auto v = a->number("drift-ppm", -9999, 9999)) o.clock.drift_ppm = *v;
   if (auto v = a->number("jitter-ms", 0, 100)) o.clock.jitter_s = *v / 1000;
   if (auto v = a->number("drop", 0, 0.49)) o.clock.drop_probability = *v;

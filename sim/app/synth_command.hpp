@@ -13,7 +13,7 @@ namespace mvalign::sim {
 // Session options from the command line (shared by synth and replay); sets args->error on a bad value.
 SessionOptions session_options_from(Args* args);
 inline const std::vector<std::string> kSessionOptionNames = {
-    "pairing", "mistake", "mistake-by", "duration", "repeat", "fps", "seed", "detector", "width", "height", "focal", "pan", "zoom",
+    "pairing", "mistake", "mistake-by", "duration", "repeat", "fps", "seed", "detector", "width", "height", "focal", "pan", "zoom", "bump-at", "bump-deg",
     "drift-ppm", "jitter-ms", "drop", "duplicate", "amplitude", "stature", "tempo", "video-start", "azimuth",
     "mocap", "video-mocap"};
 inline constexpr const char* kSessionOptionsHelp =
@@ -28,6 +28,7 @@ inline constexpr const char* kSessionOptionsHelp =
     "  --width W --height H --focal F        camera [px] (default 1920 1080 1500)\n"
     "  --azimuth DEG                         camera position around the performer (default 0: in front)\n"
     "  --pan DEG --zoom FRACTION             slow pan and zoom during the take\n"
+    "  --bump-at S --bump-deg DEG            the tripod moved: from S on, DEG further round the performer\n"
     "  --drift-ppm P --jitter-ms J           video clock drift and timestamp jitter\n"
     "  --drop P --duplicate P                frames lost or delivered twice (probability)\n"
     "  --video-start S                       first video frame on the video performer's timeline [s]\n"

@@ -18,6 +18,7 @@ Status CameraRigOptions::check() const {
   if (!(fill > 0.2 && fill <= 1)) return invalid_argument("camera fill must be in (0.2, 1]");
   if (!(std::abs(pan_deg) < 90 && pan_period_s > 1)) return invalid_argument("camera pan_deg must be below 90 and pan_period_s above 1");
   if (!(zoom >= 0 && zoom < 0.5 && zoom_period_s > 1)) return invalid_argument("camera zoom must be in [0, 0.5) and zoom_period_s above 1");
+  if (!(std::abs(bump_deg) <= 180)) return invalid_argument("camera bump_deg must be within +-180");
   return Status::ok();
 }
 
@@ -35,6 +36,13 @@ CameraCalibration CameraRig::at(double t_s) const {
     const Vector3d centre = nominal.centre_in_world();
     c.cam_from_world.rotation = (q * nominal.cam_from_world.rotation).normalized();
     c.cam_from_world.translation = -(c.cam_from_world.rotation * centre);
+  }
+  if (options.bump_at_s >= 0 && t_s >= options.bump_at_s) {
+    // World points seen from the orbited camera as the old one saw them turned back by the orbit.
+    const Eigen::Matrix3d orbit = Eigen::AngleAxisd(options.bump_deg * M_PI / 180, Vector3d::UnitZ()).toRotationMatrix();
+    const Eigen::Matrix3d r = c.cam_from_world.rotation.toRotationMatrix();
+    c.cam_from_world.translation += r * (looks_at_m - orbit.transpose() * looks_at_m);
+    c.cam_from_world.rotation = Eigen::Quaterniond(r * orbit.transpose()).normalized();
   }
   return c;
 }
@@ -72,6 +80,7 @@ Result<CameraRig> frame_performance(const MocapSequence& m, const CameraRigOptio
   rig.options = o;
   rig.nominal = look_at(in, centre + distance * toward + Vector3d(0, 0, o.height_m - centre.z()), centre);
   rig.nominal.name = "sim_cam";
+  rig.looks_at_m = centre;
   return rig;
 }
 

@@ -21,12 +21,16 @@ struct CameraRigOptions {
   double fill = 0.85;                  // auto distance: the performance spans at most this share of the image
   double pan_deg = 0, pan_period_s = 40;     // slow pan about the vertical axis, amplitude [deg]
   double zoom = 0, zoom_period_s = 60;       // focal length swings by +- this fraction
+  // The tripod moved: from bump_at_s on [s of video], the camera stands bump_deg further round
+  // the performance (orbiting the point it looks at); < 0: never.
+  double bump_at_s = -1, bump_deg = 0;
   Status check() const;
 };
 
 struct CameraRig {
   CameraCalibration nominal;           // the camera at time 0 (what a calibration file would hold)
   CameraRigOptions options;
+  Eigen::Vector3d looks_at_m = Eigen::Vector3d::Zero();  // the performance's centre [m]
   CameraCalibration at(double t_s) const;  // with pan and zoom at video time t [s]
 };
 

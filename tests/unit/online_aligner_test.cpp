@@ -111,20 +111,25 @@ struct Errors {
   double within_2_frames;  // share of committed frames within 2 video frames of the true warp
 };
 
+// A result's projected joints against the true 2D joints: adds the distances [px] and their count.
+void add_joint_errors(const AlignmentResult& r, const sim::Session& s, double* sum, int* n) {
+  const int row = static_cast<int>(r.video_frame_index);  // delivered index = row
+  for (int j = 0; j < kJointCount; ++j) {
+    const Keypoint2& t = s.seen.truth.keypoints[KeypointSequence::at(row, joint_at(j))];
+    const Eigen::Vector2f& p = r.joints[static_cast<std::size_t>(j)].projected_px;
+    if (t.confidence > 0 && p.allFinite()) *sum += (p - Eigen::Vector2f(t.x_px, t.y_px)).norm(), ++*n;
+  }
+}
+
 Errors errors(const OnlineRun& run) {
   std::vector<double> dt;
   double sum = 0;
   int n = 0, within = 0;
   const double frame_ms = 1e3 / run.session.options.clock.rate_hz;
   for (const AlignmentResult& r : run.results) {
-    const int row = static_cast<int>(r.video_frame_index);  // delivered index = row
-    dt.push_back(std::abs(r.mocap_time_s - run.session.true_mocap_time_s[static_cast<std::size_t>(row)]) * 1e3);
+    dt.push_back(std::abs(r.mocap_time_s - run.session.true_mocap_time_s[static_cast<std::size_t>(r.video_frame_index)]) * 1e3);
     within += dt.back() <= 2 * frame_ms;
-    for (int j = 0; j < kJointCount; ++j) {
-      const Keypoint2& t = run.session.seen.truth.keypoints[KeypointSequence::at(row, joint_at(j))];
-      const Eigen::Vector2f& p = r.joints[static_cast<std::size_t>(j)].projected_px;
-      if (t.confidence > 0 && p.allFinite()) sum += (p - Eigen::Vector2f(t.x_px, t.y_px)).norm(), ++n;
-    }
+    add_joint_errors(r, run.session, &sum, &n);
   }
   std::sort(dt.begin(), dt.end());
   return {sum / std::max(n, 1), dt.empty() ? 1e9 : dt[dt.size() / 2], run.results.size(),
@@ -246,6 +251,28 @@ ApartRun run_recorded_apart(sim::Pairing pairing) {
 }
 
 TEST(OnlineAligner, FollowsAnotherTake) { EXPECT_LT(run_recorded_apart(sim::Pairing::kIntraSubject).errors.spatial_mean_px, 14.0); }
+
+// The tripod is moved 20 degrees round the performer at 45 s: the residuals of the committed
+// frames jump, the camera is relocalised from scratch and the rest of the session fits again.
+TEST(OnlineAligner, RelocalisesAMovedCamera) {
+  sim::SessionOptions so;
+  so.mocap.duration_s = 90;
+  so.camera.bump_at_s = 45;
+  so.camera.bump_deg = 20;
+  const OnlineRun run = run_online(so, {});
+  ASSERT_EQ(run.results.size(), run.session.frames.size());
+  double before = 0, after = 0;
+  int n_before = 0, n_after = 0;
+  for (const AlignmentResult& r : run.results) {
+    const double t = run.session.frames[static_cast<std::size_t>(r.video_frame_index)].true_time_s;
+    if (t > 25 && t < 45) add_joint_errors(r, run.session, &before, &n_before);
+    if (t > 60) add_joint_errors(r, run.session, &after, &n_after);
+  }
+  std::printf("  moved camera: relocalised %d, spatial mean 25-45 s %.2f px, after 60 s %.2f px, reacquired %d\n", run.relocalisations,
+              before / n_before, after / n_after, run.reacquisitions);
+  EXPECT_GE(run.relocalisations, 1);
+  EXPECT_LT(after / n_after, 1.5 * before / n_before) << "the moved camera fits about as the first one did (never relocalised: 2.2 x)";
+}
 
 // With a sync box the warp is known: the first alignment comes after 5 s (the camera is all it
 // fits) and every committed frame shows the mocap moment it was exposed with.

@@ -42,6 +42,33 @@ TEST(Session, TrueJointsReprojectToThemselves) {
   EXPECT_LT((s.camera_per_frame[300].centre_in_world() - s.camera_per_frame[0].centre_in_world()).norm(), 1e-9);
 }
 
+TEST(Session, ABumpedTripodStandsFurtherRoundThePerformer) {
+  sim::SessionOptions o = short_session(Pairing::kSimultaneous);
+  o.camera.bump_at_s = 30;
+  o.camera.bump_deg = 20;
+  const sim::Session s = *sim::synthesize_session(o);
+  const CameraCalibration before = s.rig.at(29.9), after = s.rig.at(30.0);
+  EXPECT_LT((before.centre_in_world() - s.rig.nominal.centre_in_world()).norm(), 1e-9) << "still before";
+  // The centre turned 20 degrees about the vertical through the performance, at the same
+  // distance and height, and the performance's centre stays where it was in the image.
+  const Eigen::Vector3d c0 = before.centre_in_world() - s.rig.looks_at_m, c1 = after.centre_in_world() - s.rig.looks_at_m;
+  EXPECT_NEAR(c1.norm(), c0.norm(), 1e-9);
+  EXPECT_NEAR(c1.z(), c0.z(), 1e-9);
+  EXPECT_NEAR(std::atan2(c1.y(), c1.x()) - std::atan2(c0.y(), c0.x()), 20 * M_PI / 180, 1e-9);
+  Eigen::Vector2d p0, p1;
+  ASSERT_TRUE(project(before, s.rig.looks_at_m, &p0) && project(after, s.rig.looks_at_m, &p1));
+  EXPECT_LT((p1 - p0).norm(), 1e-6);
+  // Each frame is seen from one of the two, the first frames from the first.
+  int moved = 0;
+  for (std::size_t i = 0; i < s.frames.size(); ++i) {
+    const bool is_after = (s.camera_per_frame[i].centre_in_world() - after.centre_in_world()).norm() < 1e-9;
+    ASSERT_TRUE(is_after || (s.camera_per_frame[i].centre_in_world() - before.centre_in_world()).norm() < 1e-9) << "frame " << i;
+    moved += is_after;
+  }
+  EXPECT_FALSE((s.camera_per_frame[0].centre_in_world() - after.centre_in_world()).norm() < 1e-9);
+  EXPECT_GT(moved, 600);
+}
+
 TEST(Session, TheWarpIsMonotonicAndTheIdentityWhenSimultaneous) {
   for (Pairing p : {Pairing::kSimultaneous, Pairing::kIntraSubject, Pairing::kInterSubject}) {
     for (sim::Mistake m : {sim::Mistake::kNone, sim::Mistake::kRepeat, sim::Mistake::kSkip}) {

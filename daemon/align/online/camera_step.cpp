@@ -17,37 +17,50 @@ std::optional<CameraJob> OnlineAligner::prepare_camera() {
 void OnlineAligner::schedule_camera() {
   if (!camera_ || camera_out_) return;
   const double rate = options_.video_rate_hz;
-  const std::int64_t from = std::max({first_index_, warp_from_, committed_until_ - static_cast<std::int64_t>(options_.camera_history_s * rate)});
-  const std::int64_t count = committed_until_ - from;
-  if (count < 30) return;
+  const int arrived = arrived_mocap(last_camera_);  // the schedule's frame, whenever this runs
+  // Mocap joints and detections of committed frames from `history_s` back (camera_frames of them).
+  auto correspondences = [&](double history_s, std::int64_t* from) {
+    *from = std::max({first_index_, warp_from_, camera_from_, committed_until_ - static_cast<std::int64_t>(history_s * rate)});
+    std::vector<Correspondence> out;
+    const std::int64_t count = committed_until_ - *from;
+    if (count < 30) return out;
+    const std::int64_t step = std::max<std::int64_t>(1, count / options_.acquire.camera_frames);
+    for (std::int64_t index = *from; index < committed_until_; index += step) {
+      const int r = row_of(index);
+      std::array<Eigen::Vector3d, kJointCount> joints;
+      std::array<bool, kJointCount> valid;
+      mocap_joints_at(mocap_, mocap_frame_of(warp_s_[static_cast<std::size_t>(r)]), &joints, &valid, arrived);
+      for (int j = 0; j < kJointCount; ++j) {
+        const Keypoint2& k = video_.keypoints[KeypointSequence::at(r, joint_at(j))];
+        if (valid[static_cast<std::size_t>(j)] && k.confidence >= options_.acquire.min_detection_confidence)
+          out.push_back({joints[static_cast<std::size_t>(j)], {k.x_px, k.y_px}, 1.0});
+      }
+    }
+    return out;
+  };
   CameraJob job;
   job.epoch = epoch_;
   job.intrinsics = options_.intrinsics;
-  const std::int64_t step = std::max<std::int64_t>(1, count / options_.acquire.camera_frames);
-  const int arrived = arrived_mocap(last_camera_);  // the schedule's frame, whenever this runs
-  for (std::int64_t index = from; index < committed_until_; index += step) {
-    const int r = row_of(index);
-    std::array<Eigen::Vector3d, kJointCount> joints;
-    std::array<bool, kJointCount> valid;
-    mocap_joints_at(mocap_, mocap_frame_of(warp_s_[static_cast<std::size_t>(r)]), &joints, &valid, arrived);
-    for (int j = 0; j < kJointCount; ++j) {
-      const Keypoint2& k = video_.keypoints[KeypointSequence::at(r, joint_at(j))];
-      if (valid[static_cast<std::size_t>(j)] && k.confidence >= options_.acquire.min_detection_confidence)
-        job.correspondences.push_back({joints[static_cast<std::size_t>(j)], {k.x_px, k.y_px}, 1.0});
-    }
-  }
-  if (job.correspondences.size() < 12) return;
+  std::int64_t recent_from = 0;
+  std::vector<Correspondence> recent = correspondences(options_.relocalise_history_s, &recent_from);
+  if (recent.size() < 12) return;
   const McmcCameraOptions& base = options_.acquire.camera;
-  job.current_px = mean_clamped_distance(camera_->camera, job.correspondences, base.clamp_px);
-  if (job.current_px > options_.relocalise_ratio * std::max(camera_level_px_, 2.0)) {
+  job.recent_px = mean_clamped_distance(camera_->camera, recent, base.clamp_px);
+  if (job.recent_px > options_.relocalise_ratio * std::max(camera_level_px_, 2.0)) {
     if (++high_residuals_ < 2) return;  // once may be the warp's fault; twice, the camera moved
     job.relocalise = true;
+    job.from = recent_from;
+    job.current_px = job.recent_px;
+    job.correspondences = std::move(recent);
     job.starts = poses_around(job.correspondences, {2.5, 4.0, 6.0, 9.0}, 8, 1.2);
     job.starts.insert(job.starts.begin(), camera_->camera.cam_from_world);
     job.mcmc = base;
     state_ = OnlineState::kRelocalising;
   } else {
     high_residuals_ = 0;
+    std::int64_t from = 0;
+    job.correspondences = correspondences(options_.camera_history_s, &from);
+    job.current_px = mean_clamped_distance(camera_->camera, job.correspondences, base.clamp_px);
     job.starts = {camera_->camera.cam_from_world};
     job.mcmc = warm_start(base, 1);
   }
@@ -61,7 +74,9 @@ CameraSolution OnlineAligner::solve_camera(const CameraJob& job) {
   CameraSolution out;
   out.epoch = job.epoch;
   out.relocalise = job.relocalise;
+  out.from = job.from;
   out.current_px = job.current_px;
+  out.recent_px = job.recent_px;
   if (Result<CameraPoseEstimate> est = estimate_camera_mcmc(job.correspondences, job.intrinsics, job.starts, job.mcmc)) out.estimate = *est;
   return out;
 }
@@ -80,6 +95,7 @@ void OnlineAligner::use_held_camera() {
     if (s.estimate) {
       camera_ = *s.estimate;
       camera_level_px_ = s.estimate->mean_distance_px;
+      camera_from_ = s.from;  // refreshes fit the moved camera's frames only
       ++relocalisations_;
     }
     high_residuals_ = 0;
@@ -87,7 +103,8 @@ void OnlineAligner::use_held_camera() {
     return;
   }
   if (s.estimate && s.estimate->mean_distance_px < s.current_px) camera_ = *s.estimate;
-  camera_level_px_ = 0.8 * camera_level_px_ + 0.2 * std::min(s.current_px, s.estimate ? s.estimate->mean_distance_px : s.current_px);
+  // The level the newest frames are held to, on the camera now in use.
+  camera_level_px_ = 0.8 * camera_level_px_ + 0.2 * std::min(s.recent_px, s.estimate ? s.estimate->mean_distance_px : s.recent_px);
 }
 
 }  // namespace mvalign

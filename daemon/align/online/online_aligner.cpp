@@ -56,7 +56,8 @@ Status OnlineAlignOptions::check() const {
   if (sync.min_edges < 2 || sync.max_edges < sync.min_edges || sync.camera_channel == sync.mocap_channel)
     return invalid_argument("online sync: min_edges >= 2, max_edges >= min_edges, and two channels");
   if (camera_delay_frames < 0) return invalid_argument("online camera_delay_frames must be >= 0");
-  if (!(band_s > 0 && camera_every_s > 0 && camera_history_s > 0)) return invalid_argument("online band_s, camera_every_s, camera_history_s must be > 0");
+  if (!(band_s > 0 && camera_every_s > 0 && camera_history_s > 0 && relocalise_history_s > 0))
+    return invalid_argument("online band_s, camera_every_s, camera_history_s, relocalise_history_s must be > 0");
   if (!(relocalise_ratio > 1)) return invalid_argument("online relocalise_ratio must be > 1");
   if (!(mocap_keep_s >= 2 * window_s)) return invalid_argument("online mocap_keep_s must be at least twice window_s");
   if (!(video_rate_hz > 0 && video_rate_hz <= 1000)) return invalid_argument("online video_rate_hz must be in (0, 1000]");
@@ -102,7 +103,7 @@ void OnlineAligner::reset() {
   cleaned_ = CleanedKeypoints{};
   warp_s_.clear();
   mocap_end_.clear();
-  first_index_ = committed_until_ = published_until_ = announced_until_ = last_step_ = last_camera_ = cleaned_first_ = warp_from_ = 0;
+  first_index_ = committed_until_ = published_until_ = announced_until_ = last_step_ = last_camera_ = cleaned_first_ = warp_from_ = camera_from_ = 0;
   camera_.reset();
   camera_level_px_ = 0;
   high_residuals_ = 0;
@@ -172,7 +173,7 @@ void OnlineAligner::feed_mocap(const MocapFrame& frame) {
 std::vector<AlignmentResult> OnlineAligner::feed_keypoints(const KeypointFrame& frame) {
   const std::int64_t index = frame.video_frame_index;
   if (video_.frame_count() == 0) {
-    first_index_ = committed_until_ = published_until_ = announced_until_ = last_step_ = last_camera_ = warp_from_ = index;
+    first_index_ = committed_until_ = published_until_ = announced_until_ = last_step_ = last_camera_ = warp_from_ = camera_from_ = index;
     video_.rate_hz = options_.video_rate_hz;
     video_.layout = "canonical";
     video_.image_width_px = options_.intrinsics.width_px;

@@ -86,7 +86,12 @@ struct OnlineAlignOptions {
   bool external_steps = false;      // true: the caller runs window and camera steps (prepare, solve, apply)
   double camera_every_s = 5;        // camera refresh period [s of video]
   int camera_delay_frames = 30;     // a refresh takes effect this many video frames after it starts
-  double camera_history_s = 30;     // committed frames it uses [s]
+  double camera_history_s = 30;     // committed frames a refresh fits [s]
+  // The camera is judged on the newest committed frames alone (over camera_history_s a moved
+  // camera's frames were outweighed, and refreshes fitted a blend: 20 degrees round the
+  // performer, 8.7 px after the move against 3.9 before, never relocalised); a relocalisation
+  // fits them alone, and later refreshes reach no further back [s].
+  double relocalise_history_s = 10;
   double relocalise_ratio = 2.5;    // residual over its running level that means a moved camera
   double lost_ratio = 3.0;          // committed residuals (median over joints) this far above their level after acquisition: lost, acquire again
   double lost_floor_px = 15;        // ... and above this [px]
@@ -167,13 +172,16 @@ struct CameraJob {
   std::vector<Rigid3> starts;
   McmcCameraOptions mcmc;
   bool relocalise = false;
-  double current_px = 0;            // mean clamped distance under the camera in use
+  std::int64_t from = 0;            // first frame of the correspondences
+  double current_px = 0;            // their mean clamped distance under the camera in use
+  double recent_px = 0;             // ... over the newest frames (relocalise_history_s) alone
 };
 struct CameraSolution {
   std::uint64_t epoch = 0;
   std::optional<CameraPoseEstimate> estimate;
   bool relocalise = false;
-  double current_px = 0;
+  std::int64_t from = 0;
+  double current_px = 0, recent_px = 0;
 };
 
 class OnlineAligner {
@@ -282,6 +290,7 @@ class OnlineAligner {
   // slopes and camera refreshes look no further back, as frames committed before a reacquisition
   // are final but belong to the warp that was lost.
   std::int64_t warp_from_ = 0;
+  std::int64_t camera_from_ = 0;    // first frame a refresh may fit: the camera moved before it
   std::int64_t last_step_ = 0, last_camera_ = 0;  // schedule: frames of the last window and camera steps
   std::uint64_t epoch_ = 0;
   bool window_out_ = false, camera_out_ = false;  // a step handed out and not yet back
