@@ -50,7 +50,6 @@ void OnlineAligner::schedule_camera() {
     if (++high_residuals_ < 2) return;  // once may be the warp's fault; twice, the camera moved
     job.relocalise = true;
     job.from = recent_from;
-    job.current_px = job.recent_px;
     job.correspondences = std::move(recent);
     job.starts = poses_around(job.correspondences, {2.5, 4.0, 6.0, 9.0}, 8, 1.2);
     job.starts.insert(job.starts.begin(), camera_->camera.cam_from_world);

@@ -371,8 +371,9 @@ int OnlineAligner::smoothing_half() const {
 double OnlineAligner::smoothed_warp_s(std::int64_t index) const {
   // Over the committed frames of the warp the frame belongs to (a reacquisition starts another),
   // as the offline method smooths its warp.
-  const std::int64_t from = std::max(first_index_, index >= warp_from_ ? warp_from_ : first_index_);
-  const std::int64_t to = index >= warp_from_ ? committed_until_ : warp_from_;  // one past the last
+  const bool current = index >= warp_from_;
+  const std::int64_t from = current ? std::max(first_index_, warp_from_) : first_index_;
+  const std::int64_t to = current ? committed_until_ : warp_from_;  // one past the last
   const auto at = [&](int r) { return warp_s_[static_cast<std::size_t>(r)]; };  // [s]: the jump threshold is in seconds too
   return smoothed_warp_at(at, row_of(from), row_of(to - 1), row_of(index), smoothing_half(), options_.acquire.warp_cliff_s);
 }

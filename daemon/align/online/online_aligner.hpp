@@ -173,7 +173,7 @@ struct CameraJob {
   McmcCameraOptions mcmc;
   bool relocalise = false;
   std::int64_t from = 0;            // first frame of the correspondences
-  double current_px = 0;            // their mean clamped distance under the camera in use
+  double current_px = 0;            // a refresh: their mean clamped distance under the camera in use
   double recent_px = 0;             // ... over the newest frames (relocalise_history_s) alone
 };
 struct CameraSolution {
