@@ -17,6 +17,7 @@ add_executable(mvalign_unit_tests
   unit/keypoint_cleaner_test.cpp
   unit/keypoints_test.cpp
   unit/offline_aligner_test.cpp
+  unit/offline_stages_test.cpp
   unit/online_aligner_test.cpp
   unit/performer_test.cpp
   unit/taiji_performer_test.cpp

@@ -7,7 +7,13 @@ add_library(mvalign_align STATIC
   online/acquire_step.cpp
   online/linear_warp_lock.cpp
   online/sync_clock.cpp
+  pipeline/align_context.cpp
+  pipeline/camera_warp_rounds.cpp
+  pipeline/frame_joints.cpp
+  pipeline/frame_offsets.cpp
   pipeline/offline_aligner.cpp
+  pipeline/start_candidates.cpp
+  pipeline/subframe_refine.cpp
   pipeline/subframe_shift.cpp
   pipeline/warp_tools.cpp
   spatial/camera_pose.cpp

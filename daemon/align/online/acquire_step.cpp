@@ -8,7 +8,7 @@
 
 #include "align/online/keypoint_rows.hpp"
 #include "align/online/online_aligner.hpp"
-#include "align/pipeline/subframe_shift.hpp"
+#include "align/pipeline/frame_joints.hpp"
 #include "align/pipeline/warp_tools.hpp"
 
 namespace mvalign {
@@ -112,17 +112,8 @@ double stretch_fit_px(const AcquireJob& job, const CameraCalibration& cam, const
     const double t = mocap_time_s[static_cast<std::size_t>(i)];
     if (!std::isfinite(t)) continue;
     const Projected p = project_at(job.mocap, cam, (t - job.mocap.start_time_s) * job.mocap.rate_hz, job.mocap.frame_count);
-    std::array<Eigen::Vector2d, kJointCount> detected;
-    std::array<bool, kJointCount> usable{};
-    int n = 0;
-    for (int j = 0; j < kJointCount; ++j) {
-      const auto k = static_cast<std::size_t>(j);
-      const Keypoint2& d = job.video.keypoints[KeypointSequence::at(i, joint_at(j))];
-      detected[k] = {d.x_px, d.y_px};
-      usable[k] = p.ok[k] && d.confidence >= min_confidence;
-      n += usable[k];
-    }
-    if (n >= 3) per_frame.push_back(offset_fit_cost(detected, p.px, usable, clamp_px) / n);
+    const FrameFit fit = frame_fit(usable_detections(job.video, i, min_confidence), p, clamp_px);
+    if (fit.joints >= 3) per_frame.push_back(fit.cost_px / fit.joints);
   }
   return per_frame.empty() ? 1e9 : median_of(per_frame);
 }

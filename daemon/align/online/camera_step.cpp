@@ -3,7 +3,7 @@
 #include <algorithm>
 
 #include "align/online/online_aligner.hpp"
-#include "align/pipeline/warp_tools.hpp"
+#include "align/pipeline/frame_joints.hpp"
 
 namespace mvalign {
 
@@ -27,14 +27,8 @@ void OnlineAligner::schedule_camera() {
     const std::int64_t step = std::max<std::int64_t>(1, count / options_.acquire.camera_frames);
     for (std::int64_t index = *from; index < committed_until_; index += step) {
       const int r = row_of(index);
-      std::array<Eigen::Vector3d, kJointCount> joints;
-      std::array<bool, kJointCount> valid;
-      mocap_joints_at(mocap_, mocap_frame_of(warp_s_[static_cast<std::size_t>(r)]), &joints, &valid, arrived);
-      for (int j = 0; j < kJointCount; ++j) {
-        const Keypoint2& k = video_.keypoints[KeypointSequence::at(r, joint_at(j))];
-        if (valid[static_cast<std::size_t>(j)] && k.confidence >= options_.acquire.min_detection_confidence)
-          out.push_back({joints[static_cast<std::size_t>(j)], {k.x_px, k.y_px}, 1.0});
-      }
+      append_correspondences(mocap_, mocap_frame_of(warp_s_[static_cast<std::size_t>(r)]),
+                             usable_detections(video_, r, options_.acquire.min_detection_confidence), &out, arrived);
     }
     return out;
   };
@@ -51,7 +45,7 @@ void OnlineAligner::schedule_camera() {
     job.relocalise = true;
     job.from = recent_from;
     job.correspondences = std::move(recent);
-    job.starts = poses_around(job.correspondences, {2.5, 4.0, 6.0, 9.0}, 8, 1.2);
+    job.starts = camera_starts(job.correspondences, options_.acquire.camera_starts, mean_head_height_m(mocap_));
     job.starts.insert(job.starts.begin(), camera_->camera.cam_from_world);
     job.mcmc = base;
     state_ = OnlineState::kRelocalising;

@@ -4,6 +4,7 @@
 
 #include "align/online/keypoint_rows.hpp"
 #include "align/online/online_aligner.hpp"
+#include "align/pipeline/frame_joints.hpp"
 #include "align/pipeline/subframe_shift.hpp"
 #include "align/pipeline/warp_tools.hpp"
 
@@ -137,18 +138,14 @@ double refine_shift(const WindowJob& job, const CleanedKeypoints& cleaned, const
   auto frame_cost = [&](int i, double y) {
     const int y0 = std::min(static_cast<int>(y), m - 2);
     const double u = y - y0;
-    std::array<Eigen::Vector2d, kJointCount> detected, projected;
-    std::array<bool, kJointCount> use{};
+    const FrameDetections d = usable_detections(cleaned.keypoints, i, job.min_detection_confidence, &cleaned.flags);
+    Projected p;
     for (int j = 0; j < kJointCount; ++j) {
       const auto k = static_cast<std::size_t>(j);
-      const std::size_t at = KeypointSequence::at(i, joint_at(j));
-      const Keypoint2& d = cleaned.keypoints.keypoints[at];
-      detected[k] = {d.x_px, d.y_px};
-      projected[k] = (1 - u) * job.Y.row(y0).segment<2>(2 * j).transpose() + u * job.Y.row(y0 + 1).segment<2>(2 * j).transpose();
-      use[k] = d.confidence >= job.min_detection_confidence && (cleaned.flags[at] & kMeasured) &&
-               job.y_ok[static_cast<std::size_t>(y0) * kJointCount + k] && job.y_ok[static_cast<std::size_t>(y0 + 1) * kJointCount + k];
+      p.px[k] = (1 - u) * job.Y.row(y0).segment<2>(2 * j).transpose() + u * job.Y.row(y0 + 1).segment<2>(2 * j).transpose();
+      p.ok[k] = job.y_ok[static_cast<std::size_t>(y0) * kJointCount + k] && job.y_ok[static_cast<std::size_t>(y0 + 1) * kJointCount + k];
     }
-    return offset_fit_cost(detected, projected, use, job.clamp_px);
+    return frame_fit(d, p, job.clamp_px).cost_px;
   };
   const int stride = std::max(1, job.refine_rows / 75);  // 75 rows tell a sub-frame shift about as well as all (5 s: 150 at 30 fps, 300 at 60)
   return best_shift([&](double s) {

@@ -1,11 +1,14 @@
-// The paper's whole method on recorded sequences (section 3, DESIGN.md section 5):
+// The paper's whole method on recorded sequences (its section 3; docs/architecture.md):
 //   1. clean the detected 2D joints (Kalman + RTS), fill short mocap gaps;
-//   2. global temporal alignment from head height;
-//   3. camera pose by MCMC on correspondences spread over the sequence;
+//   2. global temporal alignment from head height (or a sync box's timestamps);
+//   3. camera pose by MCMC on correspondences spread over the sequence, from each of a few
+//      candidate first warps (the head-height map, its next-best peaks, a camera-free coarse CTW);
 //   4. canonical time warping between projected mocap joints and detected joints, banded around
 //      the current warp;
 //   5. re-estimate the camera with the new warp; repeat 4-5 until the warp stops changing;
-//   6. a per-frame 2D offset: the median residual.
+//   6. a per-frame 2D offset (the median residual), the camera refitted under the offsets;
+//   7. sub-frame refinement of the warp.
+// Each stage is a function of its own: offline_stages.hpp.
 #pragma once
 
 #include <array>
@@ -28,6 +31,7 @@ struct OfflineAlignOptions {
   KeypointCleanerOptions clean;
   GlobalTemporalOptions temporal;
   McmcCameraOptions camera;
+  CameraStartOptions camera_starts;   // where camera searches start (a ring round the performer)
   CtwOptions ctw = [] {
     CtwOptions c;
     c.step_penalty = 1.0;             // see CtwOptions: holds the warp where motion is slow

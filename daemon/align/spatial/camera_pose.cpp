@@ -153,6 +153,18 @@ double mean_clamped_distance(const CameraCalibration& camera, const std::vector<
   return s / static_cast<double>(c.size());
 }
 
+Status CameraStartOptions::check() const {
+  if (distances_m.empty() || azimuths < 1) return invalid_argument("camera starts need at least one distance and one azimuth");
+  for (double d : distances_m)
+    if (!(d > 0)) return invalid_argument("camera start distances must be > 0 m");
+  if (!(head_share > 0 && head_share <= 3)) return invalid_argument("camera start head_share must be in (0, 3]");
+  return Status::ok();
+}
+
+std::vector<Rigid3> camera_starts(const std::vector<Correspondence>& c, const CameraStartOptions& o, double head_height_m) {
+  return poses_around(c, o.distances_m, o.azimuths, o.head_share * head_height_m);
+}
+
 std::vector<Rigid3> poses_around(const std::vector<Correspondence>& c, const std::vector<double>& distances_m, int azimuths,
                                  double height_m) {
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();

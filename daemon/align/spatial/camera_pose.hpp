@@ -57,6 +57,17 @@ double mean_clamped_distance(const CameraCalibration& camera, const std::vector<
 std::vector<Rigid3> poses_around(const std::vector<Correspondence>& c, const std::vector<double>& distances_m,
                                  int azimuths, double height_m);
 
+// Where a camera search starts when the viewpoint is unknown (an alignment's first camera, a
+// relocalisation): poses_around at these distances, `azimuths` a ring, at head_share of the
+// performer's head height (a camera on a tripod looks at the body from about chest height).
+struct CameraStartOptions {
+  std::vector<double> distances_m{2.5, 4.0, 6.0, 9.0};  // camera to the performer [m]
+  int azimuths = 8;                 // starts per ring
+  double head_share = 0.8;          // camera height / the mocap's mean head height
+  Status check() const;
+};
+std::vector<Rigid3> camera_starts(const std::vector<Correspondence>& c, const CameraStartOptions& options, double head_height_m);
+
 // MCMC from the given starting poses (one chain per start, cycling; at least options.chains).
 Result<CameraPoseEstimate> estimate_camera_mcmc(const std::vector<Correspondence>& correspondences,
                                                 const Intrinsics& intrinsics, const std::vector<Rigid3>& starts,

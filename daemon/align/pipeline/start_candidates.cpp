@@ -1,0 +1,117 @@
+// The first warps the offline method may start from, and the short camera search that screens
+// them. A start that fits a little better at first may settle much worse (a prefix of a session,
+// live: the head-height map sends its last frames past the mocap that has arrived and loses the
+// screen to a coarse warp that settles 1-3 s wrong), so the close ones all run every round.
+#include <algorithm>
+#include <cmath>
+
+#include "align/pipeline/offline_stages.hpp"
+
+namespace mvalign {
+namespace {
+
+// Torso-normalised detections (neck at the origin), one row per sampled keypoint row.
+RowMatrixXd torso_features(const KeypointSequence& kp, const std::vector<int>& sample_rows) {
+  RowMatrixXd X(static_cast<Eigen::Index>(sample_rows.size()), 2 * kJointCount);
+  X.setZero();
+  for (std::size_t i = 0; i < sample_rows.size(); ++i) {
+    const int r = sample_rows[i];
+    auto at = [&](Joint j) { const Keypoint2& k = kp.keypoints[KeypointSequence::at(r, j)]; return Eigen::Vector2d(k.x_px, k.y_px); };
+    if (!kp.has(r, Joint::kNeck) || !kp.has(r, Joint::kLHip) || !kp.has(r, Joint::kRHip)) continue;
+    const Eigen::Vector2d neck = at(Joint::kNeck);
+    const double torso = (neck - 0.5 * (at(Joint::kLHip) + at(Joint::kRHip))).norm();
+    if (!(torso > 1)) continue;
+    for (int j = 0; j < kJointCount; ++j)
+      if (kp.has(r, joint_at(j))) X.row(static_cast<Eigen::Index>(i)).segment<2>(2 * j) = (at(joint_at(j)) - neck) / torso;
+  }
+  return X;
+}
+
+// Body-centred mocap joints (pelvis at the origin), `count` rows at `rate_hz`.
+RowMatrixXd body_features(const MocapSequence& mocap, int count, double rate_hz) {
+  RowMatrixXd Y(count, 3 * kJointCount);
+  Y.setZero();
+  const auto lhip = static_cast<std::size_t>(index(Joint::kLHip)), rhip = static_cast<std::size_t>(index(Joint::kRHip));
+  for (int k = 0; k < count; ++k) {
+    std::array<Eigen::Vector3d, kJointCount> joints;
+    std::array<bool, kJointCount> valid;
+    mocap_joints_at(mocap, k * mocap.rate_hz / rate_hz, &joints, &valid);
+    if (!valid[lhip] || !valid[rhip]) continue;
+    const Eigen::Vector3d pelvis = 0.5 * (joints[lhip] + joints[rhip]);
+    for (int j = 0; j < kJointCount; ++j)
+      if (valid[static_cast<std::size_t>(j)]) Y.row(k).segment<3>(3 * j) = joints[static_cast<std::size_t>(j)] - pelvis;
+  }
+  return Y;
+}
+
+}  // namespace
+
+std::optional<Warp> coarse_warp(const AlignContext& c) {
+  const double rate_hz = c.options->coarse_rate_hz;
+  const KeypointSequence& kp = c.keypoints();
+  const int stride = std::max(1, static_cast<int>(std::lround(c.video_rate_hz / rate_hz)));
+  const int rows = kp.frame_count();
+  std::vector<int> sample_rows;
+  for (int r = 0; r < rows; r += stride) sample_rows.push_back(r);
+  const int nm = static_cast<int>(c.mocap.duration_s() * rate_hz);
+  if (sample_rows.size() < 10 || nm < 10) return std::nullopt;
+  CtwOptions o = c.options->ctw;
+  o.band_radius = 0;  // the whole plane: nothing is known yet
+  Result<CtwResult> w = ctw(torso_features(kp, sample_rows), body_features(c.mocap, nm, rate_hz), o);
+  if (!w) return std::nullopt;
+  const std::vector<double> centre = warp_centre(w->path, static_cast<int>(sample_rows.size()));
+  Warp out(static_cast<std::size_t>(rows));
+  for (int r = 0; r < rows; ++r) {
+    const double pos = static_cast<double>(r) / stride;
+    const auto a = std::min(static_cast<std::size_t>(pos), centre.size() - 1);
+    const auto b = std::min(a + 1, centre.size() - 1);
+    const double f = std::clamp(pos - static_cast<double>(a), 0.0, 1.0);
+    out[static_cast<std::size_t>(r)] = ((1 - f) * centre[a] + f * centre[b]) * c.mocap.rate_hz / rate_hz;
+  }
+  return out;
+}
+
+std::vector<StartCandidate> start_candidates(const AlignContext& c, const LinearTimeMap& global, const Warp& first) {
+  std::vector<StartCandidate> out;
+  out.push_back({c.known_warp ? "sync-box timestamps" : "head-height offset " + std::to_string(global.offset_s) + " s", first,
+                 c.initial_cam_from_world, 0});
+  if (c.known_warp) return out;
+  if (global.confidence < c.options->ambiguous_confidence)
+    for (const auto& alternative : global.alternatives)
+      out.push_back({"head-height offset " + std::to_string(alternative.first) + " s", linear_warp(c, 1.0, alternative.first),
+                     c.initial_cam_from_world, 0});
+  if (c.options->coarse_rate_hz > 0)
+    if (std::optional<Warp> coarse = coarse_warp(c)) out.push_back({"coarse CTW", std::move(*coarse), c.initial_cam_from_world, 0});
+  return out;
+}
+
+std::vector<std::size_t> screen_starts(const AlignContext& c, std::vector<StartCandidate>* candidates) {
+  if (candidates->size() <= 1) return {0};
+  McmcCameraOptions quick = c.camera;
+  quick.chains = 2;
+  quick.iterations = std::max(400, c.camera.iterations / 5);
+  quick.screening_iterations = std::max(50, c.camera.screening_iterations / 2);
+  std::vector<std::size_t> finalists;
+  for (std::size_t i = 0; i < candidates->size(); ++i) {
+    StartCandidate& s = (*candidates)[i];
+    const std::vector<Correspondence> corr = camera_correspondences(c, s.warp);
+    if (corr.size() < 6) continue;
+    std::vector<Rigid3> starts = camera_starts(corr, c.options->camera_starts, c.head_height_m);
+    if (c.initial_cam_from_world) starts.insert(starts.begin(), *c.initial_cam_from_world);
+    Result<CameraPoseEstimate> est = estimate_camera_mcmc(corr, c.intrinsics, starts, quick);
+    if (!est) continue;
+    s.screen = start_score(c, s.warp, est->mean_distance_px);
+    s.pose = est->camera.cam_from_world;
+    finalists.push_back(i);
+  }
+  if (finalists.empty()) return {0};
+  const auto screen = [&](std::size_t i) { return (*candidates)[i].screen; };
+  std::sort(finalists.begin(), finalists.end(), [&](std::size_t a, std::size_t b) { return screen(a) < screen(b); });
+  const double cut = c.options->finalist_ratio * screen(finalists[0]);
+  while (finalists.size() > std::max<std::size_t>(1, static_cast<std::size_t>(c.options->max_finalists)) ||
+         (finalists.size() > 1 && screen(finalists.back()) > cut))
+    finalists.pop_back();
+  return finalists;
+}
+
+}  // namespace mvalign
