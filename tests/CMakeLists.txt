@@ -58,6 +58,11 @@ add_test(NAME proto_python_up_to_date
 add_test(NAME align_has_no_io_includes
   COMMAND ${CMAKE_COMMAND} -DDIR=${PROJECT_SOURCE_DIR}/daemon/align -P ${CMAKE_CURRENT_SOURCE_DIR}/check_align_no_io.cmake)
 
+# The algorithm library stays in small pieces: no function over 80 lines, no file over 500.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME align_code_size
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_code_size.py ${PROJECT_SOURCE_DIR}/daemon/align --max-function 80 --max-file 500)
+
 # The CLI on the built-in sample and on a broken file (clear error, non-zero exit).
 add_test(NAME cli_inspect_sample COMMAND mvalign inspect --sample ${CMAKE_CURRENT_BINARY_DIR}/sample)
 add_test(NAME cli_inspect_broken COMMAND mvalign inspect ${MVALIGN_TEST_DATA}/broken/truncated_header.c3d)

@@ -85,6 +85,129 @@ Status KeypointCleanerOptions::check() const {
   return Status::ok();
 }
 
+namespace {
+
+// Left/right swap test on each pair that has both tracks and both measurements: the mirrored
+// assignment, clearly cheaper and inside the gate, swaps the measurements.
+void swap_mirrored(const std::array<Track, kJointCount>& tracks, std::array<Keypoint2, kJointCount>& z, const Filter& filter, int r,
+                   CleanedKeypoints* out) {
+  const KeypointCleanerOptions& o = filter.o;
+  for (int j = 0; j < kJointCount; ++j) {
+    const Joint right = joint_at(j);
+    if (!is_right(right)) continue;
+    const Joint left = mirror(right);
+    const Track& tr = tracks[static_cast<std::size_t>(index(right))];
+    const Track& tl = tracks[static_cast<std::size_t>(index(left))];
+    Keypoint2& zr = z[static_cast<std::size_t>(index(right))];
+    Keypoint2& zl = z[static_cast<std::size_t>(index(left))];
+    if (!tr.alive || !tl.alive || zr.confidence <= 0 || zl.confidence <= 0) continue;
+    const double direct = filter.d2(tr, zr) + filter.d2(tl, zl);
+    const double mirrored = filter.d2(tr, zl) + filter.d2(tl, zr);
+    if (mirrored + o.swap_margin < direct && std::min(filter.d2(tr, zl), filter.d2(tl, zr)) < o.gate_chi2) {
+      std::swap(zr, zl);
+      out->flags[KeypointSequence::at(r, right)] |= kSwapped;
+      out->flags[KeypointSequence::at(r, left)] |= kSwapped;
+      ++out->swapped;
+    }
+  }
+}
+
+// One joint's measurement (confidence 0: none) into its track; returns whether the track
+// (re)started here.
+bool assimilate(Track& t, const Keypoint2& z, const Filter& filter, std::uint8_t& flag, int* rejected) {
+  const KeypointCleanerOptions& o = filter.o;
+  if (z.confidence > 0) {
+    if (!t.alive) {
+      filter.init(t, z);
+      flag |= kMeasured;
+      return true;
+    }
+    if (filter.d2(t, z) <= o.gate_chi2) {
+      filter.update(t, z);
+      t.gap = 0;
+      t.rejections = 0;
+      flag |= kMeasured;
+      return false;
+    }
+    if (++t.rejections >= o.reinit_after_rejections) {
+      // The track, not the detections, is wrong: restart on the measurement.
+      filter.init(t, z);
+      flag |= kMeasured;
+      return true;
+    }
+    flag |= kRejected;
+    ++*rejected;
+    if (++t.gap > o.max_gap_frames) t.alive = false;
+  } else if (t.alive && ++t.gap > o.max_gap_frames) {
+    t.alive = false;
+  }
+  return false;
+}
+
+// RTS smoothing of one step against the smoothed next one. With F = [[1, 1], [0, 1]] the
+// predicted covariance of frame r+1 is F P_r F' + Q, and the gain is C = P_r F' P_pred^-1.
+void rts_step(Step& s, const Step& n, const Filter& filter) {
+  const double pp = s.pf + 2 * s.cf + s.vf + filter.q11, cp = s.cf + s.vf + filter.q12, vp = s.vf + filter.q22;
+  const double det = pp * vp - cp * cp;
+  if (!(det > 0)) return;
+  // A = P F' = [[p + c, c], [c + v, v]]; C = A * inv(Ppred).
+  const double a11 = s.pf + s.cf, a12 = s.cf, a21 = s.cf + s.vf, a22 = s.vf;
+  const double i11 = vp / det, i12 = -cp / det, i22 = pp / det;
+  const double c11 = a11 * i11 + a12 * i12, c12 = a11 * i12 + a12 * i22;
+  const double c21 = a21 * i11 + a22 * i12, c22 = a21 * i12 + a22 * i22;
+  // Smoothed next state minus predicted next state (n holds the smoothed values by now).
+  const double ex = n.xf - (s.xf + s.vxf), evx = n.vxf - s.vxf;
+  const double ey = n.yf - (s.yf + s.vyf), evy = n.vyf - s.vyf;
+  s.xf += c11 * ex + c12 * evx;
+  s.vxf += c21 * ex + c22 * evx;
+  s.yf += c11 * ey + c12 * evy;
+  s.vyf += c21 * ey + c22 * evy;
+  // Covariance: P_s = P + C (P_s,next - P_pred) C'.
+  const double d11 = n.pf - pp, d12 = n.cf - cp, d22 = n.vf - vp;
+  const double p = s.pf + c11 * (c11 * d11 + c12 * d12) + c12 * (c11 * d12 + c12 * d22);
+  const double c = s.cf + c11 * (c21 * d11 + c22 * d12) + c12 * (c21 * d12 + c22 * d22);
+  const double v = s.vf + c21 * (c21 * d11 + c22 * d12) + c22 * (c21 * d12 + c22 * d22);
+  s.pf = p; s.cf = c; s.vf = v;
+}
+
+// Backwards within each live segment, never across skipped frames (the smoother stays exact).
+void rts_smooth(std::vector<Step>& steps, const std::vector<std::int64_t>& frame_index, const Filter& filter) {
+  const int rows = static_cast<int>(frame_index.size());
+  for (int j = 0; j < kJointCount; ++j)
+    for (int r = rows - 2; r >= 0; --r) {
+      Step& s = steps[static_cast<std::size_t>(r) * kJointCount + static_cast<std::size_t>(j)];
+      const Step& n = steps[static_cast<std::size_t>(r + 1) * kJointCount + static_cast<std::size_t>(j)];
+      if (!s.alive || !n.alive || n.segment_start) continue;
+      if (frame_index[static_cast<std::size_t>(r + 1)] - frame_index[static_cast<std::size_t>(r)] != 1) continue;
+      rts_step(s, n, filter);
+    }
+}
+
+// The cleaned positions, flags and confidences from the (smoothed) steps.
+void write_cleaned(const std::vector<Step>& steps, const KeypointSequence& in, const KeypointCleanerOptions& o, CleanedKeypoints* out) {
+  for (int r = 0; r < in.frame_count(); ++r)
+    for (int j = 0; j < kJointCount; ++j) {
+      const Step& s = steps[static_cast<std::size_t>(r) * kJointCount + static_cast<std::size_t>(j)];
+      Keypoint2& k = out->keypoints.keypoints[KeypointSequence::at(r, joint_at(j))];
+      std::uint8_t& flag = out->flags[KeypointSequence::at(r, joint_at(j))];
+      const Keypoint2 raw = in.keypoints[KeypointSequence::at(r, joint_at(j))];
+      if (!s.alive) {
+        k = {};
+        continue;
+      }
+      if (!(flag & kMeasured)) {
+        flag |= kFilled;
+        ++out->filled;
+      }
+      // Confidence: the detector's where measured, decaying with the model's uncertainty where filled.
+      const float conf = (flag & kMeasured) ? std::max(raw.confidence, 0.05f)
+                                            : static_cast<float>(o.measurement_sd_px * o.measurement_sd_px / (s.pf + o.measurement_sd_px * o.measurement_sd_px));
+      k = {static_cast<float>(s.xf), static_cast<float>(s.yf), std::min(conf, 1.0f)};
+    }
+}
+
+}  // namespace
+
 Result<CleanedKeypoints> clean_keypoints(const KeypointSequence& in, const KeypointCleanerOptions& o) {
   MVALIGN_RETURN_IF_ERROR(o.check());
   const int rows = in.frame_count();
@@ -119,112 +242,15 @@ Result<CleanedKeypoints> clean_keypoints(const KeypointSequence& in, const Keypo
       if (t.alive) Filter::predict(t, filter);
       z[static_cast<std::size_t>(j)] = measurement(r, joint_at(j));
     }
-    // Left/right swap test on each pair that has both tracks and both measurements.
-    for (int j = 0; j < kJointCount; ++j) {
-      const Joint right = joint_at(j);
-      if (!is_right(right)) continue;
-      const Joint left = mirror(right);
-      Track& tr = tracks[static_cast<std::size_t>(index(right))];
-      Track& tl = tracks[static_cast<std::size_t>(index(left))];
-      Keypoint2& zr = z[static_cast<std::size_t>(index(right))];
-      Keypoint2& zl = z[static_cast<std::size_t>(index(left))];
-      if (!tr.alive || !tl.alive || zr.confidence <= 0 || zl.confidence <= 0) continue;
-      const double direct = filter.d2(tr, zr) + filter.d2(tl, zl);
-      const double mirrored = filter.d2(tr, zl) + filter.d2(tl, zr);
-      if (mirrored + o.swap_margin < direct && std::min(filter.d2(tr, zl), filter.d2(tl, zr)) < o.gate_chi2) {
-        std::swap(zr, zl);
-        out.flags[KeypointSequence::at(r, right)] |= kSwapped;
-        out.flags[KeypointSequence::at(r, left)] |= kSwapped;
-        ++out.swapped;
-      }
-    }
+    swap_mirrored(tracks, z, filter, r, &out);
     for (int j = 0; j < kJointCount; ++j) {
       Track& t = tracks[static_cast<std::size_t>(j)];
-      const Keypoint2& zj = z[static_cast<std::size_t>(j)];
-      std::uint8_t& flag = out.flags[KeypointSequence::at(r, joint_at(j))];
-      bool segment_start = false;
-      if (zj.confidence > 0) {
-        if (!t.alive) {
-          filter.init(t, zj);
-          segment_start = true;
-          flag |= kMeasured;
-        } else if (filter.d2(t, zj) <= o.gate_chi2) {
-          filter.update(t, zj);
-          t.gap = 0;
-          t.rejections = 0;
-          flag |= kMeasured;
-        } else if (++t.rejections >= o.reinit_after_rejections) {
-          // The track, not the detections, is wrong: restart on the measurement.
-          filter.init(t, zj);
-          segment_start = true;
-          flag |= kMeasured;
-        } else {
-          flag |= kRejected;
-          ++out.rejected;
-          if (++t.gap > o.max_gap_frames) t.alive = false;
-        }
-      } else if (t.alive && ++t.gap > o.max_gap_frames) {
-        t.alive = false;
-      }
-      Step& s = steps[static_cast<std::size_t>(r) * kJointCount + static_cast<std::size_t>(j)];
-      s = {t.x, t.y, t.vx, t.vy, t.p, t.c, t.v, t.alive, segment_start};
+      const bool segment_start = assimilate(t, z[static_cast<std::size_t>(j)], filter, out.flags[KeypointSequence::at(r, joint_at(j))], &out.rejected);
+      steps[static_cast<std::size_t>(r) * kJointCount + static_cast<std::size_t>(j)] = {t.x, t.y, t.vx, t.vy, t.p, t.c, t.v, t.alive, segment_start};
     }
   }
-
-  // RTS smoothing, backwards within each live segment. With F = [[1, 1], [0, 1]] the predicted
-  // covariance of frame r+1 is F P_r F' + Q, and the gain is C = P_r F' P_pred^-1.
-  if (o.smooth) {
-    for (int j = 0; j < kJointCount; ++j) {
-      for (int r = rows - 2; r >= 0; --r) {
-        Step& s = steps[static_cast<std::size_t>(r) * kJointCount + static_cast<std::size_t>(j)];
-        const Step& n = steps[static_cast<std::size_t>(r + 1) * kJointCount + static_cast<std::size_t>(j)];
-        if (!s.alive || !n.alive || n.segment_start) continue;
-        const std::int64_t dt = in.frame_index[static_cast<std::size_t>(r + 1)] - in.frame_index[static_cast<std::size_t>(r)];
-        if (dt != 1) continue;  // keep the smoother exact: do not smooth across skipped frames
-        const double pp = s.pf + 2 * s.cf + s.vf + filter.q11, cp = s.cf + s.vf + filter.q12, vp = s.vf + filter.q22;
-        const double det = pp * vp - cp * cp;
-        if (!(det > 0)) continue;
-        // A = P F' = [[p + c, c], [c + v, v]]; C = A * inv(Ppred).
-        const double a11 = s.pf + s.cf, a12 = s.cf, a21 = s.cf + s.vf, a22 = s.vf;
-        const double i11 = vp / det, i12 = -cp / det, i22 = pp / det;
-        const double c11 = a11 * i11 + a12 * i12, c12 = a11 * i12 + a12 * i22;
-        const double c21 = a21 * i11 + a22 * i12, c22 = a21 * i12 + a22 * i22;
-        // Smoothed next state minus predicted next state (n holds the smoothed values by now).
-        const double ex = n.xf - (s.xf + s.vxf), evx = n.vxf - s.vxf;
-        const double ey = n.yf - (s.yf + s.vyf), evy = n.vyf - s.vyf;
-        s.xf += c11 * ex + c12 * evx;
-        s.vxf += c21 * ex + c22 * evx;
-        s.yf += c11 * ey + c12 * evy;
-        s.vyf += c21 * ey + c22 * evy;
-        // Covariance: P_s = P + C (P_s,next - P_pred) C'.
-        const double d11 = n.pf - pp, d12 = n.cf - cp, d22 = n.vf - vp;
-        const double p = s.pf + c11 * (c11 * d11 + c12 * d12) + c12 * (c11 * d12 + c12 * d22);
-        const double c = s.cf + c11 * (c21 * d11 + c22 * d12) + c12 * (c21 * d12 + c22 * d22);
-        const double v = s.vf + c21 * (c21 * d11 + c22 * d12) + c22 * (c21 * d12 + c22 * d22);
-        s.pf = p; s.cf = c; s.vf = v;
-      }
-    }
-  }
-
-  for (int r = 0; r < rows; ++r)
-    for (int j = 0; j < kJointCount; ++j) {
-      const Step& s = steps[static_cast<std::size_t>(r) * kJointCount + static_cast<std::size_t>(j)];
-      Keypoint2& k = out.keypoints.keypoints[KeypointSequence::at(r, joint_at(j))];
-      std::uint8_t& flag = out.flags[KeypointSequence::at(r, joint_at(j))];
-      const Keypoint2 raw = in.keypoints[KeypointSequence::at(r, joint_at(j))];
-      if (!s.alive) {
-        k = {};
-        continue;
-      }
-      if (!(flag & kMeasured)) {
-        flag |= kFilled;
-        ++out.filled;
-      }
-      // Confidence: the detector's where measured, decaying with the model's uncertainty where filled.
-      const float conf = (flag & kMeasured) ? std::max(raw.confidence, 0.05f)
-                                            : static_cast<float>(o.measurement_sd_px * o.measurement_sd_px / (s.pf + o.measurement_sd_px * o.measurement_sd_px));
-      k = {static_cast<float>(s.xf), static_cast<float>(s.yf), std::min(conf, 1.0f)};
-    }
+  if (o.smooth) rts_smooth(steps, in.frame_index, filter);
+  write_cleaned(steps, in, o, &out);
   return out;
 }
 

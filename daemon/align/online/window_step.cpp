@@ -10,6 +10,50 @@
 
 namespace mvalign {
 
+namespace {
+
+// The mocap projected along the window (m Y rows from job->f0), and at the predicted warp (for
+// undetected joints); the image centre where a joint does not project.
+void project_window(WindowJob* job, const MocapSequence& mocap, const CameraCalibration& cam, const Eigen::Vector2d& centre, int m, int arrived) {
+  const auto n = static_cast<int>(job->predicted.size());
+  job->Y.resize(m, 2 * kJointCount);
+  job->y_ok.assign(static_cast<std::size_t>(m) * kJointCount, 0);
+  for (int y = 0; y < m; ++y) {
+    const Projected p = project_at(mocap, cam, job->f0 + y * job->per_video, arrived);
+    for (int j = 0; j < kJointCount; ++j) {
+      const auto k = static_cast<std::size_t>(j);
+      job->Y.row(y).segment<2>(2 * j) = p.ok[k] ? p.px[k] : centre;
+      job->y_ok[static_cast<std::size_t>(y) * kJointCount + k] = p.ok[k];
+    }
+  }
+  job->fallback.resize(n, 2 * kJointCount);
+  for (int i = 0; i < n; ++i) {
+    const Projected p = project_at(mocap, cam, job->f0 + job->predicted[static_cast<std::size_t>(i)] * job->per_video, arrived);
+    for (int j = 0; j < kJointCount; ++j) {
+      const Eigen::Vector2d v = p.px[static_cast<std::size_t>(j)];
+      job->fallback.row(i).segment<2>(2 * j) = v.allFinite() ? v : centre;
+    }
+  }
+}
+
+// How the job is solved: CTW anchored where the warp is final and open at the newest frame,
+// its smoothing and its sub-frame refinement.
+void set_solve_options(WindowJob* job, const OnlineAlignOptions& o, int band) {
+  const double rate = o.video_rate_hz;
+  job->ctw = o.acquire.ctw;
+  job->ctw.ends = {false, true};
+  job->ctw.band_radius = band;
+  job->ctw.max_iterations = o.window_ctw_iterations;  // see the option: one, the alternation spans steps
+  job->smoothing_frames = static_cast<int>(std::lround(o.window_smoothing_s * rate));
+  job->cliff_rows = o.acquire.warp_cliff_s * rate;
+  job->refine_rows = static_cast<int>(o.refine_s * rate);
+  job->refine_shift_frames = o.acquire.refine_shift_frames;
+  job->min_detection_confidence = o.acquire.min_detection_confidence;
+  job->clamp_px = o.acquire.camera.clamp_px;
+}
+
+}  // namespace
+
 std::optional<WindowJob> OnlineAligner::prepare_window() {
   if (window_out_ || !camera_ || state_ == OnlineState::kAcquiring) return std::nullopt;
   if (newest_frame() < next_step() || window_blocked()) return std::nullopt;
@@ -95,36 +139,8 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
     job.Y.resize(m, 0);
     return job;
   }
-  // The mocap projected along the window, and at the predicted warp (for undetected joints).
-  const Eigen::Vector2d centre(options_.intrinsics.cx_px, options_.intrinsics.cy_px);
-  job.Y.resize(m, 2 * kJointCount);
-  job.y_ok.assign(static_cast<std::size_t>(m) * kJointCount, 0);
-  for (int y = 0; y < m; ++y) {
-    const Projected p = project_at(mocap_, cam, job.f0 + y * per_video, arrived);
-    for (int j = 0; j < kJointCount; ++j) {
-      const auto k = static_cast<std::size_t>(j);
-      job.Y.row(y).segment<2>(2 * j) = p.ok[k] ? p.px[k] : centre;
-      job.y_ok[static_cast<std::size_t>(y) * kJointCount + k] = p.ok[k];
-    }
-  }
-  job.fallback.resize(n, 2 * kJointCount);
-  for (int i = 0; i < n; ++i) {
-    const Projected p = project_at(mocap_, cam, job.f0 + job.predicted[static_cast<std::size_t>(i)] * per_video, arrived);
-    for (int j = 0; j < kJointCount; ++j) {
-      const Eigen::Vector2d v = p.px[static_cast<std::size_t>(j)];
-      job.fallback.row(i).segment<2>(2 * j) = v.allFinite() ? v : centre;
-    }
-  }
-  job.ctw = options_.acquire.ctw;
-  job.ctw.ends = {false, true};  // anchored where the warp is final, open at the newest frame
-  job.ctw.band_radius = band;
-  job.ctw.max_iterations = options_.window_ctw_iterations;  // see the option: one, the alternation spans steps
-  job.smoothing_frames = static_cast<int>(std::lround(options_.window_smoothing_s * rate));
-  job.cliff_rows = options_.acquire.warp_cliff_s * rate;
-  job.refine_rows = static_cast<int>(options_.refine_s * rate);
-  job.refine_shift_frames = options_.acquire.refine_shift_frames;
-  job.min_detection_confidence = options_.acquire.min_detection_confidence;
-  job.clamp_px = options_.acquire.camera.clamp_px;
+  project_window(&job, mocap_, cam, Eigen::Vector2d(options_.intrinsics.cx_px, options_.intrinsics.cy_px), m, arrived);
+  set_solve_options(&job, options_, band);
   return job;
 }
 

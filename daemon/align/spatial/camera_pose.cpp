@@ -188,59 +188,126 @@ std::vector<Rigid3> poses_around(const std::vector<Correspondence>& c, const std
   return out;
 }
 
-Result<CameraPoseEstimate> estimate_camera_mcmc(const std::vector<Correspondence>& corr, const Intrinsics& intrinsics,
-                                                const std::vector<Rigid3>& starts, const McmcCameraOptions& o) {
-  MVALIGN_RETURN_IF_ERROR(o.check());
-  if (corr.size() < 6) return Status(ErrorCode::kFailedPrecondition, "camera pose needs at least 6 correspondences, got " + std::to_string(corr.size()));
-  if (starts.empty()) return invalid_argument("camera pose MCMC needs at least one starting pose");
-  if (!(intrinsics.fx_px > 0 && intrinsics.fy_px > 0)) return invalid_argument("camera pose needs a positive focal length");
-  Eigen::Vector3d pbar = Eigen::Vector3d::Zero();
-  for (const Correspondence& k : corr) pbar += k.point_in_world;
-  pbar /= static_cast<double>(corr.size());
+namespace {
+
+// Annealed Metropolis-Hastings chains over one set of correspondences, sharing one random stream
+// (chains run one after another, so the stream's order is fixed by the seed).
+struct ChainRunner {
+  const std::vector<Correspondence>& corr;
+  const Intrinsics& intrinsics;
+  const McmcCameraOptions& o;
+  Eigen::Vector3d pbar = Eigen::Vector3d::Zero();  // centroid of the points (eq. 3)
   double total_weight = 0;
-  for (const Correspondence& k : corr) total_weight += k.weight;
+  std::mt19937_64 rng;
+  std::normal_distribution<double> gauss{0, 1};
+  std::uniform_real_distribution<double> uni{0, 1};
+  int accepted = 0, proposals = 0;
 
-  std::mt19937_64 rng(o.seed);
-  std::normal_distribution<double> gauss(0, 1);
-  std::uniform_real_distribution<double> uni(0, 1);
+  ChainRunner(const std::vector<Correspondence>& c, const Intrinsics& i, const McmcCameraOptions& options) : corr(c), intrinsics(i), o(options), rng(options.seed) {
+    for (const Correspondence& k : corr) pbar += k.point_in_world;
+    pbar /= static_cast<double>(corr.size());
+    for (const Correspondence& k : corr) total_weight += k.weight;
+  }
 
-  CameraPoseEstimate out;
-  // One annealed Metropolis-Hastings run from `s` for `iterations`, from temperature t0 down to
-  // the final one over its first half; returns the best state seen and, optionally, the samples
-  // of its second half.
-  auto run_chain = [&](State s, int iterations, std::vector<State>* samples) {
+  State propose(const State& s, double T, double t0) {
+    State prop = s;
+    const double u = uni(rng);
+    if (o.estimate_focal && u < 0.2) {
+      prop.focal_scale = s.focal_scale * std::exp(o.focal_sd_fraction * gauss(rng));
+    } else if (u < (o.estimate_focal ? 0.2 : 0.0) + o.location_move_probability * (o.estimate_focal ? 0.8 : 1.0)) {
+      // Location diffusion; its size anneals with the temperature so late moves stay local.
+      const double scale = o.location_sd_m * std::sqrt(T / t0) + 0.01 * o.location_sd_m;
+      prop.c = s.c + scale * Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng));
+    } else {
+      // Rotation diffusion in the camera frame with the compensating location of eq. 3.
+      const double sd = o.rotation_sd_deg * kDeg;
+      const Eigen::Matrix3d S = small_rotation(sd * Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng))) * s.R;
+      prop.c = (Eigen::Matrix3d::Identity() - S.transpose() * s.R) * pbar + S.transpose() * s.R * s.c;
+      prop.R = S;
+    }
+    prop.energy = energy(prop, intrinsics, corr, o.clamp_px);
+    return prop;
+  }
+
+  // One run from `s` for `iterations`, from temperature t0 down to the final one over its first
+  // half; returns the best state seen and, optionally, the samples of its second half.
+  State run(State s, int iterations, std::vector<State>* samples) {
     const int burn = iterations / 2;
     const double t0 = o.start_temperature_px > 0 ? o.start_temperature_px : std::max(3.0 * s.energy / total_weight, o.temperature_px);
     State chain_best = s;
     for (int it = 0; it < iterations; ++it) {
       const double frac = std::min(1.0, static_cast<double>(it) / std::max(burn, 1));
       const double T = t0 * std::pow(o.temperature_px / t0, frac);
-      State prop = s;
-      const double u = uni(rng);
-      if (o.estimate_focal && u < 0.2) {
-        prop.focal_scale = s.focal_scale * std::exp(o.focal_sd_fraction * gauss(rng));
-      } else if (u < (o.estimate_focal ? 0.2 : 0.0) + o.location_move_probability * (o.estimate_focal ? 0.8 : 1.0)) {
-        // Location diffusion; its size anneals with the temperature so late moves stay local.
-        const double scale = o.location_sd_m * std::sqrt(T / t0) + 0.01 * o.location_sd_m;
-        prop.c = s.c + scale * Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng));
-      } else {
-        // Rotation diffusion in the camera frame with the compensating location of eq. 3.
-        const double sd = o.rotation_sd_deg * kDeg;
-        const Eigen::Matrix3d S = small_rotation(sd * Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng))) * s.R;
-        prop.c = (Eigen::Matrix3d::Identity() - S.transpose() * s.R) * pbar + S.transpose() * s.R * s.c;
-        prop.R = S;
-      }
-      prop.energy = energy(prop, intrinsics, corr, o.clamp_px);
-      ++out.proposals;
+      const State prop = propose(s, T, t0);
+      ++proposals;
       if (prop.energy <= s.energy || uni(rng) < std::exp(-(prop.energy - s.energy) / T)) {
         s = prop;
-        ++out.accepted;
+        ++accepted;
         if (s.energy < chain_best.energy) chain_best = s;
       }
       if (samples && it >= burn) samples->push_back(s);
     }
     return chain_best;
-  };
+  }
+};
+
+// First on everything within the clamp, then on ever fewer points near the fit (3 x the median
+// residual of the points kept last time, at least 8 px): systematic outliers such as left/right
+// swaps, tens of pixels off, sit inside the 100 px clamp and would bias one pass.
+State refine_robust(const State& best, const Intrinsics& intrinsics, const std::vector<Correspondence>& corr, const McmcCameraOptions& o) {
+  State refined = refine_lm(best, intrinsics, corr, o.clamp_px, o.estimate_focal);
+  double cut = o.clamp_px;
+  for (int round = 0; round < 3; ++round) {
+    std::vector<double> d;
+    const CameraCalibration cam = to_camera(refined, intrinsics);
+    for (const Correspondence& k : corr) {
+      Eigen::Vector2d px;
+      const double e = project(cam, k.point_in_world, &px) ? (px - k.pixel).norm() : o.clamp_px;
+      if (e < cut) d.push_back(e);
+    }
+    if (d.size() < 6) break;
+    std::nth_element(d.begin(), d.begin() + static_cast<long>(d.size() / 2), d.end());
+    cut = std::clamp(3 * d[d.size() / 2], 8.0, o.clamp_px);
+    refined = refine_lm(refined, intrinsics, corr, cut, o.estimate_focal);
+  }
+  // Judge on the cost clamped at the final cut: the refinement exists to stop points beyond it
+  // (swaps) from pulling, so the wider clamp would prefer the biased sample.
+  State out = energy(refined, intrinsics, corr, cut) <= energy(best, intrinsics, corr, cut) ? refined : best;
+  out.energy = energy(out, intrinsics, corr, o.clamp_px);
+  return out;
+}
+
+// Posterior spread of the winning chain's samples around the estimate.
+void posterior_spread(const std::vector<State>& samples, const State& best, CameraPoseEstimate* out) {
+  if (samples.empty()) return;
+  double rot2 = 0, pos2 = 0;
+  const Eigen::Quaterniond qb(best.R);
+  for (const State& s : samples) {
+    rot2 += std::pow(rotation_error_deg(Eigen::Quaterniond(s.R), qb), 2);
+    pos2 += (s.c - best.c).squaredNorm() / 3.0;
+  }
+  out->rotation_sd_deg = std::sqrt(rot2 / static_cast<double>(samples.size()));
+  out->position_sd_m = std::sqrt(pos2 / static_cast<double>(samples.size()));
+}
+
+double inlier_fraction(const CameraCalibration& camera, const std::vector<Correspondence>& corr, double within_px) {
+  int inliers = 0;
+  for (const Correspondence& k : corr) {
+    Eigen::Vector2d px;
+    inliers += project(camera, k.point_in_world, &px) && (px - k.pixel).norm() < within_px;
+  }
+  return static_cast<double>(inliers) / static_cast<double>(corr.size());
+}
+
+}  // namespace
+
+Result<CameraPoseEstimate> estimate_camera_mcmc(const std::vector<Correspondence>& corr, const Intrinsics& intrinsics,
+                                                const std::vector<Rigid3>& starts, const McmcCameraOptions& o) {
+  MVALIGN_RETURN_IF_ERROR(o.check());
+  if (corr.size() < 6) return Status(ErrorCode::kFailedPrecondition, "camera pose needs at least 6 correspondences, got " + std::to_string(corr.size()));
+  if (starts.empty()) return invalid_argument("camera pose MCMC needs at least one starting pose");
+  if (!(intrinsics.fx_px > 0 && intrinsics.fy_px > 0)) return invalid_argument("camera pose needs a positive focal length");
+  ChainRunner chains(corr, intrinsics, o);
   // Screen every start briefly; run the most promising ones in full.
   std::vector<State> candidates;
   for (const Rigid3& start : starts) {
@@ -248,7 +315,7 @@ Result<CameraPoseEstimate> estimate_camera_mcmc(const std::vector<Correspondence
     s.R = start.rotation.toRotationMatrix();
     s.c = start.inverse().translation;
     s.energy = energy(s, intrinsics, corr, o.clamp_px);
-    candidates.push_back(static_cast<int>(starts.size()) > o.chains ? run_chain(s, o.screening_iterations, nullptr) : s);
+    candidates.push_back(static_cast<int>(starts.size()) > o.chains ? chains.run(s, o.screening_iterations, nullptr) : s);
   }
   std::sort(candidates.begin(), candidates.end(), [](const State& x, const State& y) { return x.energy < y.energy; });
   State best;
@@ -256,55 +323,20 @@ Result<CameraPoseEstimate> estimate_camera_mcmc(const std::vector<Correspondence
   std::vector<State> final_samples;
   for (int ch = 0; ch < o.chains; ++ch) {
     std::vector<State> samples;
-    const State chain_best = run_chain(candidates[static_cast<std::size_t>(ch) % candidates.size()], o.iterations, &samples);
+    const State chain_best = chains.run(candidates[static_cast<std::size_t>(ch) % candidates.size()], o.iterations, &samples);
     if (chain_best.energy < best.energy) {
       best = chain_best;
       final_samples = std::move(samples);
     }
   }
-  if (o.refine) {
-    // First on everything within the clamp, then on ever fewer points near the fit (3 x the
-    // median residual of the points kept last time, at least 8 px): systematic outliers such as
-    // left/right swaps, tens of pixels off, sit inside the 100 px clamp and would bias one pass.
-    State refined = refine_lm(best, intrinsics, corr, o.clamp_px, o.estimate_focal);
-    double cut = o.clamp_px;
-    for (int round = 0; round < 3; ++round) {
-      std::vector<double> d;
-      const CameraCalibration cam = to_camera(refined, intrinsics);
-      for (const Correspondence& k : corr) {
-        Eigen::Vector2d px;
-        const double e = project(cam, k.point_in_world, &px) ? (px - k.pixel).norm() : o.clamp_px;
-        if (e < cut) d.push_back(e);
-      }
-      if (d.size() < 6) break;
-      std::nth_element(d.begin(), d.begin() + static_cast<long>(d.size() / 2), d.end());
-      cut = std::clamp(3 * d[d.size() / 2], 8.0, o.clamp_px);
-      refined = refine_lm(refined, intrinsics, corr, cut, o.estimate_focal);
-    }
-    // Judge on the cost clamped at the final cut: the refinement exists to stop points beyond it
-    // (swaps) from pulling, so the wider clamp would prefer the biased sample.
-    if (energy(refined, intrinsics, corr, cut) <= energy(best, intrinsics, corr, cut)) best = refined;
-    best.energy = energy(best, intrinsics, corr, o.clamp_px);
-  }
-  // Posterior spread of the winning chain around the estimate.
-  if (!final_samples.empty()) {
-    double rot2 = 0, pos2 = 0;
-    const Eigen::Quaterniond qb(best.R);
-    for (const State& s : final_samples) {
-      rot2 += std::pow(rotation_error_deg(Eigen::Quaterniond(s.R), qb), 2);
-      pos2 += (s.c - best.c).squaredNorm() / 3.0;
-    }
-    out.rotation_sd_deg = std::sqrt(rot2 / static_cast<double>(final_samples.size()));
-    out.position_sd_m = std::sqrt(pos2 / static_cast<double>(final_samples.size()));
-  }
+  if (o.refine) best = refine_robust(best, intrinsics, corr, o);
+  CameraPoseEstimate out;
+  out.accepted = chains.accepted;
+  out.proposals = chains.proposals;
+  posterior_spread(final_samples, best, &out);
   out.camera = to_camera(best, intrinsics);
   out.mean_distance_px = mean_clamped_distance(out.camera, corr, o.clamp_px);
-  int inliers = 0;
-  for (const Correspondence& k : corr) {
-    Eigen::Vector2d px;
-    inliers += project(out.camera, k.point_in_world, &px) && (px - k.pixel).norm() < o.clamp_px / 4;
-  }
-  out.inlier_fraction = static_cast<double>(inliers) / static_cast<double>(corr.size());
+  out.inlier_fraction = inlier_fraction(out.camera, corr, o.clamp_px / 4);
   return out;
 }
 

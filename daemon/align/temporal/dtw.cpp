@@ -55,7 +55,12 @@ Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y) {
   return dtw(X, Y, DtwBand::full(static_cast<int>(X.rows()), static_cast<int>(Y.rows())));
 }
 
-Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand& band, double step_penalty, DtwEnds ends) {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr int S = kDtwStripe;
+
+Status check_dtw_inputs(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand& band, double step_penalty, DtwEnds ends) {
   const int n = static_cast<int>(X.rows()), m = static_cast<int>(Y.rows());
   if (n == 0 || m == 0) return invalid_argument("DTW needs two non-empty sequences");
   if (X.cols() != Y.cols())
@@ -71,32 +76,39 @@ Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand&
         (i > 0 && (band.lo[k] < band.lo[k - 1] || band.lo[k] > band.hi[k - 1] + 1 || band.hi[k] < band.hi[k - 1])))
       return invalid_argument("DTW band is not monotone and connected at row " + std::to_string(i));
   }
-  constexpr double kInf = std::numeric_limits<double>::infinity();
-  constexpr int S = kDtwStripe;
-  // Directions, stripe by stripe in the kernels' skewed layout: stripe k starts at
-  // dir_offset[k] and holds (span + S - 1) steps of S bytes.
+  return Status::ok();
+}
+
+// Directions, stripe by stripe in the kernels' skewed layout: stripe k starts at offset[k] and
+// holds (span + S - 1) steps of S bytes.
+std::vector<std::int64_t> direction_offsets(const DtwBand& band, int n) {
   const int stripes = (n + S - 1) / S;
-  std::vector<std::int64_t> dir_offset(static_cast<std::size_t>(stripes) + 1, 0);
-  std::int64_t cells = 0;
+  std::vector<std::int64_t> offset(static_cast<std::size_t>(stripes) + 1, 0);
   for (int k = 0; k < stripes; ++k) {
     const int first = k * S, last = std::min(n, first + S) - 1;
     const int span = band.hi[static_cast<std::size_t>(last)] - band.lo[static_cast<std::size_t>(first)] + 1;
-    dir_offset[static_cast<std::size_t>(k) + 1] = dir_offset[static_cast<std::size_t>(k)] + static_cast<std::int64_t>(span + S - 1) * S;
+    offset[static_cast<std::size_t>(k) + 1] = offset[static_cast<std::size_t>(k)] + static_cast<std::int64_t>(span + S - 1) * S;
   }
-  for (int i = 0; i < n; ++i) cells += band.hi[static_cast<std::size_t>(i)] - band.lo[static_cast<std::size_t>(i)] + 1;
-  std::vector<std::uint8_t> dir(static_cast<std::size_t>(dir_offset.back()));
+  return offset;
+}
+
+// The recurrence over every stripe: fills `dir` and returns the accumulated cost of row n - 1,
+// indexed by column + 1.
+std::vector<double> accumulate(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand& band, double step_penalty, bool open_begin,
+                               const std::vector<std::int64_t>& dir_offset, std::vector<std::uint8_t>* dir) {
+  const int n = static_cast<int>(X.rows()), m = static_cast<int>(Y.rows());
   // D of the row above the current stripe, indexed by column + 1 (entry 0 is column -1; S more
   // at the end for the kernels' idle lanes). Before the first row it is a virtual row -1 from
   // which only the start cells are reached, diagonally and at no cost. The stripe's last row
   // goes to a second such row; the two swap after each stripe.
   const std::size_t row_size = static_cast<std::size_t>(m) + 1 + S;
   std::vector<double> above_row(row_size, kInf), last_row(row_size, kInf);
-  if (ends.open_begin) std::fill(above_row.begin(), above_row.begin() + m + 1, 0.0);
+  if (open_begin) std::fill(above_row.begin(), above_row.begin() + m + 1, 0.0);
   else above_row[0] = 0.0;
   const Eigen::VectorXd yy = Y.rowwise().squaredNorm();
   std::vector<double> costs;
   int prev_lo = 0, prev_hi = -1;  // band of the row above the stripe
-  for (int k = 0; k < stripes; ++k) {
+  for (int k = 0; k * S < n; ++k) {
     const int i0 = k * S;
     DtwStripe st;
     st.rows = std::min(S, n - i0);
@@ -119,28 +131,23 @@ Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand&
     st.cost = costs.data();
     st.above = P;
     st.last = last_row.data() + 1;
-    st.dir = dir.data() + dir_offset[static_cast<std::size_t>(k)];
+    st.dir = dir->data() + dir_offset[static_cast<std::size_t>(k)];
     st.step_penalty = step_penalty;
     dtw_stripe_recurrence(st);
     prev_lo = st.lo[st.rows - 1];
     prev_hi = st.hi[st.rows - 1];
     std::swap(above_row, last_row);
   }
-  const double* const last = above_row.data() + 1;  // row n - 1
-  DtwResult out;
-  int end_j = m - 1;
-  if (ends.open_end) {
-    const auto last_i = static_cast<std::size_t>(n - 1);
-    for (int j = band.lo[last_i]; j <= band.hi[last_i]; ++j)
-      if (last[j] < last[end_j] || end_j > band.hi[last_i]) end_j = j;
-  }
-  out.distance = last[end_j];  // includes the step penalties
-  out.cells = cells;
-  if (!std::isfinite(out.distance)) return Status(ErrorCode::kFailedPrecondition, "no warp path fits in the DTW band");
+  return above_row;
+}
+
+// Back from (n - 1, end_j) along the directions to the start.
+WarpPath trace_back(const DtwBand& band, int n, int m, int end_j, const std::vector<std::int64_t>& dir_offset, const std::vector<std::uint8_t>& dir) {
+  WarpPath path;
   int i = n - 1, j = end_j;
-  out.path.reserve(static_cast<std::size_t>(n + m));
+  path.reserve(static_cast<std::size_t>(n + m));
   while (true) {
-    out.path.emplace_back(i, j);
+    path.emplace_back(i, j);
     const int stripe = i / S, r = i % S;
     const std::int64_t step = j + r - band.lo[static_cast<std::size_t>(stripe * S)];
     const std::uint8_t from = dir[static_cast<std::size_t>(dir_offset[static_cast<std::size_t>(stripe)] + step * S + r)];
@@ -149,7 +156,30 @@ Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand&
     else if (from == kDtwUp) { --i; }
     else { --j; }
   }
-  std::reverse(out.path.begin(), out.path.end());
+  std::reverse(path.begin(), path.end());
+  return path;
+}
+
+}  // namespace
+
+Result<DtwResult> dtw(const RowMatrixXd& X, const RowMatrixXd& Y, const DtwBand& band, double step_penalty, DtwEnds ends) {
+  MVALIGN_RETURN_IF_ERROR(check_dtw_inputs(X, Y, band, step_penalty, ends));
+  const int n = static_cast<int>(X.rows()), m = static_cast<int>(Y.rows());
+  const std::vector<std::int64_t> dir_offset = direction_offsets(band, n);
+  std::vector<std::uint8_t> dir(static_cast<std::size_t>(dir_offset.back()));
+  const std::vector<double> last_row = accumulate(X, Y, band, step_penalty, ends.open_begin, dir_offset, &dir);
+  const double* const last = last_row.data() + 1;  // row n - 1
+  DtwResult out;
+  int end_j = m - 1;
+  if (ends.open_end) {
+    const auto last_i = static_cast<std::size_t>(n - 1);
+    for (int j = band.lo[last_i]; j <= band.hi[last_i]; ++j)
+      if (last[j] < last[end_j] || end_j > band.hi[last_i]) end_j = j;
+  }
+  out.distance = last[end_j];  // includes the step penalties
+  out.cells = band.cells();
+  if (!std::isfinite(out.distance)) return Status(ErrorCode::kFailedPrecondition, "no warp path fits in the DTW band");
+  out.path = trace_back(band, n, m, end_j, dir_offset, dir);
   return out;
 }
 

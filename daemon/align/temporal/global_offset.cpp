@@ -227,6 +227,91 @@ SampledSignal video_head_height(const KeypointSequence& k, double rate_hz) {
   return s;
 }
 
+namespace {
+
+// Up to four further peaks, each the best lag outside the exclusion zones of those found, while
+// above a fifth of the best.
+std::vector<Peak> next_peaks(const std::vector<double>& c, const std::vector<double>& overlap_ok, int nv, int exclusion, int lo, int hi,
+                             const Peak& peak) {
+  std::vector<Peak> out;
+  std::vector<double> masked = overlap_ok;
+  double taken_lag = peak.lag;
+  for (int n_alt = 0; n_alt < 4; ++n_alt) {
+    for (int k = static_cast<int>(std::lround(taken_lag)) - exclusion; k <= static_cast<int>(std::lround(taken_lag)) + exclusion; ++k)
+      if (k + nv - 1 >= 0 && static_cast<std::size_t>(k + nv - 1) < masked.size()) masked[static_cast<std::size_t>(k + nv - 1)] = 0;
+    const Peak next = find_peak(c, masked, nv, exclusion, lo, hi);
+    if (next.value <= 0.2 * peak.value) break;
+    out.push_back(next);
+    taken_lag = next.lag;
+  }
+  return out;
+}
+
+// Normalised derivatives of the two head heights (video, mocap) and their masks (1 where there
+// is a value).
+struct Derivatives {
+  const std::vector<double>& dv;
+  const std::vector<double>& dm;
+  const std::vector<double>& mv;
+  const std::vector<double>& mm;
+};
+
+// Local lags [s] of video windows (centres [s into the video]), searched near the global lag;
+// windows with an ambiguous local peak are left out.
+struct LocalLags {
+  std::vector<double> centres_s, lags_s;
+};
+LocalLags local_lags(const Derivatives& d, const GlobalTemporalOptions& o, int window, int exclusion, double global_lag, double rate) {
+  LocalLags out;
+  const int nv = static_cast<int>(d.dv.size());
+  const int wlen = nv / o.drift_windows;
+  const int search = static_cast<int>(o.drift_search_s * rate);
+  for (int w = 0; w < o.drift_windows && wlen > 4 * window; ++w) {
+    std::vector<double> part(d.dv.size(), 0.0), pmask(d.dv.size(), 0.0);
+    for (int t = w * wlen; t < (w + 1) * wlen; ++t) {
+      part[static_cast<std::size_t>(t)] = d.dv[static_cast<std::size_t>(t)];
+      pmask[static_cast<std::size_t>(t)] = d.mv[static_cast<std::size_t>(t)];
+    }
+    if (std::accumulate(pmask.begin(), pmask.end(), 0.0) < 0.5 * wlen) continue;
+    const std::vector<double> cw = normalised_correlation(part, d.dm, pmask, d.mm);
+    const std::vector<double> ow = correlate(pmask, d.mm);
+    std::vector<double> ok(cw.size(), 0);
+    const int centre = static_cast<int>(std::lround(global_lag));
+    for (int k = centre - search; k <= centre + search; ++k) {
+      const auto i = static_cast<std::size_t>(k + nv - 1);
+      if (k + nv - 1 >= 0 && i < cw.size() && ow[i] > 0.5 * wlen) ok[i] = 1;
+    }
+    const Peak local = find_peak(cw, ok, nv, exclusion, centre - search, centre + search);
+    if (local.value <= 0.3 || local.ratio < 1.2) continue;
+    out.centres_s.push_back((w + 0.5) * wlen / rate);
+    out.lags_s.push_back(local.lag / rate);
+  }
+  return out;
+}
+
+// A line through the local lags gives the rate correction (three windows at least).
+void fit_drift(const LocalLags& local, double mocap_start_s, double video_start_s, LinearTimeMap* map) {
+  const std::vector<double>& centres = local.centres_s;
+  const std::vector<double>& lags = local.lags_s;
+  if (centres.size() < 3) return;
+  const double n = static_cast<double>(centres.size());
+  const double mx = std::accumulate(centres.begin(), centres.end(), 0.0) / n;
+  const double my = std::accumulate(lags.begin(), lags.end(), 0.0) / n;
+  double sxy = 0, sxx = 0;
+  for (std::size_t i = 0; i < centres.size(); ++i) {
+    sxy += (centres[i] - mx) * (lags[i] - my);
+    sxx += (centres[i] - mx) * (centres[i] - mx);
+  }
+  const double slope = sxx > 0 ? sxy / sxx : 0;
+  // Local lag L(c) = my + slope (c - mx) at c seconds into the video; mocap time of video time
+  // tv is tv + m.start - video.start + L(tv - video.start).
+  map->scale = 1 + slope;
+  map->offset_s = mocap_start_s - video_start_s + my - slope * (video_start_s + mx);
+  map->drift_ppm = slope * 1e6;
+}
+
+}  // namespace
+
 Status GlobalTemporalOptions::check() const {
   if (!(smoothing_s >= 0)) return invalid_argument("smoothing_s must be >= 0");
   if (!(min_overlap_fraction > 0 && min_overlap_fraction <= 1)) return invalid_argument("min_overlap_fraction must be in (0, 1]");
@@ -286,67 +371,16 @@ Result<LinearTimeMap> estimate_global_offset(const SampledSignal& mocap_in, cons
 
   LinearTimeMap map;
   map.offset_s = m.start_s + peak.lag / rate - video.start_s;
-  {
-    // Up to four further peaks, each the best lag outside the exclusion zones of those found.
-    std::vector<double> masked;
-    masked.assign(overlap_ok.begin(), overlap_ok.end());
-    double taken_lag = peak.lag;
-    for (int n_alt = 0; n_alt < 4; ++n_alt) {
-      for (int k = static_cast<int>(std::lround(taken_lag)) - exclusion; k <= static_cast<int>(std::lround(taken_lag)) + exclusion; ++k)
-        if (k + nv - 1 >= 0 && static_cast<std::size_t>(k + nv - 1) < masked.size()) masked[static_cast<std::size_t>(k + nv - 1)] = 0;
-      const Peak next = find_peak(c, masked, nv, exclusion, lo, hi);
-      if (next.value <= 0.2 * peak.value) break;
-      map.alternatives.emplace_back(m.start_s + next.lag / rate - video.start_s, next.value);
-      taken_lag = next.lag;
-    }
-  }
+  for (const Peak& next : next_peaks(c, overlap_ok, nv, exclusion, lo, hi, peak))
+    map.alternatives.emplace_back(m.start_s + next.lag / rate - video.start_s, next.value);
   map.peak_correlation = peak.value;
   map.peak_ratio = peak.ratio;
   map.confidence = std::clamp(1.0 - 1.0 / std::max(peak.ratio, 1e-9), 0.0, 1.0);
 
   if (o.estimate_drift) {
-    // Local lags of video windows, searched near the global lag; a line through them gives the
-    // rate correction. Windows with an ambiguous local peak are left out.
-    std::vector<double> centres, lags;
-    const int wlen = nv / o.drift_windows;
-    const int search = static_cast<int>(o.drift_search_s * rate);
-    for (int w = 0; w < o.drift_windows && wlen > 4 * window; ++w) {
-      std::vector<double> part(dv.size(), 0.0), pmask(dv.size(), 0.0);
-      for (int t = w * wlen; t < (w + 1) * wlen; ++t) {
-        part[static_cast<std::size_t>(t)] = dv[static_cast<std::size_t>(t)];
-        pmask[static_cast<std::size_t>(t)] = mv[static_cast<std::size_t>(t)];
-      }
-      if (std::accumulate(pmask.begin(), pmask.end(), 0.0) < 0.5 * wlen) continue;
-      const std::vector<double> cw = normalised_correlation(part, dm, pmask, mm);
-      const std::vector<double> ow = correlate(pmask, mm);
-      std::vector<double> ok(cw.size(), 0);
-      const int centre = static_cast<int>(std::lround(peak.lag));
-      for (int k = centre - search; k <= centre + search; ++k) {
-        const auto i = static_cast<std::size_t>(k + nv - 1);
-        if (k + nv - 1 >= 0 && i < cw.size() && ow[i] > 0.5 * wlen) ok[i] = 1;
-      }
-      const Peak local = find_peak(cw, ok, nv, exclusion, centre - search, centre + search);
-      if (local.value <= 0.3 || local.ratio < 1.2) continue;
-      centres.push_back((w + 0.5) * wlen / rate);
-      lags.push_back(local.lag / rate);
-    }
-    map.drift_windows_used = static_cast<int>(centres.size());
-    if (centres.size() >= 3) {
-      const double n = static_cast<double>(centres.size());
-      const double mx = std::accumulate(centres.begin(), centres.end(), 0.0) / n;
-      const double my = std::accumulate(lags.begin(), lags.end(), 0.0) / n;
-      double sxy = 0, sxx = 0;
-      for (std::size_t i = 0; i < centres.size(); ++i) {
-        sxy += (centres[i] - mx) * (lags[i] - my);
-        sxx += (centres[i] - mx) * (centres[i] - mx);
-      }
-      const double slope = sxx > 0 ? sxy / sxx : 0;
-      // Local lag L(c) = my + slope (c - mx) at c seconds into the video; mocap time of video
-      // time tv is tv + m.start - video.start + L(tv - video.start).
-      map.scale = 1 + slope;
-      map.offset_s = m.start_s - video.start_s + my - slope * (video.start_s + mx);
-      map.drift_ppm = slope * 1e6;
-    }
+    const LocalLags local = local_lags({dv, dm, mv, mm}, o, window, exclusion, peak.lag, rate);
+    map.drift_windows_used = static_cast<int>(local.centres_s.size());
+    fit_drift(local, m.start_s, video.start_s, &map);
   }
   return map;
 }
