@@ -3,6 +3,7 @@ accuracy of what comes out, the faults it is told of, its recording, and its con
 
 import json
 import subprocess
+import tomllib
 
 import numpy as np
 import pytest
@@ -196,3 +197,13 @@ def test_config_errors_name_the_key(tmp_path):
     out = subprocess.run([daemon, "--print-config", "--set", "camera.width_px=1280", "--set", "camera.height_px=720"],
                          capture_output=True, text=True, timeout=30)
     assert out.returncode == 0 and "lag_frames = 60" in out.stdout and "width_px = 1280" in out.stdout
+    # With no arguments at all it prints valid TOML (each table once), which reads back as a configuration.
+    out = subprocess.run([daemon, "--print-config"], capture_output=True, text=True, timeout=30)
+    assert out.returncode == 0, out.stderr
+    printed = tomllib.loads(out.stdout)
+    assert printed["alignment"]["lag_frames"] == 60 and printed["offline"]["mcmc"]["clamp_px"] == 100
+    good = tmp_path / "printed.toml"
+    good.write_text(out.stdout)
+    out = subprocess.run([daemon, "--config", str(good), "--set", "camera.width_px=1280", "--set", "camera.height_px=720", "--check-config"],
+                         capture_output=True, text=True, timeout=30)
+    assert out.returncode == 0, out.stderr

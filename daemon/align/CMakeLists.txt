@@ -1,6 +1,7 @@
 # Pure algorithms: Eigen + OpenCV core/calib3d only; no sockets, threads, files or clocks.
 add_library(mvalign_align STATIC
   clean/keypoint_cleaner.cpp
+  options_table.cpp
   online/camera_step.cpp
   online/online_aligner.cpp
   online/window_step.cpp

@@ -8,12 +8,14 @@
 #include "app/alignment_output.hpp"
 #include "app/overlay_video.hpp"
 #include "app/plots.hpp"
+#include "align/options_table.hpp"
 #include "app/sample_session.hpp"
 #include "core/command_line.hpp"
 #include "formats/calibration.hpp"
 #include "formats/file_bytes.hpp"
 #include "formats/keypoints_csv.hpp"
 #include "formats/load.hpp"
+#include "formats/settings_file.hpp"
 #include "formats/text/json.hpp"
 
 namespace mvalign::app {
@@ -38,12 +40,34 @@ constexpr const char* kAlignUsage =
     "  --layout NAME         keypoint layout (default: from the data)\n"
     "  --units U, --up AXIS, --joint NAME=SOURCE   as for mvalign inspect\n"
     "  --video FILE          the video itself: writes DIR/overlay.avi (projected skeleton and detections)\n"
-    "  --out DIR             writes alignment.csv, alignment.json, report.md (with PNG plots), detected.csv\n";
+    "  --out DIR             writes alignment.csv, alignment.json, report.md (with PNG plots), detected.csv\n"
+    "  --config FILE         the method's options as TOML ([offline], [offline.clean], ...)\n"
+    "  --set KEY=VALUE       one option, e.g. --set offline.band_s=2 (repeatable; after --config)\n"
+    "  --print-config        print every option with its meaning, unit and value as TOML, and exit\n";
 
 }  // namespace
 
 int run_align(const std::vector<std::string>& argv) {
-  const Args a = parse_args(argv, {"mocap", "keypoints", "camera", "camera-name", "rate", "image-size", "layout", "units", "up", "joint", "out", "video"});
+  const Args a = parse_args(argv, {"mocap", "keypoints", "camera", "camera-name", "rate", "image-size", "layout", "units", "up", "joint", "out", "video",
+                                   "config", "set"},
+                             {"print-config"});
+  if (a.has("help")) {
+    std::fputs(kAlignUsage, stdout);
+    return 0;
+  }
+  OfflineAlignOptions options;
+  SettingsTable settings;
+  bind_offline_options(&settings, "offline", &options);
+  if (a.error.empty()) {
+    const auto set = a.options.find("set");
+    const Status st = apply_settings(settings, a.get("config") ? *a.get("config") : "", set == a.options.end() ? std::vector<std::string>{} : set->second);
+    if (!st) return fail(st.message());
+    if (const Status valid = options.check(); !valid) return fail(valid.message());
+    if (a.has("print-config")) {
+      std::fputs(settings.describe("mvalign align options").c_str(), stdout);
+      return 0;
+    }
+  }
   if (!a.error.empty() || !a.positional.empty() || !a.get("mocap") || !a.get("keypoints") || !a.get("out")) {
     if (!a.error.empty()) std::fprintf(stderr, "mvalign align: %s\n", a.error.c_str());
     std::fputs(kAlignUsage, stderr);
@@ -111,7 +135,6 @@ int run_align(const std::vector<std::string>& argv) {
   }
   if (in.intrinsics.width_px <= 0) return fail("the image size is unknown: give --camera or --image-size WxH");
 
-  OfflineAlignOptions options;
   options.progress = [](const std::string& stage, double done) { std::fprintf(stderr, "[%3.0f%%] %s\n", 100 * done, stage.c_str()); };
   Result<AlignmentRecord> rec = align_offline(in, options);
   if (!rec) return fail(rec.status().message());
@@ -158,10 +181,12 @@ int run_align(const std::vector<std::string>& argv) {
 }
 
 int run_eval(const std::vector<std::string>& argv) {
+  constexpr const char* kUsage = "usage: mvalign eval --truth TRUTH.csv DIR   (DIR written by mvalign align)\n";
   const Args a = parse_args(argv, {"truth"});
+  if (a.has("help")) return std::fputs(kUsage, stdout), 0;
   if (!a.error.empty() || a.positional.size() != 1 || !a.get("truth")) {
     if (!a.error.empty()) std::fprintf(stderr, "mvalign eval: %s\n", a.error.c_str());
-    std::fputs("usage: mvalign eval --truth TRUTH.csv DIR   (DIR written by mvalign align)\n", stderr);
+    std::fputs(kUsage, stderr);
     return 2;
   }
   const fs::path dir = a.positional[0];
@@ -208,15 +233,17 @@ int run_eval(const std::vector<std::string>& argv) {
 }
 
 int run_sample(const std::vector<std::string>& argv) {
+  constexpr const char* kUsage =
+      "usage: mvalign sample DIR [--duration S] [--video]\n"
+      "  writes the built-in session (5-minute simultaneous Taiji take with ground truth);\n"
+      "  --duration sets the routine's length, --video renders video.avi; mvalign-sim synth has every option\n";
   Args a = parse_args(argv, {"duration"}, {"video"});
+  if (a.has("help")) return std::fputs(kUsage, stdout), 0;
   SampleOptions options;
   if (auto d = a.number("duration", 10, 3600)) options.duration_s = *d;
   options.video = a.has("video");
   if (!a.error.empty() || a.positional.size() != 1) {
-    std::fprintf(stderr, "%s%susage: mvalign sample DIR [--duration S] [--video]\n"
-                 "  writes the built-in session (5-minute simultaneous Taiji take with ground truth);\n"
-                 "  --duration sets the routine's length, --video renders video.avi; mvalign-sim synth has every option\n",
-                 a.error.c_str(), a.error.empty() ? "" : "\n");
+    std::fprintf(stderr, "%s%s%s", a.error.c_str(), a.error.empty() ? "" : "\n", kUsage);
     return 2;
   }
   Result<std::vector<fs::path>> files = write_sample_session(a.positional[0], options);
@@ -232,12 +259,14 @@ namespace mvalign::app {
 // The overlay video of any alignment in the alignment.csv layout (mvalign align, or a live
 // session's results exported by mvalign-client export) on the video it aligns.
 int run_overlay(const std::vector<std::string>& argv) {
+  constexpr const char* kUsage =
+      "usage: mvalign overlay --alignment DIR|alignment.csv --video FILE [--keypoints FILE] --out overlay.avi\n"
+      "  draws the projected mocap skeleton (and the detected joints of --keypoints, or DIR/detected.csv) on every frame\n";
   const Args a = parse_args(argv, {"alignment", "video", "keypoints", "out"});
+  if (a.has("help")) return std::fputs(kUsage, stdout), 0;
   if (!a.error.empty() || !a.get("alignment") || !a.get("video") || !a.get("out")) {
     if (!a.error.empty()) std::fprintf(stderr, "mvalign overlay: %s\n", a.error.c_str());
-    std::fputs("usage: mvalign overlay --alignment DIR|alignment.csv --video FILE [--keypoints FILE] --out overlay.avi\n"
-               "  draws the projected mocap skeleton (and the detected joints of --keypoints, or DIR/detected.csv) on every frame\n",
-               stderr);
+    std::fputs(kUsage, stderr);
     return 2;
   }
   fs::path table_path = *a.get("alignment");

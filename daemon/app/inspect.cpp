@@ -238,6 +238,8 @@ int run_inspect(const std::vector<std::string>& args) {
     std::fputs(kUsage, stderr);
     return 2;
   }
+  if (std::find(args.begin(), args.end(), "--help") != args.end() || std::find(args.begin(), args.end(), "-h") != args.end())
+    return std::fputs(kUsage, stdout), 0;
   InspectOptions options;
   options.mocap.allow_truncated = true;  // inspect says what is there, truncation included
   std::vector<std::filesystem::path> paths;

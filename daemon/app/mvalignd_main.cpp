@@ -7,7 +7,6 @@
 
 #include "app/daemon/daemon.hpp"
 #include "app/daemon/daemon_config.hpp"
-#include "formats/file_bytes.hpp"
 
 namespace {
 
@@ -58,16 +57,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  std::string text;
-  if (!config_path.empty()) {
-    Result<std::string> bytes = read_file_bytes(config_path);
-    if (!bytes) {
-      std::fprintf(stderr, "mvalignd: %s\n", bytes.status().message().c_str());
-      return 2;
-    }
-    text = *bytes;
-  }
-  Result<daemon::DaemonConfig> config = daemon::parse_config(text, config_path.empty() ? "defaults" : config_path, overrides);
+  Result<daemon::DaemonConfig> config = daemon::read_config(config_path, overrides);
   if (!config) {
     std::fprintf(stderr, "mvalignd: %s\n", config.status().message().c_str());
     return 2;

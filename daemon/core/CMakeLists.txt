@@ -1,6 +1,7 @@
 add_library(mvalign_core STATIC
   camera.cpp
   command_line.cpp
+  settings.cpp
   joints.cpp
   keypoint_layouts.cpp
   sequence.cpp)

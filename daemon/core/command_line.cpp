@@ -39,6 +39,7 @@ Args parse_args(const std::vector<std::string>& argv, const std::vector<std::str
   Args a;
   for (std::size_t i = 0; i < argv.size(); ++i) {
     const std::string& s = argv[i];
+    if (s == "--help" || s == "-h") { a.flags.insert("help"); continue; }
     if (!s.starts_with("--")) { a.positional.push_back(s); continue; }
     const std::string k = s.substr(2);
     if (std::find(switches.begin(), switches.end(), k) != switches.end()) { a.flags.insert(k); continue; }

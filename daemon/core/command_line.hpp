@@ -1,5 +1,6 @@
 // Command-line options of our programs: `--name value` pairs (repeatable ones kept in order),
-// `--flag` switches without a value, and bare arguments. Unknown options are errors.
+// `--flag` switches without a value, and bare arguments. Unknown options are errors; `--help` and
+// `-h` are always the switch "help" (every command prints its usage and exits 0 on it).
 #pragma once
 
 #include <map>

@@ -15,6 +15,7 @@ add_library(mvalign_formats STATIC
   openpose_json.cpp
   plugin_gait.cpp
   point_csv.cpp
+  settings_file.cpp
   trc.cpp
   units.cpp)
 target_link_libraries(mvalign_formats PUBLIC mvalign_core PRIVATE mvalign_warnings)

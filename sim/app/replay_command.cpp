@@ -15,8 +15,8 @@ namespace {
 std::atomic<bool> g_stop{false};
 void on_signal(int) { g_stop = true; }
 
-void usage(const std::string& error) {
-  std::fprintf(stderr,
+void usage(const std::string& error, std::FILE* out = stderr) {
+  std::fprintf(out,
                "%s%susage: mvalign-sim replay [SESSION.mcap] [options]\n"
                "  SESSION.mcap            a recording; without one, a session is synthesised (options below)\n"
                "  --endpoint E            where to publish (default tcp://127.0.0.1:5601)\n"
@@ -35,6 +35,7 @@ int run_replay(const std::vector<std::string>& argv) {
   std::vector<std::string> names = kSessionOptionNames;
   for (const char* n : {"endpoint", "speed", "fault", "topics", "wait-s", "report"}) names.push_back(n);
   Args a = parse_args(argv, names);
+  if (a.has("help")) return usage("", stdout), 0;
   const SessionOptions so = session_options_from(&a);
   ReplayOptions ro;
   if (const std::string* e = a.get("endpoint")) ro.endpoint = *e;

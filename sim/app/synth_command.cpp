@@ -67,15 +67,16 @@ int run_synth(const std::vector<std::string>& argv) {
   Args a = parse_args(argv, names, {"video", "no-openpose", "no-recording", "video-in-recording", "sync-box"});
   SessionOptions o = session_options_from(&a);
   o.sync_box = a.has("sync-box");
-  if (!a.error.empty() || !a.positional.empty() || !a.get("out")) {
-    std::fprintf(stderr, "%s%susage: mvalign-sim synth --out DIR [options]\n%s"
+  const bool help = a.has("help");
+  if (help || !a.error.empty() || !a.positional.empty() || !a.get("out")) {
+    std::fprintf(help ? stdout : stderr, "%s%susage: mvalign-sim synth --out DIR [options]\n%s"
                  "  --video                 render video.avi (shaded body, MJPG)\n"
                  "  --video-in-recording    also put the frames (JPEG) into session.mcap\n"
                  "  --no-openpose           skip the OpenPose JSON folder\n"
                  "  --no-recording          skip session.mcap\n"
                  "  --sync-box              a sync box's edges in session.mcap (/sync: camera channel 0, mocap 1; simultaneous)\n",
                  a.error.c_str(), a.error.empty() ? "" : "\n\n", kSessionOptionsHelp);
-    return 2;
+    return help ? 0 : 2;
   }
   const auto start = std::chrono::steady_clock::now();
   Result<Session> s = synthesize_session(o);

@@ -30,6 +30,15 @@ assert ours_located == 100.0, ours_located
 assert median_ms < 33.4, median_ms
 print("cli_align: ok")
 PY
+# The method's options: printed as TOML, set from a file and the command line, refused by name.
+"$cli" align --print-config > "$work/options.toml"
+python3 -c "import sys, tomllib; d = tomllib.load(open(sys.argv[1], 'rb')); assert d['offline']['max_iterations'] == 5 and 'mcmc' in d['offline']" "$work/options.toml"
+printf '[offline]\nmax_iterations = 2\n' > "$work/two_rounds.toml"
+"$cli" align --config "$work/two_rounds.toml" --set offline.mcmc.seed=3 --print-config > "$work/options2.toml"
+grep -q '^max_iterations = 2$' "$work/options2.toml" && grep -q '^seed = 3$' "$work/options2.toml"
+if "$cli" align --set offline.band_s=-1 --print-config 2> "$work/err.txt"; then echo "align accepted a negative band"; exit 1; fi
+grep -q "offline.band_s must be > 0" "$work/err.txt" || { cat "$work/err.txt"; exit 1; }
+"$cli" align --help > "$work/help.txt" && grep -q -- "--set KEY=VALUE" "$work/help.txt"
 # Bad input: a clear message and a non-zero exit.
 if "$cli" align --mocap "$work/session/mocap.c3d" --keypoints "$work/nothing" --out "$work/x" 2> "$work/err.txt"; then
   echo "align accepted a missing keypoints path"; exit 1

@@ -41,30 +41,31 @@ double median_joint_residual_px(const AlignmentResult& r) {
 
 }  // namespace
 
+// Messages name the settings keys (align/options_table.cpp).
 Status OnlineAlignOptions::check() const {
   MVALIGN_RETURN_IF_ERROR(acquire.check());
-  if (!(acquire_s >= 2 && sync_acquire_s >= 2)) return invalid_argument("online acquire_s and sync_acquire_s must be >= 2 s");
-  if (lag_frames < 1 || lag_frames > 100000) return invalid_argument("online lag_frames must be in [1, 100000]");
-  if (!(window_s > 1)) return invalid_argument("online window_s must be > 1 s");
-  if (step_frames < 1) return invalid_argument("online step_frames must be >= 1");
-  if (!(refine_s >= 0)) return invalid_argument("online refine_s must be >= 0");
+  if (!(acquire_s >= 2 && sync_acquire_s >= 2)) return invalid_argument("alignment.acquire_s and alignment.sync_acquire_s must be >= 2 s");
+  if (lag_frames < 1 || lag_frames > 100000) return invalid_argument("alignment.lag_frames must be in [1, 100000]");
+  if (!(window_s > 1)) return invalid_argument("alignment.window_s must be > 1 s");
+  if (step_frames < 1) return invalid_argument("alignment.step_frames must be >= 1");
+  if (!(refine_s >= 0)) return invalid_argument("alignment.refine_s must be >= 0");
   if (!(tempo_s > 0 && reacquire_agree_s >= 0 && reacquire_better > 0 && reacquire_better <= 1))
-    return invalid_argument("online tempo_s must be > 0, reacquire_agree_s >= 0, reacquire_better in (0, 1]");
-  MVALIGN_RETURN_IF_ERROR(lock.check());
-  if (!(lock_evidence_back_s >= 0 && lock_evidence_back_s < window_s)) return invalid_argument("online lock_evidence_back_s must be in [0, window_s)");
-  if (!(min_inliers >= 0 && min_inliers <= 1)) return invalid_argument("online min_inliers must be in [0, 1]");
-  if (sync.min_edges < 2 || sync.max_edges < sync.min_edges || sync.camera_channel == sync.mocap_channel)
-    return invalid_argument("online sync: min_edges >= 2, max_edges >= min_edges, and two channels");
-  if (camera_delay_frames < 0) return invalid_argument("online camera_delay_frames must be >= 0");
+    return invalid_argument("alignment.tempo_s must be > 0, alignment.reacquire_agree_s >= 0, alignment.reacquire_better in (0, 1]");
+  MVALIGN_RETURN_IF_ERROR(lock.check().with_context("alignment.lock"));
+  if (!(lock_evidence_back_s >= 0 && lock_evidence_back_s < window_s)) return invalid_argument("alignment.lock_evidence_back_s must be in [0, alignment.window_s)");
+  if (!(min_inliers >= 0 && min_inliers <= 1)) return invalid_argument("alignment.min_inliers must be in [0, 1]");
+  MVALIGN_RETURN_IF_ERROR(sync.check());
+  if (camera_delay_frames < 0) return invalid_argument("alignment.camera_delay_frames must be >= 0");
   if (!(band_s > 0 && camera_every_s > 0 && camera_history_s > 0 && relocalise_history_s > 0))
-    return invalid_argument("online band_s, camera_every_s, camera_history_s, relocalise_history_s must be > 0");
-  if (!(relocalise_ratio > 1)) return invalid_argument("online relocalise_ratio must be > 1");
-  if (!(mocap_keep_s >= 2 * window_s)) return invalid_argument("online mocap_keep_s must be at least twice window_s");
-  if (!(video_rate_hz > 0 && video_rate_hz <= 1000)) return invalid_argument("online video_rate_hz must be in (0, 1000]");
-  if (intrinsics.width_px <= 0 || intrinsics.height_px <= 0) return invalid_argument("online intrinsics need the image size");
+    return invalid_argument("alignment.band_s, camera_every_s, camera_history_s and relocalise_history_s must be > 0");
+  if (!(relocalise_ratio > 1)) return invalid_argument("alignment.relocalise_ratio must be > 1");
+  if (!(mocap_keep_s >= 2 * window_s)) return invalid_argument("alignment.mocap_keep_s must be at least twice alignment.window_s");
+  if (!(video_rate_hz > 0 && video_rate_hz <= 1000)) return invalid_argument("camera.video_rate_hz must be in (0, 1000]");
+  if (intrinsics.width_px <= 0 || intrinsics.height_px <= 0) return invalid_argument("the camera's image size is unknown: give camera.calibration, or camera.width_px and camera.height_px");
   if (!(window_smoothing_s >= 0 && commit_smoothing_s >= 0 && commit_smoothing_s <= 10))
-    return invalid_argument("online window_smoothing_s must be >= 0 and commit_smoothing_s in [0, 10] s");
-  if (lag_frames * 2 > static_cast<int>(window_s * video_rate_hz)) return invalid_argument("online window_s must span at least twice lag_frames");
+    return invalid_argument("alignment.window_smoothing_s must be >= 0 and alignment.commit_smoothing_s in [0, 10] s");
+  if (lag_frames * 2 > static_cast<int>(window_s * video_rate_hz)) return invalid_argument("alignment.window_s must span at least twice alignment.lag_frames");
+  if (window_ctw_iterations < 1 || max_video_gap_frames < 1) return invalid_argument("alignment.window_ctw_iterations and alignment.max_video_gap_frames must be >= 1");
   return Status::ok();
 }
 

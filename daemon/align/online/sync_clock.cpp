@@ -1,8 +1,18 @@
 #include "align/online/sync_clock.hpp"
 
 #include <cmath>
+#include <string>
 
 namespace mvalign {
+
+// Messages name the settings keys (align/options_table.cpp).
+Status SyncClockOptions::check() const {
+  for (const auto& [name, channel] : {std::pair<const char*, int>{"sync.camera_channel", camera_channel}, {"sync.mocap_channel", mocap_channel}})
+    if (channel < 0 || channel > 255) return invalid_argument(std::string(name) + " must be in [0, 255]");
+  if (camera_channel == mocap_channel) return invalid_argument("sync.camera_channel and sync.mocap_channel must differ");
+  if (min_edges < 2 || max_edges < min_edges) return invalid_argument("sync.min_edges must be >= 2 and sync.max_edges >= sync.min_edges");
+  return Status::ok();
+}
 
 void SyncClock::Channel::refit() {
   // Least squares about the first counter (the sums stay small).

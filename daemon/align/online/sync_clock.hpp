@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "core/messages.hpp"
+#include "core/status.hpp"
 
 namespace mvalign {
 
@@ -20,6 +21,7 @@ struct SyncClockOptions {
   int camera_channel = 0, mocap_channel = 1;
   int min_edges = 20;        // per channel before it maps anything
   int max_edges = 2000;      // per channel in the fit (the recent ones)
+  Status check() const;
 };
 
 class SyncClock {

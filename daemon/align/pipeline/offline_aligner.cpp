@@ -44,21 +44,26 @@ Result<Rounds> best_rounds(const AlignContext& c, std::vector<StartCandidate>& c
 
 }  // namespace
 
+// Messages name the settings keys (align/options_table.cpp).
 Status OfflineAlignOptions::check() const {
-  MVALIGN_RETURN_IF_ERROR(clean.check());
-  MVALIGN_RETURN_IF_ERROR(temporal.check());
-  MVALIGN_RETURN_IF_ERROR(camera.check());
-  MVALIGN_RETURN_IF_ERROR(ctw.check());
-  MVALIGN_RETURN_IF_ERROR(frame_offset.check());
-  MVALIGN_RETURN_IF_ERROR(camera_starts.check());
-  if (max_iterations < 1) return invalid_argument("max_iterations must be >= 1");
-  if (offset_camera_rounds < 0) return invalid_argument("offset_camera_rounds must be >= 0");
+  MVALIGN_RETURN_IF_ERROR(clean.check().with_context("offline.clean"));
+  MVALIGN_RETURN_IF_ERROR(temporal.check().with_context("offline.temporal"));
+  MVALIGN_RETURN_IF_ERROR(camera.check().with_context("offline.mcmc"));
+  MVALIGN_RETURN_IF_ERROR(ctw.check().with_context("offline.ctw"));
+  MVALIGN_RETURN_IF_ERROR(frame_offset.check().with_context("offline.frame_offset"));
+  MVALIGN_RETURN_IF_ERROR(camera_starts.check().with_context("offline.camera_starts"));
+  if (max_iterations < 1) return invalid_argument("offline.max_iterations must be >= 1");
+  if (!(converged_warp_frames > 0)) return invalid_argument("offline.converged_warp_frames must be > 0");
+  if (offset_camera_rounds < 0) return invalid_argument("offline.offset_camera_rounds must be >= 0");
   if (!(refine_window_s >= 0 && refine_shift_frames >= 0 && refine_shift_frames <= 10))
-    return invalid_argument("refine_window_s must be >= 0 and refine_shift_frames in [0, 10]");
-  if (camera_frames < 2) return invalid_argument("camera_frames must be >= 2");
-  if (!(finalist_ratio >= 1) || max_finalists < 1) return invalid_argument("finalist_ratio must be >= 1 and max_finalists >= 1");
-  if (!(band_s > 0)) return invalid_argument("band_s must be > 0");
-  if (!(warp_smoothing_s >= 0 && warp_smoothing_s <= 10 && warp_cliff_s > 0)) return invalid_argument("warp_smoothing_s must be in [0, 10] s and warp_cliff_s > 0");
+    return invalid_argument("offline.refine_window_s must be >= 0 and offline.refine_shift_frames in [0, 10]");
+  if (camera_frames < 2) return invalid_argument("offline.camera_frames must be >= 2");
+  if (!(finalist_ratio >= 1) || max_finalists < 1) return invalid_argument("offline.finalist_ratio must be >= 1 and offline.max_finalists >= 1");
+  if (!(band_s > 0)) return invalid_argument("offline.band_s must be > 0");
+  if (!(warp_smoothing_s >= 0 && warp_smoothing_s <= 10 && warp_cliff_s > 0))
+    return invalid_argument("offline.warp_smoothing_s must be in [0, 10] s and offline.warp_cliff_s > 0");
+  if (!(mocap_max_gap_s >= 0 && coarse_rate_hz >= 0)) return invalid_argument("offline.mocap_max_gap_s and offline.coarse_rate_hz must be >= 0");
+  if (!(min_detection_confidence >= 0 && min_detection_confidence <= 1)) return invalid_argument("offline.min_detection_confidence must be in [0, 1]");
   return Status::ok();
 }
 

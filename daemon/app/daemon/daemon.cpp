@@ -108,7 +108,7 @@ class DaemonImpl final : public Daemon {
     // follow as fast as the window steps catch up: the queue must hold that burst. The longest is
     // an acquisition that waited for a confident offset (3 x acquire_s) on a replay faster than
     // real time.
-    const int burst = static_cast<int>(2 * (3 * config_.acquire_s + 5) * config_.video_rate_hz);
+    const int burst = static_cast<int>(2 * (3 * config_.alignment.acquire_s + 5) * config_.alignment.video_rate_hz);
     results_ = bind_pub(config_.results_endpoint, std::max(config_.send_hwm, burst));
     status_ = bind_pub(config_.status_endpoint, 100);
     preview_ = bind_pub(config_.preview_endpoint, 2);  // latest-frame semantics: a slow viewer skips
@@ -499,19 +499,7 @@ class DaemonImpl final : public Daemon {
 
 Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& c) {
   MVALIGN_RETURN_IF_ERROR(check_config(c));
-  OnlineAlignOptions o;
-  o.lag_frames = c.lag_frames;
-  o.window_s = c.window_s;
-  o.step_frames = c.step_frames;
-  o.acquire_s = c.acquire_s;
-  o.lock.enabled = c.warp_lock;
-  o.commit_smoothing_s = c.commit_smoothing_s;
-  o.sync.camera_channel = c.sync_camera_channel;
-  o.sync.mocap_channel = c.sync_mocap_channel;
-  o.camera_every_s = c.camera_every_s;
-  o.mocap_keep_s = c.mocap_keep_s;
-  o.video_rate_hz = c.video_rate_hz;
-  o.external_steps = true;  // acquisitions, window and camera steps on the daemon's worker threads
+  OnlineAlignOptions o = c.alignment;
   if (!c.calibration.empty()) {
     Result<CalibrationSet> set = read_calibration(c.calibration);
     if (!set) return set.status().with_context("camera.calibration");

@@ -1,11 +1,16 @@
-// mvalignd's configuration: a TOML file, then `--set section.key=value` overrides, validated at
-// start with messages that name the key. Every key, its type, default and meaning is in kKeys
-// (daemon_config.cpp), which `mvalignd --print-config` prints as a commented TOML file.
+// mvalignd's configuration: a TOML file, then `--set section.key=value` overrides, through one
+// settings table (core/settings.hpp): the daemon's own keys ([inputs], [outputs], [camera],
+// [recording], [security], [daemon]) and the live aligner's options ([alignment], [sync],
+// [offline], bound in align/options_table.cpp). `mvalignd --print-config` prints it as TOML.
+// The daemon's keys are checked here, the aligner's by OnlineAlignOptions::check() once the
+// camera is known (Daemon::create).
 #pragma once
 
 #include <string>
 #include <vector>
 
+#include "align/online/online_aligner.hpp"
+#include "core/settings.hpp"
 #include "core/status.hpp"
 
 namespace mvalign::daemon {
@@ -25,19 +30,16 @@ struct DaemonConfig {
   std::string calibration_name;     // camera in a multi-camera file
   int width_px = 0, height_px = 0;  // without a file
   double focal_px = 0;              // 0: estimated
-  double video_rate_hz = 30;
-  // [alignment]
+  // [alignment] beyond the aligner's options
   std::string reference;            // a mocap file: the reference performance; the mocap stream is then ignored
-  int lag_frames = 60;
-  double commit_smoothing_s = 0.75; // see OnlineAlignOptions
-  double window_s = 10;
-  int step_frames = 5;
   double window_wait_ms = 500;      // a window step slower than this stops holding due results back
-  double acquire_s = 20;
-  bool warp_lock = true;            // live mocap: once the warp runs straight, commit on its line (offset and drift)
-  int sync_camera_channel = 0, sync_mocap_channel = 1;  // sync-box channels of the camera exposures and the mocap frames
-  double camera_every_s = 5;
-  double mocap_keep_s = 120;
+  // camera.video_rate_hz, [alignment], [sync], [offline]; acquisitions, window and camera steps
+  // run on the daemon's worker threads.
+  OnlineAlignOptions alignment = [] {
+    OnlineAlignOptions o;
+    o.external_steps = true;
+    return o;
+  }();
   // [recording]
   bool record = true;
   std::string recording_dir = ".";
@@ -51,9 +53,12 @@ struct DaemonConfig {
   std::string source_name = "mvalignd";
 };
 
-// Reads TOML text (empty: all defaults) and applies overrides "section.key=value" (TOML values).
-Result<DaemonConfig> parse_config(const std::string& toml_text, const std::string& where, const std::vector<std::string>& overrides);
-Status check_config(const DaemonConfig& config);
+// Every key of the configuration, bound to the fields of `config`.
+SettingsTable settings_of(DaemonConfig* config);
+// A TOML file (empty path: the defaults), then the overrides; keys and types checked, and the
+// daemon's own keys validated (check_config).
+Result<DaemonConfig> read_config(const std::string& path, const std::vector<std::string>& overrides);
+Status check_config(const DaemonConfig& config);  // the daemon's own keys
 std::string describe_config(const DaemonConfig& config);  // as commented TOML
 
 }  // namespace mvalign::daemon

@@ -1,0 +1,64 @@
+#include "formats/settings_file.hpp"
+
+#include "formats/file_bytes.hpp"
+#include "formats/text/toml.hpp"
+
+namespace mvalign {
+namespace {
+
+SettingValue value_of(const json::Value& v) {
+  SettingValue out;
+  switch (v.type()) {
+    case json::Value::Type::kBool: out.kind = SettingValue::Kind::kBool, out.boolean = v.boolean(); break;
+    case json::Value::Type::kString: out.kind = SettingValue::Kind::kString, out.text = v.string(); break;
+    case json::Value::Type::kArray:
+      out.kind = SettingValue::Kind::kArray;
+      for (const json::Value& e : v.array()) out.items.push_back(value_of(e));
+      break;
+    case json::Value::Type::kNumber: out.number = v.number(); break;
+    default: out.kind = SettingValue::Kind::kString; break;  // TOML has no null; tables are walked, not assigned
+  }
+  return out;
+}
+
+Status apply_table(const SettingsTable& t, const json::Value& table, const std::string& prefix, const std::string& where) {
+  for (const auto& [key, value] : table.members()) {
+    const std::string name = prefix.empty() ? key : prefix + "." + key;
+    MVALIGN_RETURN_IF_ERROR(value.is_object() ? apply_table(t, value, name, where) : t.set(name, value_of(value), where));
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
+Status apply_settings_toml(const SettingsTable& t, std::string_view text, const std::string& where) {
+  Result<json::Value> doc = toml::parse(text);
+  if (!doc) return Status(ErrorCode::kParse, where + ": " + doc.status().message());
+  return apply_table(t, *doc, "", where);
+}
+
+Status apply_setting_override(const SettingsTable& t, const std::string& o) {
+  const auto eq = o.find('=');
+  if (eq == std::string::npos || eq == 0) return invalid_argument("--set " + o + ": expected section.key=value");
+  const std::string name = o.substr(0, eq), value = o.substr(eq + 1);
+  Result<json::Value> v = toml::parse("v = " + value);
+  if (!v) {
+    std::string quoted = "\"";
+    for (char c : value) quoted += (c == '"' || c == '\\') ? std::string("\\") + c : std::string(1, c);
+    v = toml::parse("v = " + quoted + "\"");
+  }
+  if (!v) return invalid_argument("--set " + o + ": " + v.status().message());
+  return t.set(name, value_of(*v->find("v")), "--set");
+}
+
+Status apply_settings(const SettingsTable& t, const std::string& path, const std::vector<std::string>& overrides) {
+  if (!path.empty()) {
+    Result<std::string> bytes = read_file_bytes(path);
+    if (!bytes) return bytes.status();
+    MVALIGN_RETURN_IF_ERROR(apply_settings_toml(t, *bytes, path));
+  }
+  for (const std::string& o : overrides) MVALIGN_RETURN_IF_ERROR(apply_setting_override(t, o));
+  return Status::ok();
+}
+
+}  // namespace mvalign
