@@ -31,7 +31,7 @@ int fail(const std::string& what) {
 constexpr const char* kAlignUsage =
     "usage: mvalign align --mocap FILE --keypoints DIR|FILE --out DIR [options]\n"
     "  --mocap FILE          reference performance: C3D, BVH, TRC or CSV\n"
-    "  --keypoints PATH      video joints: OpenPose JSON folder/file or keypoints CSV\n"
+    "  --keypoints PATH      video joints: OpenPose JSON folder/file, keypoints CSV, MediaPipe landmarks JSON\n"
     "  --camera FILE         intrinsics (and a starting pose): .yml, .toml, .qca.txt, Panoptic .json;\n"
     "                        without it the focal length is estimated too\n"
     "  --camera-name NAME    which camera of a multi-camera calibration (default: the first)\n"
@@ -87,6 +87,10 @@ int run_align(const std::vector<std::string>& argv) {
   if (!mocap) return fail(mocap.status().message());
   KeypointReadOptions ko;
   if (const auto* l = a.get("layout")) ko.layout = *l;
+  if (const auto* size = a.get("image-size")) {
+    if (std::sscanf(size->c_str(), "%dx%d", &ko.image_width_px, &ko.image_height_px) != 2 || ko.image_width_px <= 0 || ko.image_height_px <= 0)
+      return fail("--image-size wants WxH, got '" + *size + "'");
+  }
   double rate_given = 0;
   if (const auto* r = a.get("rate")) {
     if (!parse_positive(*r, &rate_given)) return fail("--rate " + *r + " is not a positive number");
@@ -127,11 +131,9 @@ int run_align(const std::vector<std::string>& argv) {
     // calibration came with the mocap, so the pose is a starting point, not a constraint.
     if (cam->has_pose) in.initial_cam_from_world = cam->cam_from_world;
   }
-  if (const auto* s = a.get("image-size")) {
-    int w = 0, h = 0;
-    if (std::sscanf(s->c_str(), "%dx%d", &w, &h) != 2 || w <= 0 || h <= 0) return fail("--image-size wants WxH, got '" + *s + "'");
-    in.intrinsics.width_px = w;
-    in.intrinsics.height_px = h;
+  if (a.get("image-size")) {
+    in.intrinsics.width_px = ko.image_width_px;
+    in.intrinsics.height_px = ko.image_height_px;
   }
   if (in.intrinsics.width_px <= 0) return fail("the image size is unknown: give --camera or --image-size WxH");
 

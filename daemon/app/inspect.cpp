@@ -207,14 +207,14 @@ int inspect_joint_table(const std::filesystem::path& path) {
 
 int inspect_path(const std::filesystem::path& path, const InspectOptions& options) {
   const FileKind kind = guess_file_kind(path);
-  std::printf("%s\n  kind        %s\n", path.string().c_str(), file_kind_name(kind));
+  const KeypointFormat* keypoints = kind == FileKind::kKeypoints ? keypoint_format_of(path) : nullptr;
+  std::printf("%s\n  kind        %s\n", path.string().c_str(), keypoints ? std::string(keypoints->name).c_str() : file_kind_name(kind));
   switch (kind) {
     case FileKind::kC3d:
     case FileKind::kBvh:
     case FileKind::kTrc:
     case FileKind::kPointCsv: return inspect_mocap_like(path, kind, options.mocap);
-    case FileKind::kKeypointsCsv:
-    case FileKind::kOpenPoseJson: return inspect_keypoints(path, options.keypoints);
+    case FileKind::kKeypoints: return inspect_keypoints(path, options.keypoints);
     case FileKind::kCalibration: return inspect_calibration(path);
     case FileKind::kMessage: return inspect_message(path);
     case FileKind::kJointTable: return inspect_joint_table(path);

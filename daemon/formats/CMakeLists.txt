@@ -9,9 +9,11 @@ add_library(mvalign_formats STATIC
   file_bytes.cpp
   joint_names.cpp
   joint_table.cpp
+  keypoint_formats.cpp
   keypoints_csv.cpp
   load.cpp
   mcap.cpp
+  mediapipe_json.cpp
   openpose_json.cpp
   plugin_gait.cpp
   point_csv.cpp

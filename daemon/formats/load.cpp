@@ -2,14 +2,14 @@
 
 #include "formats/c3d.hpp"
 #include "formats/file_bytes.hpp"
-#include "formats/keypoints_csv.hpp"
+#include "formats/keypoint_formats.hpp"
 #include "formats/point_csv.hpp"
 
 namespace mvalign {
 
 FileKind guess_file_kind(const std::filesystem::path& path) {
   std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) return FileKind::kOpenPoseJson;
+  if (std::filesystem::is_directory(path, ec)) return keypoint_format_of(path) ? FileKind::kKeypoints : FileKind::kUnknown;
   const std::string ext = file_kind_extension(path);
   if (ext == "c3d") return FileKind::kC3d;
   if (ext == "bvh") return FileKind::kBvh;
@@ -18,12 +18,12 @@ FileKind guess_file_kind(const std::filesystem::path& path) {
   if (ext == "mcap") return FileKind::kRecording;
   if (ext == "qca.txt" || ext == "toml" || ext == "yml" || ext == "yaml" || ext == "xml") return FileKind::kCalibration;
   if (ext == "json") {
-    // OpenPose frames have "people"; Panoptic calibrations have "cameras".
+    // Panoptic calibrations have "cameras"; keypoint files (OpenPose frames: "people") do not.
     Result<std::string> head = read_file_head(path);
     if (head && head->find("\"cameras\"") != std::string::npos && head->find("\"people\"") == std::string::npos)
       return FileKind::kCalibration;
-    return FileKind::kOpenPoseJson;
   }
+  if (keypoint_format_of(path)) return FileKind::kKeypoints;
   if (ext == "csv" || ext == "tsv") {
     Result<std::string> text = read_file_head(path);
     if (!text) return FileKind::kUnknown;
@@ -32,7 +32,6 @@ FileKind guess_file_kind(const std::filesystem::path& path) {
     while (b < text->size() && (*text)[b] == '#') b = text->find('\n', b) + 1;
     const std::string header = text->substr(b, text->find('\n', b) - b);
     if (header.starts_with("video_frame,mocap_time_s")) return FileKind::kJointTable;
-    if (header.find("_c") != std::string::npos) return FileKind::kKeypointsCsv;
     // Point CSVs start with a time or frame column; other tables (truth_frames.csv) are not ours to read.
     const std::string first = header.substr(0, header.find_first_of(",;\t\r"));
     for (const char* t : {"time_s", "time", "Time", "frame", "Frame", ""})
@@ -48,8 +47,7 @@ const char* file_kind_name(FileKind kind) {
     case FileKind::kBvh: return "BVH";
     case FileKind::kTrc: return "TRC";
     case FileKind::kPointCsv: return "point CSV";
-    case FileKind::kKeypointsCsv: return "keypoints CSV";
-    case FileKind::kOpenPoseJson: return "OpenPose JSON";
+    case FileKind::kKeypoints: return "2D keypoints";
     case FileKind::kCalibration: return "calibration";
     case FileKind::kMessage: return "wire message (Envelope)";
     case FileKind::kRecording: return "session recording (MCAP)";
@@ -95,14 +93,8 @@ Result<MocapSequence> load_mocap(const std::filesystem::path& path, const MocapL
 
 Result<KeypointSequence> load_keypoints(const std::filesystem::path& path, const KeypointReadOptions& options) {
   MVALIGN_RETURN_IF_ERROR(require_exists(path));
-  const FileKind kind = guess_file_kind(path);
-  if (kind == FileKind::kOpenPoseJson) return read_openpose(path, options);
-  if (kind == FileKind::kKeypointsCsv) {
-    Result<KeypointSequence> k = read_keypoints_csv(path);
-    if (k && options.rate_hz > 0) k->rate_hz = options.rate_hz;
-    return k;
-  }
-  return Status(ErrorCode::kUnsupported, path.string() + ": not a keypoints file (expected an OpenPose JSON file or folder, or a keypoints CSV)");
+  if (const KeypointFormat* format = keypoint_format_of(path)) return format->read(path, options);
+  return Status(ErrorCode::kUnsupported, path.string() + ": not a keypoints file (expected " + keypoint_formats_expected() + ")");
 }
 
 }  // namespace mvalign

@@ -6,6 +6,7 @@
 #include "core/sequence.hpp"
 #include "core/status.hpp"
 #include "formats/bvh.hpp"
+#include "formats/keypoint_formats.hpp"
 #include "formats/openpose_json.hpp"
 #include "formats/plugin_gait.hpp"
 #include "formats/trc.hpp"
@@ -19,7 +20,7 @@ struct MocapLoadOptions {
   bool allow_truncated = false;   // C3D: keep the complete frames of a truncated file
 };
 
-enum class FileKind { kUnknown, kC3d, kBvh, kTrc, kPointCsv, kKeypointsCsv, kOpenPoseJson, kCalibration, kMessage, kJointTable, kRecording };
+enum class FileKind { kUnknown, kC3d, kBvh, kTrc, kPointCsv, kKeypoints, kCalibration, kMessage, kJointTable, kRecording };
 FileKind guess_file_kind(const std::filesystem::path& path);
 const char* file_kind_name(FileKind kind);
 
@@ -27,7 +28,7 @@ const char* file_kind_name(FileKind kind);
 Result<MocapSequence> load_mocap(const std::filesystem::path& path, const MocapLoadOptions& options = {});
 // Labelled markers from C3D, TRC or CSV (not BVH, which has joints only).
 Result<MarkerSequence> load_markers(const std::filesystem::path& path, const MocapLoadOptions& options = {});
-// 2D keypoints from an OpenPose JSON file or folder, or a keypoints CSV.
+// 2D keypoints in any format of keypoint_formats() (OpenPose JSON, keypoints CSV, MediaPipe).
 Result<KeypointSequence> load_keypoints(const std::filesystem::path& path, const KeypointReadOptions& options = {});
 
 }  // namespace mvalign

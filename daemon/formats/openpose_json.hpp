@@ -11,13 +11,9 @@
 #include "core/keypoint_layouts.hpp"
 #include "core/sequence.hpp"
 #include "core/status.hpp"
+#include "formats/keypoint_formats.hpp"
 
 namespace mvalign {
-
-struct KeypointReadOptions {
-  std::string layout = "auto";   // a name from keypoint_layouts(), or "auto" (from the point count)
-  double rate_hz = 0;            // video rate when known (OpenPose JSON does not carry it)
-};
 
 // All people of one frame, as raw (x, y, c) arrays in the detector's layout.
 struct OpenPoseFrame {

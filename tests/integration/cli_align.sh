@@ -30,6 +30,36 @@ assert ours_located == 100.0, ours_located
 assert median_ms < 33.4, median_ms
 print("cli_align: ok")
 PY
+# The same detections as MediaPipe Pose landmarks (JSON Lines, normalised to the 1920x1080
+# image) align as well as the keypoints CSV does.
+python3 - "$work/session/keypoints.csv" "$work/pose.jsonl" <<'PY'
+import csv, json, sys
+# Canonical joint -> MediaPipe Pose landmark (the neck is the shoulders' mean there: not written).
+index = {"r_shoulder": 12, "r_elbow": 14, "r_wrist": 16, "l_shoulder": 11, "l_elbow": 13, "l_wrist": 15, "r_hip": 24,
+         "r_knee": 26, "r_ankle": 28, "l_hip": 23, "l_knee": 25, "l_ankle": 27, "head": 0}
+rows = [r for r in csv.reader(l for l in open(sys.argv[1]) if not l.startswith("#"))]
+header, frames = rows[0], rows[1:]
+with open(sys.argv[2], "w") as out:
+    for number, row in enumerate(frames):
+        assert int(row[0]) == number, "frames from 0, none missing"
+        landmarks = [{"x": 0.0, "y": 0.0, "z": 0.0, "visibility": 0.0} for _ in range(33)]
+        for joint, i in index.items():
+            x, y, c = (row[header.index(f"{joint}_{k}")] for k in "xyc")
+            if x and float(c) > 0:
+                landmarks[i] = {"x": float(x) / 1920, "y": float(y) / 1080, "z": 0.0, "visibility": float(c)}
+        out.write(json.dumps({"landmark": landmarks}) + "\n")
+PY
+"$cli" align --mocap "$work/session/mocap.c3d" --keypoints "$work/pose.jsonl" --image-size 1920x1080 --rate 30 \
+  --camera "$work/session/camera.yml" --out "$work/mediapipe" > /dev/null 2>&1
+"$cli" eval --truth "$work/session/truth.csv" "$work/mediapipe" > "$work/eval_mediapipe.txt"
+python3 - "$work/eval_mediapipe.txt" <<'PY'
+import re, sys
+text = open(sys.argv[1]).read()
+ours = float([l for l in text.splitlines() if l.startswith("| all joints")][0].split("|")[5].split("+-")[0])
+median_ms = float(re.search(r"median \|error\| ([0-9.]+)", text).group(1))
+assert ours < 8.5 and median_ms < 33.4, (ours, median_ms)
+print(f"cli_align mediapipe: ok ({ours:.2f} px, median {median_ms:.1f} ms)")
+PY
 # The method's options: printed as TOML, set from a file and the command line, refused by name.
 "$cli" align --print-config > "$work/options.toml"
 python3 -c "import sys, tomllib; d = tomllib.load(open(sys.argv[1], 'rb')); assert d['offline']['max_iterations'] == 5 and 'mcmc' in d['offline']" "$work/options.toml"

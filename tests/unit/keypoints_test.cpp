@@ -92,3 +92,80 @@ TEST(KeypointsCsv, RoundTrip) {
 
 }  // namespace
 }  // namespace mvalign
+
+namespace mvalign {
+namespace {
+
+// One frame of MediaPipe Pose landmarks as protobuf's JSON mapping writes it: landmark i at
+// (0.01 i, 0.02 i) of the image, visibility 0.9, except landmark 16 (right wrist) at 0.1.
+std::string mediapipe_frame() {
+  std::string s = "{\"landmark\": [";
+  for (int i = 0; i < 33; ++i)
+    s += std::string(i ? ", " : "") + "{\"x\": " + std::to_string(0.01 * i) + ", \"y\": " + std::to_string(0.02 * i) +
+         ", \"z\": -0.1, \"visibility\": " + (i == 16 ? "0.1" : "0.9") + "}";
+  return s + "]}";
+}
+
+TEST(MediaPipeJson, ReadsArraysAndJsonLinesInPixels) {
+  const fs::path dir = fs::temp_directory_path() / "mvalign_mediapipe_test";
+  fs::create_directories(dir);
+  std::ofstream(dir / "pose.json") << "[" << mediapipe_frame() << ", {}, " << mediapipe_frame() << "]";
+  std::ofstream(dir / "pose.jsonl") << mediapipe_frame() << "\n\n{\"landmark\": []}\n" << mediapipe_frame() << "\n";
+  KeypointReadOptions o;
+  o.image_width_px = 1000;
+  o.image_height_px = 500;
+  o.rate_hz = 30;
+  for (const char* name : {"pose.json", "pose.jsonl"}) {
+    EXPECT_EQ(guess_file_kind(dir / name), FileKind::kKeypoints);
+    ASSERT_TRUE(keypoint_format_of(dir / name));
+    EXPECT_EQ(keypoint_format_of(dir / name)->name, "MediaPipe pose landmarks JSON");
+    Result<KeypointSequence> k = load_keypoints(dir / name, o);
+    ASSERT_TRUE(k) << k.status().message();
+    ASSERT_EQ(k->frame_count(), 3);
+    EXPECT_EQ(k->frame_index[2], 2);
+    EXPECT_EQ(k->layout, "mediapipe33");
+    EXPECT_EQ(k->image_width_px, 1000);
+    EXPECT_DOUBLE_EQ(k->rate_hz, 30);
+    // Right shoulder is landmark 12: (0.12 x 1000, 0.24 x 500); the neck the shoulders' mean.
+    const Keypoint2& rs = k->keypoints[KeypointSequence::at(0, Joint::kRShoulder)];
+    EXPECT_NEAR(rs.x_px, 120, 1e-3);
+    EXPECT_NEAR(rs.y_px, 120, 1e-3);
+    EXPECT_FLOAT_EQ(rs.confidence, 0.9f);
+    EXPECT_NEAR(k->keypoints[KeypointSequence::at(0, Joint::kNeck)].x_px, 115, 1e-3);
+    EXPECT_FLOAT_EQ(k->keypoints[KeypointSequence::at(0, Joint::kRWrist)].confidence, 0.1f);
+    EXPECT_FALSE(k->has(1, Joint::kHead)) << "an empty frame has no detection";
+    EXPECT_EQ(k->person_count[1], 0);
+  }
+  // Normalised coordinates need the image size; a wrong landmark count is named.
+  Result<KeypointSequence> no_size = load_keypoints(dir / "pose.json", {});
+  ASSERT_FALSE(no_size);
+  EXPECT_NE(no_size.status().message().find("give the image size"), std::string::npos);
+  std::ofstream(dir / "short.jsonl") << "{\"landmark\": [{\"x\": 0.1, \"y\": 0.2}]}\n";
+  Result<KeypointSequence> short_list = load_keypoints(dir / "short.jsonl", o);
+  ASSERT_FALSE(short_list);
+  EXPECT_NE(short_list.status().message().find("frame 0: 1 landmarks, MediaPipe Pose has 33"), std::string::npos) << short_list.status().message();
+  std::ofstream(dir / "broken.jsonl") << mediapipe_frame() << "\n{\"landmark\": [\n";
+  Result<KeypointSequence> broken = load_keypoints(dir / "broken.jsonl", o);
+  ASSERT_FALSE(broken);
+  EXPECT_NE(broken.status().message().find("line 2"), std::string::npos) << broken.status().message();
+  fs::remove_all(dir);
+}
+
+TEST(KeypointFormats, EachFormatIsRecognisedAndAnythingElseIsNamed) {
+  const fs::path dir = fs::temp_directory_path() / "mvalign_formats_test";
+  fs::create_directories(dir / "openpose");
+  std::ofstream(dir / "openpose" / "f_000000000000_keypoints.json") << "{\"people\": []}";
+  std::ofstream(dir / "k.csv") << "frame,head_x,head_y,head_c\n0,1,2,0.5\n";
+  std::ofstream(dir / "notes.txt") << "hello";
+  EXPECT_EQ(keypoint_format_of(dir / "openpose")->name, "OpenPose JSON");
+  EXPECT_EQ(keypoint_format_of(dir / "k.csv")->name, "keypoints CSV");
+  EXPECT_EQ(keypoint_format_of(dir / "notes.txt"), nullptr);
+  Result<KeypointSequence> none = load_keypoints(dir / "notes.txt");
+  ASSERT_FALSE(none);
+  EXPECT_NE(none.status().message().find("expected a keypoints .csv"), std::string::npos) << none.status().message();
+  EXPECT_NE(none.status().message().find("MediaPipe"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace mvalign
