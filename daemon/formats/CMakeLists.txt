@@ -20,4 +20,9 @@ add_library(mvalign_formats STATIC
   settings_file.cpp
   trc.cpp
   units.cpp)
-target_link_libraries(mvalign_formats PUBLIC mvalign_core PRIVATE mvalign_warnings)
+# The text formats through Debian's libraries: JSON by nlohmann::json (header-only, one file),
+# TOML by toml++ and YAML by yaml-cpp (both compiled libraries).
+find_package(nlohmann_json 3 REQUIRED)
+find_package(tomlplusplus 3 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+target_link_libraries(mvalign_formats PUBLIC mvalign_core PRIVATE nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus yaml-cpp mvalign_warnings)

@@ -84,7 +84,8 @@ TEST(Toml, ErrorsNameTheLine) {
   EXPECT_EQ(v.status().message().rfind("line 3", 0), 0u) << v.status().message();
   Result<json::Value> dup = toml::parse("a = 1\na = 2\n");
   ASSERT_FALSE(dup);
-  EXPECT_NE(dup.status().message().find("twice"), std::string::npos);
+  EXPECT_EQ(dup.status().message().rfind("line 2", 0), 0u) << dup.status().message();
+  EXPECT_NE(dup.status().message().find("redefine"), std::string::npos) << "a key given twice";
   Result<json::Value> date = toml::parse("when = 1979-05-27T07:32:00Z\n");
   ASSERT_FALSE(date);
   EXPECT_NE(date.status().message().find("dates"), std::string::npos);
@@ -92,7 +93,7 @@ TEST(Toml, ErrorsNameTheLine) {
     EXPECT_FALSE(toml::parse(bad)) << bad;
 }
 
-TEST(YamlLite, BlockAndFlowCollections) {
+TEST(Yaml, BlockAndFlowCollections) {
   Result<json::Value> v = yaml::parse("%YAML:1.0\n---\na: 1\nb:\n  c: [1, [2, 3], {d: x}]\n  e: 'quoted # not a comment'\nlist:\n- 4\n- five\n# done\n");
   ASSERT_TRUE(v) << v.status().message();
   EXPECT_EQ(v->find("a")->number(), 1);
@@ -104,11 +105,13 @@ TEST(YamlLite, BlockAndFlowCollections) {
   EXPECT_EQ(v->find("list")->array()[1].string(), "five");
 }
 
-TEST(YamlLite, ErrorsNameTheLine) {
+TEST(Yaml, ErrorsNameTheLine) {
   Result<json::Value> v = yaml::parse("a: 1\nb: [1, 2\nc: 3\n");
   ASSERT_FALSE(v);
-  EXPECT_EQ(v.status().message().rfind("line 2", 0), 0u) << v.status().message();
-  EXPECT_FALSE(yaml::parse("a: 1\na: 2\n"));
+  EXPECT_EQ(v.status().message().rfind("line 3", 0), 0u) << "where the unclosed list is found: " << v.status().message();
+  Result<json::Value> dup = yaml::parse("a: 1\na: 2\n");
+  ASSERT_FALSE(dup);
+  EXPECT_EQ(dup.status().message(), "line 2: key 'a' appears twice");
   EXPECT_FALSE(yaml::parse("a: 1\n   b: 2\n"));
   EXPECT_FALSE(yaml::parse(std::string(10000, '[')));
 }

@@ -1,5 +1,6 @@
-// A small strict JSON (RFC 8259) reader: enough for OpenPose, Panoptic and our own records.
-// Depth-limited and bounds-checked so that any byte string gives a value or a located error.
+// JSON (RFC 8259, strict) through nlohmann::json's SAX parser, as a small tree of our own that
+// the readers walk (OpenPose, Panoptic, MediaPipe, our records). Depth-limited, so that any byte
+// string gives a value or a located error.
 #pragma once
 
 #include <map>
@@ -30,7 +31,7 @@ class Value {
   // nullptr when this is not an object or has no such key.
   const Value* find(std::string_view key) const;
   const std::vector<std::pair<std::string, Value>>& members() const { return object_; }
-  // For builders (the TOML reader assembles tables in place).
+  // For builders (the parsers assemble arrays and objects in place).
   std::vector<Value>& mutable_array() { return array_; }
   std::vector<std::pair<std::string, Value>>& mutable_members() { return object_; }
   Value* find_mutable(std::string_view key);
@@ -56,12 +57,6 @@ class Value {
 
 // Errors read "line L column C: what".
 Result<Value> parse(std::string_view text);
-
-// Appends code point `cp` encoded as UTF-8.
-void append_utf8(std::string* out, unsigned cp);
-
-// The escapes JSON and TOML share (\" \\ \b \f \n \r \t): appends the character, or false.
-bool append_simple_escape(char e, std::string* out);
 
 // Appends `s` as a quoted JSON string.
 void append_quoted(std::string* out, std::string_view s);

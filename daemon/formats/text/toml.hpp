@@ -1,6 +1,6 @@
-// A TOML reader for calibration files (Pose2Sim, Anipose) and the daemon's configuration.
-// Covers TOML 1.0 except dates and times (refused with a clear error). The document is a
-// json::Value tree: tables are objects (in file order), integers and floats are numbers.
+// TOML (calibration files of Pose2Sim and Anipose, our configurations) through toml++, as a
+// json::Value tree: tables are objects (in key order), integers and floats numbers. Dates and
+// times are refused with a clear error (none of our files has one).
 #pragma once
 
 #include <string_view>

@@ -1,8 +1,7 @@
-// A reader for the YAML that OpenCV's FileStorage and calibration tools write: block mappings by
-// indentation, "- " sequences, flow sequences and mappings ([ ... ], { ... }) across lines, tags
-// such as !!opencv-matrix (dropped), comments and the %YAML / --- header. Not full YAML (no
-// anchors, multi-line scalars or documents after the first). We parse it ourselves because
-// OpenCV's FileStorage parser crashes on malformed input, and calibration files come from users.
+// The YAML that OpenCV's FileStorage and calibration tools write (%YAML:1.0 header, tags such as
+// !!opencv-matrix, block and flow collections), through yaml-cpp, as a json::Value tree. We do
+// not use OpenCV's own FileStorage parser: it crashes on malformed input, and calibration files
+// come from users.
 #pragma once
 
 #include <string_view>
@@ -11,7 +10,8 @@
 
 namespace mvalign::yaml {
 
-// Scalars that read as numbers become numbers; others strings. Errors read "line L: what".
+// Plain scalars that read as numbers become numbers, others (and quoted ones) strings; a key
+// given twice in a mapping is an error. Errors read "line L: what".
 Result<json::Value> parse(std::string_view text);
 
 }  // namespace mvalign::yaml
