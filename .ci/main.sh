@@ -4,7 +4,7 @@
 #  1. offline: `mvalign align` on the session's files, evaluated against the truth;
 #  2. live: mvalign-sim replays the session into mvalignd at 20 x real time while mvalign-client
 #     shows a summary in the terminal and records the results; then the live results are
-#     evaluated against the truth, plotted, and drawn on the video (overlay.avi).
+#     evaluated against the truth, plotted, and drawn on the video (overlay.mp4).
 # Outputs in build/sample-session/ (MVALIGN_OUT overrides); MVALIGN_PORT_BASE moves the ports.
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
@@ -53,5 +53,5 @@ echo "== live results against the truth"
 "$client" export "$live/results.mcap" --out "$live/aligned"
 "$cli" eval --truth "$session/truth.csv" "$live/aligned"
 "$client" plot "$live/results.mcap" --out "$live/aligned" > /dev/null
-"$cli" overlay --alignment "$live/aligned" --video "$session/video.avi" --out "$live/aligned/overlay.avi"
-echo "offline: $aligned/report.md; live: $live/aligned/ (plots, overlay.avi), recording $live/daemon.mcap"
+"$cli" overlay --alignment "$live/aligned" --video "$session/video.avi" --out "$live/aligned/overlay.mp4"
+echo "offline: $aligned/report.md; live: $live/aligned/ (plots, overlay.mp4), recording $live/daemon.mcap"

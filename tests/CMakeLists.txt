@@ -55,7 +55,7 @@ add_test(NAME proto_python_up_to_date
           -DCOMMITTED=${PROJECT_SOURCE_DIR}/client/mvalign/proto -DWORK=${CMAKE_CURRENT_BINARY_DIR}/pygen
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_python_codegen.cmake)
 
-# The algorithm library stays free of I/O (DESIGN.md section 2).
+# The algorithm library stays free of I/O (ARCHITECTURE.md).
 add_test(NAME align_has_no_io_includes
   COMMAND ${CMAKE_COMMAND} -DDIR=${PROJECT_SOURCE_DIR}/daemon/align -P ${CMAKE_CURRENT_SOURCE_DIR}/check_align_no_io.cmake)
 

@@ -2,6 +2,7 @@
 subscribers and control (mvalign.live, mvalign.aio), recordings and align outputs as one result
 table (mvalign.results, mvalign.recording), plots and the dashboard."""
 
+from mvalign.errors import MvalignError
 from mvalign.joints import JOINT_NAMES, JOINT_COUNT, BONES
 from mvalign.messages import (
     AlignmentResult,
@@ -25,7 +26,7 @@ from mvalign.results import ResultTable, open_results, read_alignment
 from mvalign.recording import Recording, RecordingWriter
 
 __all__ = [
-    "JOINT_NAMES", "JOINT_COUNT", "BONES", "AlignmentResult", "ControlReply", "ControlRequest",
+    "MvalignError", "JOINT_NAMES", "JOINT_COUNT", "BONES", "AlignmentResult", "ControlReply", "ControlRequest",
     "DecodeError", "Header", "Heartbeat", "KeypointFrame", "Message", "MocapFrame", "Status",
     "SyncEvent", "TruthFrame", "VideoFrame", "decode", "encode_control_request",
     "ControlClient", "CurveKeys", "DaemonError", "Endpoints", "StreamHealth", "Subscriber",

@@ -28,9 +28,21 @@ def _curve(a) -> Optional[CurveKeys]:
     return CurveKeys(a.server_key) if a.server_key else None
 
 
+def _camera_text(s: Status) -> str:
+    # The wire says -1 until there is a camera.
+    if s.camera_rotation_sd_deg < 0 or s.camera_position_sd_m < 0:
+        return "camera not estimated yet"
+    return f"camera sd {s.camera_rotation_sd_deg:.2f} deg / {s.camera_position_sd_m * 100:.1f} cm"
+
+
+def _residual_text(r: AlignmentResult) -> str:
+    # -1 on the wire: no joint has both a detection and a projection (e.g. while acquiring).
+    return f"mean residual {r.mean_residual_px:.1f} px" if r.mean_residual_px >= 0 else "no residual yet"
+
+
 def _status_lines(s: Status) -> list:
     lines = [f"state {s.state}, up {s.uptime_s:.0f} s, lag {s.lag_frames} frames, sync confidence {s.sync_confidence:.2f}, "
-             f"camera sd {s.camera_rotation_sd_deg:.2f} deg / {s.camera_position_sd_m * 100:.1f} cm"]
+             + _camera_text(s)]
     for st in s.streams:
         lines.append(f"  {st['name']:<10} {st['rate_hz']:7.1f} Hz  received {st['received']:>8}  dropped {st['dropped']:>5}  "
                      f"reordered {st['reordered']:>4}  duplicated {st['duplicated']:>4}  rejected {st['rejected']:>4}"
@@ -97,13 +109,18 @@ def cmd_watch(a) -> int:
             next_draw = now + (0.5 if tty else 2.0)
             window = [t for t in window if now - t < 2.0]
             lines = [f"mvalign-client watch  {e.results}  ({time.strftime('%H:%M:%S')})"]
-            if status_at is None or now - status_at > 3:
-                lines.append("!! mvalignd is not responding" + ("" if status_at is None else f" (no status for {now - status_at:.0f} s)"))
+            # The daemon sends Status every status_period_s (1 s by default): give it 3 s to say something.
+            if status_at is None and now - start <= 3:
+                lines.append("waiting for mvalignd's first status ...")
+            elif status_at is None or now - status_at > 3:
+                silent = now - (start if status_at is None else status_at)
+                lines.append(f"!! mvalignd is not responding (no status for {silent:.0f} s)")
             h = sum((x.gaps for x in results.health.values()), 0), sum((x.restarts for x in results.health.values()), 0)
             lines.append(f"results: {count} received, {len(window) / 2.0:.1f} /s, {h[0]} gaps, {h[1]} daemon restarts")
             if last_result:
                 r = last_result
-                lines.append(f"  frame {r.video_frame_index}  mocap {r.mocap_time_s:.3f} s  {r.state}  mean residual {r.mean_residual_px:.1f} px  "
+                mocap = f"mocap {r.mocap_time_s:.3f} s" if r.mocap_time_s == r.mocap_time_s else "no mocap time yet"  # NaN while acquiring
+                lines.append(f"  frame {r.video_frame_index}  {mocap}  {r.state}  {_residual_text(r)}  "
                              f"offset ({r.offset_px[0]:.1f}, {r.offset_px[1]:.1f}) px")
             if last_status:
                 lines += _status_lines(last_status)

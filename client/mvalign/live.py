@@ -13,6 +13,7 @@ from typing import Iterator, Optional
 
 import zmq
 
+from mvalign.errors import MvalignError
 from mvalign.messages import ControlReply, DecodeError, Message, decode, encode_control_request
 
 
@@ -47,7 +48,7 @@ class CurveKeys:
         socket.curve_secretkey = self.secret.encode()
 
 
-class DaemonError(RuntimeError):
+class DaemonError(MvalignError, RuntimeError):
     """The daemon did not answer, or refused a command."""
 
 

@@ -7,6 +7,7 @@ Joint arrays come out as numpy arrays in canonical order (mvalign.JOINT_NAMES).
 
 from __future__ import annotations
 
+import re
 import struct
 from dataclasses import dataclass, field
 from typing import Optional, Union
@@ -28,7 +29,14 @@ from mvalign.proto import (
     TruthFrame as _TruthFrame,
     VideoFrame as _VideoFrame,
 )
+from mvalign.errors import MvalignError
+from mvalign.proto.ClockSource import ClockSource as _ClockSource
+from mvalign.proto.ControlCommand import ControlCommand as _ControlCommand
+from mvalign.proto.DaemonState import DaemonState as _DaemonState
+from mvalign.proto.JointFlag import JointFlag as _JointFlag
 from mvalign.proto.Payload import Payload as _Payload
+from mvalign.proto.PixelFormat import PixelFormat as _PixelFormat
+from mvalign.proto.ResultState import ResultState as _ResultState
 from mvalign.proto.Quat import Quat as _Quat
 from mvalign.proto.Vec2 import Vec2 as _Vec2
 from mvalign.proto.Vec3 import Vec3 as _Vec3
@@ -37,19 +45,25 @@ from mvalign.proto.Vec3d import Vec3d as _Vec3d
 FILE_IDENTIFIER = b"MVA1"
 MAX_MESSAGE_BYTES = 64 << 20
 
-# Names of the schema's enums, for display.
-CLOCK_SOURCES = ("unknown", "host_monotonic", "host_realtime", "sync_box", "device", "ptp", "simulated")
-RESULT_STATES = ("acquiring", "provisional", "committed")
-DAEMON_STATES = ("idle", "acquiring", "tracking", "relocalising", "stopped")
-CONTROL_COMMANDS = ("state_query", "start", "stop", "reset", "load_reference", "recording_start", "recording_stop")
-PIXEL_FORMATS = ("unknown", "gray8", "rgb8", "bgr8", "yuyv", "uyvy", "nv12", "i420",
-                 "bayer_rggb8", "bayer_bggr8", "bayer_grbg8", "bayer_gbrg8", "jpeg", "h264")
+def _enum_names(enum: type) -> tuple:
+    """The schema's enum (a generated class) as snake_case names indexed by value."""
+    members = {v: k for k, v in vars(enum).items() if not k.startswith("_") and isinstance(v, int)}
+    assert sorted(members) == list(range(len(members))), f"{enum.__name__} values must run 0, 1, ..."
+    return tuple(re.sub(r"(?<!^)(?=[A-Z])", "_", members[i]).lower() for i in range(len(members)))
+
+
+# Names of the schema's enums, for display and for encoding by name.
+CLOCK_SOURCES = _enum_names(_ClockSource)
+RESULT_STATES = _enum_names(_ResultState)
+DAEMON_STATES = _enum_names(_DaemonState)
+CONTROL_COMMANDS = _enum_names(_ControlCommand)
+PIXEL_FORMATS = _enum_names(_PixelFormat)
 
 # JointFlag bits.
-MEASURED, FILLED, SWAPPED, REJECTED = 1, 2, 4, 8
+MEASURED, FILLED, SWAPPED, REJECTED = _JointFlag.Measured, _JointFlag.Filled, _JointFlag.Swapped, _JointFlag.Rejected
 
 
-class DecodeError(ValueError):
+class DecodeError(MvalignError, ValueError):
     """A buffer that is not a valid mvalign Envelope."""
 
 

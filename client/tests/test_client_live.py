@@ -174,9 +174,9 @@ def test_the_client_commands(daemon, session, tmp_path):
     assert ev.returncode == 0, ev.stderr
     assert "all joints" in ev.stdout and "Temporal error" in ev.stdout
     ov = subprocess.run([cli, "overlay", "--alignment", str(tmp_path / "live"), "--video", str(session / "video.avi"),
-                         "--out", str(tmp_path / "overlay.avi")], capture_output=True, text=True, timeout=300)
+                         "--out", str(tmp_path / "overlay.mp4")], capture_output=True, text=True, timeout=300)
     assert ov.returncode == 0, ov.stderr
-    assert f"{len(table)} aligned" in ov.stdout and (tmp_path / "overlay.avi").stat().st_size > 100000
+    assert f"{len(table)} aligned" in ov.stdout and (tmp_path / "overlay.mp4").stat().st_size > 10000
     gone = client("status", "--control", f"tcp://127.0.0.1:{free_port()}", "--timeout", "0.5")
     assert gone.returncode == 2 and "is mvalignd running" in gone.stderr
 

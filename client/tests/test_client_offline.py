@@ -184,3 +184,31 @@ def test_the_dashboard_serves_a_recording(tmp_path):
         assert get("app.js")[0].startswith("text/javascript")
     finally:
         d.stop()
+
+
+def test_enum_names_come_from_the_generated_schema_and_errors_share_a_root():
+    from mvalign import messages
+    from mvalign.proto.PixelFormat import PixelFormat
+    from mvalign.proto.ResultState import ResultState
+    assert messages.PIXEL_FORMATS[PixelFormat.BayerRggb8] == "bayer_rggb8" and messages.PIXEL_FORMATS[PixelFormat.H264] == "h264"
+    assert messages.RESULT_STATES[ResultState.Committed] == "committed"
+    request = messages.encode_control_request(1, 0, "test", 7, "recording_start")  # encoding by a generated name
+    assert mvalign.decode(request).payload.command == "recording_start"
+    for error in (mvalign.DecodeError, mvalign.DaemonError):
+        assert issubclass(error, mvalign.MvalignError)
+    with pytest.raises(mvalign.MvalignError):
+        mvalign.decode(b"not an envelope")
+    assert (pathlib.Path(mvalign.__file__).parent / "py.typed").exists()
+
+
+def test_watch_says_what_is_not_there_yet_instead_of_sentinels():
+    from types import SimpleNamespace
+    from mvalign import cli
+    status = SimpleNamespace(state="acquiring", uptime_s=2.0, lag_frames=60, sync_confidence=0.0, camera_rotation_sd_deg=-1.0,
+                             camera_position_sd_m=-1.0, streams=[], latencies=[], recording=False, recording_path="", message="")
+    text = "\n".join(cli._status_lines(status))
+    assert "camera not estimated yet" in text and "-1.00" not in text and "-100" not in text
+    status.camera_rotation_sd_deg, status.camera_position_sd_m = 0.25, 0.031
+    assert "camera sd 0.25 deg / 3.1 cm" in "\n".join(cli._status_lines(status))
+    assert cli._residual_text(SimpleNamespace(mean_residual_px=-1.0)) == "no residual yet"
+    assert cli._residual_text(SimpleNamespace(mean_residual_px=4.25)) == "mean residual 4.2 px"

@@ -1,4 +1,4 @@
-# Shared by the CLI, the daemon and the tests: the built-in sample session.
+# The CLI's commands (align, eval, inspect, overlay, sample: also used by the tests) and the `mvalign` program.
 add_library(mvalign_app STATIC align_command.cpp alignment_output.cpp inspect.cpp overlay_video.cpp plots.cpp sample_session.cpp)
 target_link_libraries(mvalign_app PUBLIC mvalign_formats mvalign_align mvalign_io mvalign_sim PRIVATE opencv_imgproc opencv_imgcodecs opencv_videoio mvalign_warnings)
 

@@ -39,7 +39,7 @@ constexpr const char* kAlignUsage =
     "  --image-size WxH      image size when there is no camera file\n"
     "  --layout NAME         keypoint layout (default: from the data)\n"
     "  --units U, --up AXIS, --joint NAME=SOURCE   as for mvalign inspect\n"
-    "  --video FILE          the video itself: writes DIR/overlay.avi (projected skeleton and detections)\n"
+    "  --video FILE          the video itself: writes DIR/overlay.mp4 (H.264: projected skeleton and detections)\n"
     "  --out DIR             writes alignment.csv, alignment.json, report.md (with PNG plots), detected.csv\n"
     "  --config FILE         the method's options as TOML ([offline], [offline.clean], ...)\n"
     "  --set KEY=VALUE       one option, e.g. --set offline.band_s=2 (repeatable; after --config)\n"
@@ -169,9 +169,9 @@ int run_align(const std::vector<std::string>& argv) {
   }
   if (const auto* v = a.get("video")) {
     std::fprintf(stderr, "drawing the overlay on %s\n", v->c_str());
-    Result<int> frames = write_overlay_video(*v, *rec, *kp, out / "overlay.avi");
+    Result<int> frames = write_overlay_video(*v, *rec, *kp, out / "overlay.mp4");
     if (!frames) return fail(frames.status().message());
-    std::printf("wrote %s (%d frames)\n", (out / "overlay.avi").string().c_str(), *frames);
+    std::printf("wrote %s (%d frames)\n", (out / "overlay.mp4").string().c_str(), *frames);
   }
   std::printf("aligned %zu video frames: mocap time = %.6f x video time + %.3f s (confidence %.2f), %zu rounds%s\n",
               rec->frames.size(), rec->global.scale, rec->global.offset_s, rec->global.confidence, rec->history.size(),
@@ -262,7 +262,8 @@ namespace mvalign::app {
 // session's results exported by mvalign-client export) on the video it aligns.
 int run_overlay(const std::vector<std::string>& argv) {
   constexpr const char* kUsage =
-      "usage: mvalign overlay --alignment DIR|alignment.csv --video FILE [--keypoints FILE] --out overlay.avi\n"
+      "usage: mvalign overlay --alignment DIR|alignment.csv --video FILE [--keypoints FILE] --out overlay.mp4\n"
+      "  --out FILE ends in .mp4 (H.264) or .avi (Motion JPEG)\n"
       "  draws the projected mocap skeleton (and the detected joints of --keypoints, or DIR/detected.csv) on every frame\n";
   const Args a = parse_args(argv, {"alignment", "video", "keypoints", "out"});
   if (a.has("help")) return std::fputs(kUsage, stdout), 0;

@@ -31,6 +31,20 @@ std::array<Eigen::Vector2d, kJointCount> row_points(const KeypointSequence& k, i
   return p;
 }
 
+// H.264 in MP4 (through OpenCV's FFmpeg backend) for .mp4, Motion JPEG for .avi.
+Status open_writer(cv::VideoWriter* writer, const std::filesystem::path& out, double fps, cv::Size size) {
+  const std::string ext = out.extension().string();
+  if (ext == ".mp4") {
+    if (writer->open(out.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('a', 'v', 'c', '1'), fps, size)) return Status::ok();
+    return Status(ErrorCode::kIo, out.string() + ": cannot write H.264 MP4 here (no encoder in OpenCV's FFmpeg); an .avi path writes Motion JPEG");
+  }
+  if (ext == ".avi") {
+    if (writer->open(out.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), fps, size)) return Status::ok();
+    return Status(ErrorCode::kIo, out.string() + ": cannot write the video");
+  }
+  return invalid_argument(out.string() + ": the video must be .mp4 (H.264) or .avi (Motion JPEG)");
+}
+
 }  // namespace
 
 Result<double> video_frame_rate(const std::filesystem::path& video) {
@@ -57,10 +71,7 @@ Result<int> write_overlay_video(const std::filesystem::path& video, const Alignm
     cv::Mat frame;
     int written = 0;
     for (std::int64_t index = 0; in.read(frame); ++index) {
-      if (!writer.isOpened()) {
-        writer.open(out.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), fps, frame.size());
-        if (!writer.isOpened()) return Status(ErrorCode::kIo, out.string() + ": cannot write the overlay video");
-      }
+      if (!writer.isOpened()) MVALIGN_RETURN_IF_ERROR(open_writer(&writer, out, fps, frame.size()));
       if (auto d = detected.find(index); d != detected.end()) {
         std::array<bool, kJointCount> ok;
         const auto p = row_points(det, static_cast<int>(d->second), &ok);
@@ -89,8 +100,8 @@ Result<int> write_overlay_video(const std::filesystem::path& video, const Alignm
 
 Status write_skeleton_video(const KeypointSequence& joints, int width_px, int height_px, double rate_hz, const std::filesystem::path& out) {
   try {
-    cv::VideoWriter writer(out.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), rate_hz, cv::Size(width_px, height_px));
-    if (!writer.isOpened()) return Status(ErrorCode::kIo, out.string() + ": cannot write the video");
+    cv::VideoWriter writer;
+    MVALIGN_RETURN_IF_ERROR(open_writer(&writer, out, rate_hz, cv::Size(width_px, height_px)));
     cv::Mat frame(height_px, width_px, CV_8UC3);
     for (int r = 0; r < joints.frame_count(); ++r) {
       frame.setTo(cv::Scalar(236, 232, 226));

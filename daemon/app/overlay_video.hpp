@@ -1,7 +1,8 @@
 // Video files for the CLI: the overlay of an alignment on the video it came from (projected mocap
 // skeleton and detected joints on every frame), and a plain rendering of a skeleton sequence
-// (the sample session's stand-in for camera footage). Motion JPEG in AVI: OpenCV writes and
-// reads it without external codecs.
+// (the sample session's stand-in for camera footage). The file's extension says how: .mp4 is
+// H.264 (OpenCV's FFmpeg backend; the 5-minute overlay is about 40 times smaller than Motion
+// JPEG), .avi Motion JPEG.
 #pragma once
 
 #include <filesystem>
@@ -13,7 +14,7 @@
 namespace mvalign::app {
 
 // Reads `video`, draws each aligned frame's projected skeleton (blue) and detected joints
-// (magenta), writes `out` (.avi). Returns the number of frames written.
+// (magenta), writes `out` (.mp4 or .avi). Returns the number of frames written.
 Result<int> write_overlay_video(const std::filesystem::path& video, const AlignmentRecord& record,
                                 const KeypointSequence& detections, const std::filesystem::path& out);
 

@@ -1,4 +1,4 @@
-// The canonical joint set (DESIGN.md section 4): the paper's 12 joints, then head and neck.
+// The canonical joint set (ARCHITECTURE.md): the paper's 12 joints, then head and neck.
 // The order is the wire order (proto/mvalign.fbs JointId) and the column order of alignment.csv.
 #pragma once
 

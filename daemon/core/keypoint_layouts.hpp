@@ -3,7 +3,7 @@
 // A canonical joint is one source point, or the mean of two (neck = mid-shoulders where a layout
 // has no neck); it is valid only when all its sources are. "head" is the nose in every 2D
 // detector layout (the best-detected head point); mocap sources define head as the centre of
-// the head (DESIGN.md section 4: the two differ by a few cm, which the per-frame offset absorbs).
+// the head (the two differ by a few cm, which the per-frame offset absorbs).
 #pragma once
 
 #include <array>

@@ -86,8 +86,9 @@ if [ "${MVALIGN_SKIP_VIDEO:-0}" != 1 ]; then
     --camera "$work/video_session/camera.yml" --video "$work/video_session/video.avi" --out "$work/overlay" \
     > "$work/overlay.log" 2>/dev/null
   frames=$(($(wc -l < "$work/video_session/truth.csv") - 1))
-  grep -q "overlay.avi ($frames frames)" "$work/overlay.log" || { echo "overlay not written"; cat "$work/overlay.log"; exit 1; }
-  test -s "$work/overlay/overlay.avi"
+  grep -q "overlay.mp4 ($frames frames)" "$work/overlay.log" || { echo "overlay not written"; cat "$work/overlay.log"; exit 1; }
+  test -s "$work/overlay/overlay.mp4"
+  head -c 32 "$work/overlay/overlay.mp4" | grep -q "avc1" || { echo "overlay.mp4 is not H.264"; exit 1; }
   echo "cli_align overlay: ok"
   # Frame rates that disagree stop with a message naming both, before any alignment.
   if "$cli" align --mocap "$work/video_session/mocap.c3d" --keypoints "$work/video_session/openpose" --rate 25 \

@@ -1,4 +1,4 @@
-// Cleaning of detected 2D joints (paper section 3.1.2, DESIGN.md section 5 item 1): a
+// Cleaning of detected 2D joints (paper section 3.1.2; step 1 of the offline method): a
 // constant-velocity Kalman filter per joint with Mahalanobis gating of outliers, a left/right
 // swap test, short-gap filling, confidence-weighted measurement noise, and RTS smoothing.
 //

@@ -1,4 +1,4 @@
-// The live method (DESIGN section 5 item 7), fed plain structs as they arrive and returning the
+// The live method (ARCHITECTURE.md, "How data flows"), fed plain structs as they arrive and returning the
 // results it commits. Pure: no sockets, threads or clocks (times come in the messages).
 //
 //   acquire   once `acquire_s` of video has arrived with mocap beside it, the offline method on
@@ -40,8 +40,8 @@ namespace mvalign {
 
 struct OnlineAlignOptions {
   // The first alignment, and one after a loss: the offline method, as `mvalign align` runs it
-  // (its sub-frame refinement over 5 s windows instead of 10 s: another performer 90 s, 94.1 %
-  // of frames within 2 of the offline warp against 95.9 %).
+  // (the [offline] settings; its sub-frame refinement over 10 s windows, as offline: over 5 s,
+  // another performer 90 s had 94.1 % of frames within 2 of the offline warp against 95.9 %).
   OfflineAlignOptions acquire;
   double acquire_s = 20;            // video before the first alignment [s]
   double sync_acquire_s = 5;        // ... with a sync box's timestamps (the warp is known: only the camera to fit) [s]
@@ -53,7 +53,7 @@ struct OnlineAlignOptions {
   double acquire_retry_s = 5;       // how often to try again meanwhile [s of video]
   int lag_frames = 60;              // results trail the newest video frame [video frames]
   // Until the first alignment, each frame lag_frames old gets a result saying "acquiring" (its
-  // detections, nothing projected; DESIGN section 5 item 7); its committed result follows the
+  // detections, nothing projected); its committed result follows the
   // alignment. Clients keep a frame's last result.
   bool announce_acquiring = true;
   double window_s = 10;             // sliding CTW window [s of video]

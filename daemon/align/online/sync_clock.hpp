@@ -1,5 +1,5 @@
-// Camera frames and mocap frames on one clock, from a sync box's edges (DESIGN section 5 item 2:
-// the global temporal map from hardware timestamps when present). The box timestamps an edge per
+// Camera frames and mocap frames on one clock, from a sync box's edges (the global temporal
+// map from hardware timestamps when present). The box timestamps an edge per
 // camera exposure and per mocap frame on its own clock, with a counter per channel; the camera
 // channel's counter is the frame number the detector's frames carry, the mocap channel's the
 // mocap frame number. A line per channel (box time against counter, least squares over the

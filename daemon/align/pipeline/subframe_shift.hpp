@@ -1,4 +1,4 @@
-// Sub-frame refinement of a warp (DESIGN section 5, step 7): DTW pairs whole frames, so over a
+// Sub-frame refinement of a warp (step 7 of the offline method): DTW pairs whole frames, so over a
 // stretch of frames try small shifts of the warp and keep the one the joints fit best. Used on
 // the whole recording offline and on every sliding window live.
 #pragma once
