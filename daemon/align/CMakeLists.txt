@@ -3,6 +3,9 @@ add_library(mvalign_align STATIC
   clean/keypoint_cleaner.cpp
   options_table.cpp
   online/camera_step.cpp
+  online/camera_tracker.cpp
+  online/loss_monitor.cpp
+  online/mocap_buffer.cpp
   online/online_aligner.cpp
   online/window_step.cpp
   online/acquire_step.cpp

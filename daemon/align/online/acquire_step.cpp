@@ -17,7 +17,7 @@ void OnlineAligner::schedule_acquire() {
   const int rows = video_.frame_count();
   const double seconds = synced() ? options_.sync_acquire_s : options_.acquire_s;
   const int first_rows = static_cast<int>(seconds * options_.video_rate_hz);
-  if (rows < first_rows || mocap_.frame_count < 0.5 * seconds * mocap_.rate_hz) return;
+  if (rows < first_rows || mocap().frame_count < 0.5 * seconds * mocap().rate_hz) return;
   // Retry every `acquire_retry_s` of video, not every frame.
   const int retry = std::max(1, static_cast<int>(options_.acquire_retry_s * options_.video_rate_hz));
   if ((rows - first_rows) % retry != 0) return;
@@ -36,7 +36,7 @@ AcquireJob OnlineAligner::acquire_job(std::int64_t at, std::int64_t first, Keypo
   job.video = std::move(video);
   job.video_rate_hz = options_.video_rate_hz;
   job.intrinsics = options_.intrinsics;
-  if (camera_) job.start = camera_->camera.cam_from_world;
+  if (camera_.camera()) job.start = camera_.camera()->camera.cam_from_world;
   job.known_mocap_time_s = synced_mocap_time_s(first, job.video.frame_count());
   job.align = options_.acquire;
   // Again after a loss the camera is known and windows wait for the answer: the best screened
@@ -48,26 +48,26 @@ AcquireJob OnlineAligner::acquire_job(std::int64_t at, std::int64_t first, Keypo
 }
 
 AcquireJob OnlineAligner::first_acquire_job(bool accept_any) const {
-  return acquire_job(newest_frame(), first_index_, video_, mocap_, false, accept_any);
+  return acquire_job(newest_frame(), first_index_, video_, mocap(), false, accept_any);
 }
 
 void OnlineAligner::maybe_reacquire() {
-  if (!lost_since_ || window_out_ || !acquire_jobs_.empty()) return;
+  if (!loss_.lost_since() || window_out_ || !acquire_jobs_.empty()) return;
   // At a fixed frame, once the steps before it are done: the same data whatever the timing.
   const std::int64_t at = reacquire_at();
   if (newest_frame() < at || next_step() <= at) return;
-  const int rows = static_cast<int>(at - std::max(first_index_, *lost_since_) + 1);
+  const int rows = static_cast<int>(at - std::max(first_index_, *loss_.lost_since()) + 1);
   start_epoch();  // what is in flight belongs to the warp that was lost
   last_step_ = at;
   // The mocap that had arrived with frame `at`, not what came in since.
-  MocapSequence mocap = mocap_;
-  if (const int arrived = arrived_mocap(at); arrived < mocap.frame_count) {
-    mocap.frame_count = arrived;
-    mocap.joint_in_world_m.resize(static_cast<std::size_t>(arrived) * kJointCount);
-    mocap.valid.resize(static_cast<std::size_t>(arrived) * kJointCount);
+  MocapSequence arrived_then = mocap();
+  if (const int arrived = arrived_mocap(at); arrived < arrived_then.frame_count) {
+    arrived_then.frame_count = arrived;
+    arrived_then.joint_in_world_m.resize(static_cast<std::size_t>(arrived) * kJointCount);
+    arrived_then.valid.resize(static_cast<std::size_t>(arrived) * kJointCount);
   }
   const int first = row_of(at) - rows + 1;
-  acquire_jobs_.push_back(acquire_job(at, first_index_ + first, rows_of(video_, first, rows), std::move(mocap), true, true));
+  acquire_jobs_.push_back(acquire_job(at, first_index_ + first, rows_of(video_, first, rows), std::move(arrived_then), true, true));
 }
 
 std::optional<AcquireJob> OnlineAligner::prepare_acquire() {
@@ -137,7 +137,7 @@ bool OnlineAligner::keeps_warp(const AcquireJob& job, const AlignmentRecord& rec
   // another performer can itself go wrong: one put the warp 3 s ahead).
   const double min_confidence = options_.acquire.min_detection_confidence, clamp_px = options_.acquire.camera.clamp_px;
   return stretch_fit_px(job, rec.camera.camera, found, min_confidence, clamp_px) >
-         options_.reacquire_better * stretch_fit_px(job, camera_->camera, current, min_confidence, clamp_px);
+         options_.reacquire_better * stretch_fit_px(job, camera_.camera()->camera, current, min_confidence, clamp_px);
 }
 
 void OnlineAligner::install_acquisition(const AcquireJob& job, AlignmentRecord rec) {
@@ -145,7 +145,7 @@ void OnlineAligner::install_acquisition(const AcquireJob& job, AlignmentRecord r
     // The residuals rose for another reason (another performer's pose, a stretch the mocap does
     // not match): the warp stands, and the level they are watched against is the one from now.
     ++confirmed_losses_;
-    acquired_level_px_ = 0;
+    loss_.relevel();
     return;
   }
   lock_.clear();  // a new warp: its line, if any, is for the windows to find
@@ -156,11 +156,10 @@ void OnlineAligner::install_acquisition(const AcquireJob& job, AlignmentRecord r
     start_epoch();  // later attempts still queued are not needed
     confidence_ = rec.global.confidence;
     options_.intrinsics = rec.camera.camera.intrinsics;  // with the focal length if it was estimated
-    last_step_ = last_camera_ = job.at;
+    last_step_ = job.at;
     state_ = OnlineState::kTracking;
   }
-  camera_ = rec.camera;
-  camera_level_px_ = rec.camera.mean_distance_px;
+  camera_.install(rec.camera, job.again ? std::nullopt : std::optional<std::int64_t>(job.at));
   // The acquisition's warp is the lock's first evidence: if it is a line, frames go out on it.
   if (lock_applies()) {
     for (int i = 0; i < job.video.frame_count(); ++i) lock_.add_evidence(job.first + i, rec.frames[static_cast<std::size_t>(i)].mocap_time_s);

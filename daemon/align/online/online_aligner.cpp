@@ -70,6 +70,11 @@ Status OnlineAlignOptions::check() const {
 }
 
 namespace {
+CameraTrackingOptions camera_tracking_options(const OnlineAlignOptions& o) {
+  return {o.camera_every_s, o.camera_delay_frames, o.camera_history_s, o.relocalise_history_s, o.relocalise_ratio,
+          o.acquire.camera_frames, o.video_rate_hz, o.acquire.camera, o.acquire.camera_starts};
+}
+
 LinearWarpLockOptions lock_options(const OnlineAlignOptions& o) {
   LinearWarpLockOptions l = o.lock;
   l.video_rate_hz = o.video_rate_hz;
@@ -78,103 +83,56 @@ LinearWarpLockOptions lock_options(const OnlineAlignOptions& o) {
 }  // namespace
 
 OnlineAligner::OnlineAligner(const OnlineAlignOptions& options)
-    : options_(options), sync_(options.sync), lock_(lock_options(options)) {}
+    : options_(options),
+      mocap_(options.mocap_keep_s),
+      camera_(camera_tracking_options(options)),
+      loss_({options.lost_ratio, options.lost_floor_px, options.video_rate_hz}),
+      sync_(options.sync),
+      lock_(lock_options(options)) {}
 
 void OnlineAligner::feed_sync(const SyncEvent& event) { sync_.feed(event); }
 
 std::vector<double> OnlineAligner::synced_mocap_time_s(std::int64_t first, int count) const {
   std::vector<double> out;
-  if (!synced() || !(mocap_.rate_hz > 0)) return out;
-  for (int i = 0; i < count; ++i) out.push_back(*sync_.mocap_frame_of(first + i) / mocap_.rate_hz);
+  if (!synced() || !(mocap().rate_hz > 0)) return out;
+  for (int i = 0; i < count; ++i) out.push_back(*sync_.mocap_frame_of(first + i) / mocap().rate_hz);
   return out;
 }
 
 void OnlineAligner::start_epoch() {
   ++epoch_;
-  window_out_ = camera_out_ = camera_handed_ = acquire_handed_ = false;
+  window_out_ = acquire_handed_ = false;
   acquire_jobs_.clear();
-  camera_job_.reset();
-  held_camera_.reset();
+  camera_.drop_in_flight();
 }
 
 void OnlineAligner::reset() {
   start_epoch();
-  if (!fixed_reference_) mocap_ = MocapSequence{};
+  mocap_.clear();
   video_ = KeypointSequence{};
   cleaned_ = CleanedKeypoints{};
   warp_s_.clear();
   mocap_end_.clear();
-  first_index_ = committed_until_ = published_until_ = announced_until_ = last_step_ = last_camera_ = cleaned_first_ = warp_from_ = camera_from_ = 0;
+  first_index_ = committed_until_ = published_until_ = announced_until_ = last_step_ = cleaned_first_ = warp_from_ = 0;
   camera_.reset();
-  camera_level_px_ = 0;
-  high_residuals_ = 0;
-  recent_residual_px_.clear();
-  acquired_level_px_ = 0;
-  lost_since_.reset();
+  loss_.reset();
   confidence_ = 0;
   lock_.clear();
   state_ = OnlineState::kAcquiring;
 }
 
 void OnlineAligner::set_reference(MocapSequence reference) {
-  mocap_ = std::move(reference);
-  fixed_reference_ = true;
+  mocap_.set_reference(std::move(reference));
   reset();
 }
 
-void OnlineAligner::feed_mocap(const MocapFrame& frame) {
-  if (fixed_reference_ || !(frame.rate_hz > 0)) return;
-  if (mocap_.frame_count == 0 || std::abs(frame.rate_hz - mocap_.rate_hz) > 1e-6) {
-    mocap_ = MocapSequence{};
-    mocap_.rate_hz = frame.rate_hz;
-    mocap_.source.format = "stream";
-    mocap_first_number_ = frame.frame_number;
-    mocap_.start_time_s = frame.frame_number / frame.rate_hz;
-  }
-  std::int64_t f = frame.frame_number - mocap_first_number_;
-  if (f < 0) return;  // older than what we keep
-  if (f - mocap_.frame_count > static_cast<std::int64_t>(10 * mocap_.rate_hz)) {  // a long silence: start again
-    mocap_first_number_ = frame.frame_number;
-    mocap_.start_time_s = frame.frame_number / frame.rate_hz;
-    mocap_.resize(0);
-    f = 0;
-  }
-  if (f >= mocap_.frame_count) {  // grow, keeping what is there (MocapSequence::resize clears)
-    mocap_.frame_count = static_cast<int>(f) + 1;
-    mocap_.joint_in_world_m.resize(static_cast<std::size_t>(mocap_.frame_count) * kJointCount, Eigen::Vector3d::Zero());
-    mocap_.valid.resize(static_cast<std::size_t>(mocap_.frame_count) * kJointCount, 0);
-  }
-  const int at = static_cast<int>(f);
-  for (int j = 0; j < kJointCount; ++j) {
-    const Joint joint = joint_at(j);
-    if (frame.occluded[static_cast<std::size_t>(j)]) continue;
-    mocap_.joint_in_world_m[MocapSequence::at(at, joint)] = frame.joint_in_world_m[static_cast<std::size_t>(j)].cast<double>();
-    mocap_.valid[MocapSequence::at(at, joint)] = 1;
-    // Fill a short gap behind (dropped frames) so that interpolation works across it.
-    int last = at - 1;
-    while (last >= 0 && at - last <= 10 && !mocap_.has(last, joint)) --last;
-    if (last >= 0 && at - last > 1 && at - last <= 10 && mocap_.has(last, joint))
-      for (int k = last + 1; k < at; ++k) {
-        const double a = static_cast<double>(k - last) / (at - last);
-        mocap_.joint_in_world_m[MocapSequence::at(k, joint)] = (1 - a) * mocap_.pos(last, joint) + a * mocap_.pos(at, joint);
-        mocap_.valid[MocapSequence::at(k, joint)] = 1;
-      }
-  }
-  // Bounded memory: drop the oldest 10 s once we hold more than mocap_keep_s + 10 s.
-  const int keep = static_cast<int>(options_.mocap_keep_s * mocap_.rate_hz), chunk = static_cast<int>(10 * mocap_.rate_hz);
-  if (mocap_.frame_count > keep + chunk) {
-    erase_front(mocap_.joint_in_world_m, static_cast<std::size_t>(chunk) * kJointCount);
-    erase_front(mocap_.valid, static_cast<std::size_t>(chunk) * kJointCount);
-    mocap_.frame_count -= chunk;
-    mocap_first_number_ += chunk;
-    mocap_.start_time_s += chunk / mocap_.rate_hz;
-  }
-}
+void OnlineAligner::feed_mocap(const MocapFrame& frame) { mocap_.feed(frame); }
 
 std::vector<AlignmentResult> OnlineAligner::feed_keypoints(const KeypointFrame& frame) {
   const std::int64_t index = frame.video_frame_index;
   if (video_.frame_count() == 0) {
-    first_index_ = committed_until_ = published_until_ = announced_until_ = last_step_ = last_camera_ = warp_from_ = camera_from_ = index;
+    first_index_ = committed_until_ = published_until_ = announced_until_ = last_step_ = warp_from_ = index;
+    camera_.start(index);
     video_.rate_hz = options_.video_rate_hz;
     video_.layout = "canonical";
     video_.image_width_px = options_.intrinsics.width_px;
@@ -188,7 +146,7 @@ std::vector<AlignmentResult> OnlineAligner::feed_keypoints(const KeypointFrame& 
     append(&out, feed_keypoints(frame));
     return out;
   }
-  const std::int64_t mocap_end = fixed_reference_ ? std::numeric_limits<std::int64_t>::max() : mocap_first_number_ + mocap_.frame_count;
+  const std::int64_t mocap_end = mocap_.end_number();
   while (video_.frame_count() <= row) {
     video_.frame_index.push_back(first_index_ + video_.frame_count());
     video_.person_count.push_back(0);
@@ -250,13 +208,13 @@ std::vector<AlignmentResult> OnlineAligner::run_steps_inline() {
 bool OnlineAligner::window_blocked() const {
   const std::int64_t next = next_step();
   // A camera refresh in flight must take effect before the step it is due at.
-  if (camera_out_ && !held_camera_ && next >= camera_effect_at_) return true;
+  if (camera_.blocks(next)) return true;
   // A reacquisition replaces the warp from its frame on: no step beyond it before.
-  return lost_since_ && next > reacquire_at();
+  return loss_.lost_since() && next > reacquire_at();
 }
 
 std::int64_t OnlineAligner::reacquire_at() const {
-  return std::max(*lost_since_ + static_cast<std::int64_t>(options_.reacquire_s * options_.video_rate_hz), last_step_);
+  return std::max(*loss_.lost_since() + static_cast<std::int64_t>(options_.reacquire_s * options_.video_rate_hz), last_step_);
 }
 
 std::vector<AlignmentResult> OnlineAligner::apply_window(WindowSolution w) {
@@ -279,10 +237,7 @@ std::vector<AlignmentResult> OnlineAligner::apply_window(WindowSolution w) {
     cleaned_first_ = w.anchor;
   }
   std::vector<AlignmentResult> out = commit_until(last, w.end);
-  if (w.end - last_camera_ >= static_cast<std::int64_t>(options_.camera_every_s * options_.video_rate_hz)) {
-    last_camera_ = w.end;
-    schedule_camera();
-  }
+  maybe_schedule_camera(w.end);
   maybe_reacquire();
   return out;
 }
@@ -309,8 +264,9 @@ AlignmentResult OnlineAligner::result_for(int row, double mocap_time_s, int moca
   r.video_frame_index = first_index_ + row;
   r.mocap_time_s = mocap_time_s;
   r.state = ResultState::kCommitted;
-  r.camera = {camera_->camera, camera_->rotation_sd_deg, camera_->position_sd_m, options_.acquire.camera.estimate_focal};
-  const Projected p = project_at(mocap_, camera_->camera, mocap_frame_of(r.mocap_time_s), mocap_limit);
+  const CameraPoseEstimate& camera = *camera_.camera();
+  r.camera = {camera.camera, camera.rotation_sd_deg, camera.position_sd_m, options_.acquire.camera.estimate_focal};
+  const Projected p = project_at(mocap(), camera.camera, mocap_frame_of(r.mocap_time_s), mocap_limit);
   const std::int64_t crow = r.video_frame_index - cleaned_first_;
   const bool have_clean = crow >= 0 && crow < cleaned_.keypoints.frame_count();
   std::vector<double> dx, dy;
@@ -348,7 +304,7 @@ AlignmentResult OnlineAligner::result_for(int row, double mocap_time_s, int moca
 }
 
 std::vector<AlignmentResult> OnlineAligner::commit_until(std::int64_t last, std::int64_t mocap_at) {
-  if (state_ == OnlineState::kAcquiring || !camera_) return {};
+  if (state_ == OnlineState::kAcquiring || !camera_.camera()) return {};
   last = std::min(last, newest_frame());
   for (; committed_until_ <= last; ++committed_until_) {
     const int r = row_of(committed_until_);
@@ -356,7 +312,7 @@ std::vector<AlignmentResult> OnlineAligner::commit_until(std::int64_t last, std:
     if (!std::isfinite(w) && lock_.locked()) w = lock_.at(committed_until_);
     if (!std::isfinite(w)) w = r > 0 && std::isfinite(warp_s_[static_cast<std::size_t>(r - 1)])
                                    ? warp_s_[static_cast<std::size_t>(r - 1)] + 1.0 / options_.video_rate_hz
-                                   : mocap_.start_time_s;
+                                   : mocap().start_time_s;
     if (r > 0 && committed_until_ > warp_from_ && std::isfinite(warp_s_[static_cast<std::size_t>(r - 1)]))
       w = std::max(w, warp_s_[static_cast<std::size_t>(r - 1)]);
   }
@@ -381,7 +337,7 @@ double OnlineAligner::smoothed_warp_s(std::int64_t index) const {
 
 std::vector<AlignmentResult> OnlineAligner::publish(std::int64_t mocap_at, bool all) {
   std::vector<AlignmentResult> out;
-  if (!camera_) return out;
+  if (!camera_.camera()) return out;
   const int mocap_limit = arrived_mocap(std::min(mocap_at, newest_frame()));
   const std::int64_t until = all ? committed_until_ : committed_until_ - smoothing_half();
   for (; published_until_ < until; ++published_until_) {
@@ -390,35 +346,14 @@ std::vector<AlignmentResult> OnlineAligner::publish(std::int64_t mocap_at, bool 
     if (published_until_ > first_index_ && published_until_ != warp_from_) t = std::max(t, last_published_s_);
     last_published_s_ = t;
     out.push_back(result_for(row_of(published_until_), t, mocap_limit));
-    watch_residual(median_joint_residual_px(out.back()));
+    loss_.watch(median_joint_residual_px(out.back()), published_until_);
   }
   return out;
 }
 
-void OnlineAligner::watch_residual(double residual_px) {
-  if (!(residual_px >= 0)) return;
-  recent_residual_px_.push_back(residual_px);
-  const std::size_t window = static_cast<std::size_t>(5 * options_.video_rate_hz);
-  if (recent_residual_px_.size() > window) recent_residual_px_.pop_front();
-  if (recent_residual_px_.size() < window) return;
-  const double level = median_of(std::vector<double>(recent_residual_px_.begin(), recent_residual_px_.end()));
-  if (acquired_level_px_ <= 0) {
-    acquired_level_px_ = level;
-    return;
-  }
-  // A warp that lost its way (a repeated movement taken for the next one, a cut in the video)
-  // does not come back by itself: the residuals say so, and the video since then is aligned
-  // afresh once there is enough of it (maybe_reacquire).
-  if (!lost_since_ && level > std::max(options_.lost_ratio * acquired_level_px_, options_.lost_floor_px))
-    lost_since_ = published_until_ - static_cast<std::int64_t>(recent_residual_px_.size() / 2);  // where the median crossed
-}
-
 std::vector<AlignmentResult> OnlineAligner::commit_burst(std::int64_t last, std::int64_t mocap_at) {
   std::vector<AlignmentResult> out = commit_until(last, mocap_at);
-  // An acquisition's own frames say nothing of being lost later; the level they are held to is
-  // that of the first good stretch of tracking, so a poor reacquisition is noticed too.
-  recent_residual_px_.clear();
-  lost_since_.reset();
+  loss_.restart();
   return out;
 }
 
@@ -433,7 +368,7 @@ std::vector<AlignmentResult> OnlineAligner::flush() {
     if (video_.frame_count() < 2 * options_.video_rate_hz || !acquire_now()) return out;
   } else {
     finish_in_flight();
-    lost_since_.reset();  // too late to acquire again
+    loss_.forget_loss();  // too late to acquire again
     append(&out, run_steps_inline());  // every step due
     if (newest > last_step_) {         // and one to the newest frame
       last_step_ = newest - options_.step_frames;
@@ -447,23 +382,20 @@ std::vector<AlignmentResult> OnlineAligner::flush() {
 
 void OnlineAligner::finish_in_flight() {
   // What the workers still hold is done here, as the schedule had it; their answers will be stale.
-  std::optional<CameraSolution> camera;
-  if (camera_out_) camera = held_camera_ ? std::move(*held_camera_) : solve_camera(*camera_job_);
+  std::optional<CameraSolution> camera = camera_.finish_in_flight();
   const bool redo_window = window_out_;
   start_epoch();
   if (redo_window) last_step_ -= options_.step_frames;  // its job is prepared again, unchanged
   if (camera) {
     camera->epoch = epoch_;
-    camera_out_ = true;
-    held_camera_ = std::move(camera);
+    camera_.hold(std::move(*camera));
   }
 }
 
 int OnlineAligner::arrived_mocap(std::int64_t index) const {
   const int row = row_of(index);
-  if (row < 0 || row >= static_cast<int>(mocap_end_.size())) return mocap_.frame_count;
-  const std::int64_t arrived = mocap_end_[static_cast<std::size_t>(row)] - mocap_first_number_;
-  return static_cast<int>(std::clamp<std::int64_t>(arrived, 0, mocap_.frame_count));
+  if (row < 0 || row >= static_cast<int>(mocap_end_.size())) return mocap().frame_count;
+  return mocap_.frames_before(mocap_end_[static_cast<std::size_t>(row)]);
 }
 
 void OnlineAligner::trim() {

@@ -30,6 +30,10 @@
 #include <vector>
 
 #include "align/online/linear_warp_lock.hpp"
+#include "align/online/loss_monitor.hpp"
+#include "align/online/camera_tracker.hpp"
+#include "align/online/mocap_buffer.hpp"
+#include "align/online/online_jobs.hpp"
 #include "align/online/sync_clock.hpp"
 #include "align/pipeline/offline_aligner.hpp"
 #include "core/messages.hpp"
@@ -110,80 +114,6 @@ struct OnlineAlignOptions {
 
 enum class OnlineState { kAcquiring, kTracking, kRelocalising };
 
-// One sliding-window CTW step, as data: prepared from the aligner's state, solved anywhere (a
-// worker thread: it reads nothing else), applied back.
-struct WindowJob {
-  std::uint64_t epoch = 0;          // of the aligner's state it belongs to
-  std::int64_t anchor = 0;          // video frame of row 0 (its warp is final or known)
-  std::int64_t end = 0;             // video frame of the last row: the step's place in the schedule
-  double f0 = 0, per_video = 1;     // mocap frame of Y row 0, mocap frames per video frame
-  double mocap_start_s = 0, mocap_rate_hz = 100;
-  KeypointSequence rows;            // raw detections of the window
-  RowMatrixXd Y;                    // projected mocap along the window
-  std::vector<std::uint8_t> y_ok;   // per Y row and joint: projected (else Y holds the image centre)
-  RowMatrixXd fallback;             // projected mocap at the predicted warp, for undetected joints
-  std::vector<double> predicted;    // predicted warp [Y rows]
-  bool known = false;               // the prediction is the sync box's: no CTW, only the cleaning
-  KeypointCleanerOptions clean;
-  CtwOptions ctw;
-  int smoothing_frames = 7;
-  double cliff_rows = 3;            // smooth_warp's jump threshold [Y rows]
-  // Sub-frame refinement over the last refine_rows rows (subframe_shift.hpp): shifts up to
-  // refine_shift_frames [video frames], joints with confidence >= min_detection_confidence, clamp [px].
-  int refine_rows = 0;
-  double refine_shift_frames = 1.5, min_detection_confidence = 0.3, clamp_px = 100;
-};
-struct WindowSolution {
-  std::uint64_t epoch = 0;
-  std::int64_t anchor = 0, end = 0;
-  std::vector<double> mocap_time_s; // per window row
-  CleanedKeypoints cleaned;
-  bool ok = false;
-};
-
-// One acquisition (the first, a retry while the offset is not yet confident, or again after a
-// loss), as data: the offline method on what had arrived at its scheduled frame.
-struct AcquireJob {
-  std::uint64_t epoch = 0;
-  std::int64_t at = 0;              // the newest video frame when it was scheduled
-  std::int64_t first = 0;           // video frame of row 0 of `video`
-  bool again = false;               // after a loss: replaces the warp of the frames not yet committed
-  bool accept_any = false;          // take the result whatever its offset's confidence
-  MocapSequence mocap;              // the live mocap as it had arrived, or the reference
-  KeypointSequence video;
-  double video_rate_hz = 30;
-  Intrinsics intrinsics;
-  std::optional<Rigid3> start;      // camera pose to start from
-  std::vector<double> known_mocap_time_s;  // per video row, from the sync box; empty: none
-  OfflineAlignOptions align;
-  double min_confidence = 0, min_inliers = 0;
-};
-struct AcquireSolution {
-  std::uint64_t epoch = 0;
-  std::int64_t at = 0;
-  std::optional<AlignmentRecord> record;  // none: it failed, or is not confident enough yet
-};
-
-// One camera refresh (or, after a moved camera, relocalisation), as data.
-struct CameraJob {
-  std::uint64_t epoch = 0;
-  std::vector<Correspondence> correspondences;  // committed frames: mocap joints and detections
-  Intrinsics intrinsics;
-  std::vector<Rigid3> starts;
-  McmcCameraOptions mcmc;
-  bool relocalise = false;
-  std::int64_t from = 0;            // first frame of the correspondences
-  double current_px = 0;            // a refresh: their mean clamped distance under the camera in use
-  double recent_px = 0;             // ... over the newest frames (relocalise_history_s) alone
-};
-struct CameraSolution {
-  std::uint64_t epoch = 0;
-  std::optional<CameraPoseEstimate> estimate;
-  bool relocalise = false;
-  std::int64_t from = 0;
-  double current_px = 0, recent_px = 0;
-};
-
 class OnlineAligner {
  public:
   explicit OnlineAligner(const OnlineAlignOptions& options);
@@ -194,7 +124,7 @@ class OnlineAligner {
   // A sync box's edge: once camera and mocap frames are both on its clock the warp is known
   // (simultaneous sessions; ignored with a reference performance).
   void feed_sync(const SyncEvent& event);
-  bool synced() const { return !fixed_reference_ && sync_.ready(); }
+  bool synced() const { return !mocap_.fixed() && sync_.ready(); }
   // The warp follows a line fitted to the window steps' estimates (live mocap only).
   bool warp_locked() const { return lock_.locked(); }
   const LinearWarpLock& warp_lock() const { return lock_; }
@@ -219,15 +149,15 @@ class OnlineAligner {
   std::vector<AlignmentResult> commit_overdue(std::int64_t last);
   std::int64_t newest_frame() const { return first_index_ + video_.frame_count() - 1; }
 
-  OnlineState state() const { return state_; }
+  OnlineState state() const { return state_ == OnlineState::kTracking && camera_.relocalising() ? OnlineState::kRelocalising : state_; }
   double temporal_confidence() const { return confidence_; }
-  const std::optional<CameraPoseEstimate>& camera() const { return camera_; }
+  const std::optional<CameraPoseEstimate>& camera() const { return camera_.camera(); }
   int lag_frames() const { return options_.lag_frames; }
-  int relocalisations() const { return relocalisations_; }
+  int relocalisations() const { return camera_.relocalisations(); }
   int reacquisitions() const { return reacquisitions_; }  // a new warp after a loss
   int confirmed_losses() const { return confirmed_losses_; }  // a loss after which the warp stood
   std::int64_t committed_until() const { return committed_until_; }  // next frame to commit
-  std::size_t mocap_frames() const { return static_cast<std::size_t>(mocap_.frame_count); }
+  std::size_t mocap_frames() const { return static_cast<std::size_t>(mocap().frame_count); }
   std::size_t video_rows() const { return static_cast<std::size_t>(video_.frame_count()); }
 
  private:
@@ -246,12 +176,11 @@ class OnlineAligner {
   bool keeps_warp(const AcquireJob& job, const AlignmentRecord& record) const;
   std::int64_t next_step() const { return last_step_ + options_.step_frames; }
   bool window_blocked() const;      // by a camera refresh about to take effect, or a reacquisition
-  std::int64_t reacquire_at() const;  // the frame a pending reacquisition aligns up to (lost_since_ set)
+  std::int64_t reacquire_at() const;  // the frame a pending reacquisition aligns up to (loss_ says lost)
   // Mocap time [s] of video frames [first, first + count) by the sync box; empty when not synced.
   std::vector<double> synced_mocap_time_s(std::int64_t first, int count) const;
-  void schedule_camera();           // a refresh is due: its job, from the state now
-  void use_held_camera();           // a refresh takes effect
-  bool lock_applies() const { return options_.lock.enabled && !fixed_reference_ && !synced(); }
+  void maybe_schedule_camera(std::int64_t step_frame);  // at a window step: a refresh, if one is due
+  bool lock_applies() const { return options_.lock.enabled && !mocap_.fixed() && !synced(); }
   void update_lock(const WindowSolution& w, std::int64_t last);  // a window step's evidence; frames up to `last` are to be committed
   void finish_in_flight();          // at the end of input
   std::optional<WindowJob> window_job(std::int64_t end);
@@ -268,14 +197,12 @@ class OnlineAligner {
   int commit_lag() const { return options_.lag_frames - smoothing_half(); }  // [video frames]
   int arrived_mocap(std::int64_t index) const;  // live mocap frames held when frame `index` arrived
   int row_of(std::int64_t index) const { return static_cast<int>(index - first_index_); }
-  double mocap_frame_of(double mocap_time_s) const { return (mocap_time_s - mocap_.start_time_s) * mocap_.rate_hz; }
+  double mocap_frame_of(double mocap_time_s) const { return mocap_.frame_of(mocap_time_s); }
+  const MocapSequence& mocap() const { return mocap_.sequence(); }
   void trim();
-  void watch_residual(double residual_px);  // a committed frame's median joint residual
 
   OnlineAlignOptions options_;
-  bool fixed_reference_ = false;
-  MocapSequence mocap_;             // live mocap (bounded) or the reference
-  std::int64_t mocap_first_number_ = 0;
+  MocapBuffer mocap_;               // live mocap (bounded) or the reference
   KeypointSequence video_;          // raw detections, one row per frame index from first_index_
   CleanedKeypoints cleaned_;        // of the last window, rows from cleaned_first_
   std::int64_t cleaned_first_ = 0;
@@ -290,22 +217,14 @@ class OnlineAligner {
   // slopes and camera refreshes look no further back, as frames committed before a reacquisition
   // are final but belong to the warp that was lost.
   std::int64_t warp_from_ = 0;
-  std::int64_t camera_from_ = 0;    // first frame a refresh may fit: the camera moved before it
-  std::int64_t last_step_ = 0, last_camera_ = 0;  // schedule: frames of the last window and camera steps
+  std::int64_t last_step_ = 0;      // schedule: frame of the last window step
   std::uint64_t epoch_ = 0;
-  bool window_out_ = false, camera_out_ = false;  // a step handed out and not yet back
-  bool camera_handed_ = false;                    // camera_job_ went to the caller
+  bool window_out_ = false;                       // a window step handed out and not yet back
   std::deque<AcquireJob> acquire_jobs_;           // scheduled, in order, until applied (kept for the end of input)
   bool acquire_handed_ = false;                   // the first of them went to the caller
-  std::optional<CameraJob> camera_job_;           // the refresh scheduled (kept for the end of input)
-  std::optional<CameraSolution> held_camera_;
-  std::int64_t camera_effect_at_ = 0;             // the window step from which it counts
-  std::optional<CameraPoseEstimate> camera_;
-  double camera_level_px_ = 0;
-  int high_residuals_ = 0, relocalisations_ = 0, reacquisitions_ = 0, confirmed_losses_ = 0;
-  std::deque<double> recent_residual_px_;  // of the latest committed frames
-  double acquired_level_px_ = 0;           // their median soon after (re)acquisition
-  std::optional<std::int64_t> lost_since_; // first frame of the residuals that said we are lost
+  CameraTracker camera_;
+  int reacquisitions_ = 0, confirmed_losses_ = 0;
+  LossMonitor loss_;                       // the published frames' residuals: is the warp lost?
   double confidence_ = 0;
   SyncClock sync_;
   LinearWarpLock lock_;

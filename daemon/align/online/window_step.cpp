@@ -55,9 +55,9 @@ void set_solve_options(WindowJob* job, const OnlineAlignOptions& o, int band) {
 }  // namespace
 
 std::optional<WindowJob> OnlineAligner::prepare_window() {
-  if (window_out_ || !camera_ || state_ == OnlineState::kAcquiring) return std::nullopt;
+  if (window_out_ || !camera_.camera() || state_ == OnlineState::kAcquiring) return std::nullopt;
   if (newest_frame() < next_step() || window_blocked()) return std::nullopt;
-  if (held_camera_ && next_step() >= camera_effect_at_) use_held_camera();
+  camera_.take_effect_before(next_step());
   const std::int64_t end = next_step();
   last_step_ = end;
   std::optional<WindowJob> job = window_job(end);
@@ -71,7 +71,7 @@ std::optional<WindowJob> OnlineAligner::prepare_window() {
 }
 
 std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
-  const CameraCalibration& cam = camera_->camera;
+  const CameraCalibration& cam = camera_.camera()->camera;
   const double rate = options_.video_rate_hz;
   const int window = static_cast<int>(options_.window_s * rate);
   // Anchor: a frame whose warp is final (the last committed) or known (acquisition).
@@ -99,14 +99,14 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
     for (int i = 0; i < n; ++i) if (std::isfinite(warp_s_[static_cast<std::size_t>(a + i)])) last = i;
     if (last >= 30) tempo = std::clamp((warp_s_[static_cast<std::size_t>(a + last)] - warp_s_[static_cast<std::size_t>(a + last - 30)]) * rate / 30.0, 0.5, 2.0);
   }
-  const double per_video = mocap_.rate_hz / rate * tempo;  // mocap frames per Y row
+  const double per_video = mocap().rate_hz / rate * tempo;  // mocap frames per Y row
   WindowJob job;
   job.anchor = anchor;
   job.end = end;
   job.per_video = per_video;
   job.f0 = mocap_frame_of(warp_s_[static_cast<std::size_t>(a)]);
-  job.mocap_start_s = mocap_.start_time_s;
-  job.mocap_rate_hz = mocap_.rate_hz;
+  job.mocap_start_s = mocap().start_time_s;
+  job.mocap_rate_hz = mocap().rate_hz;
   // Predicted warp [Y rows]: known rows as they are, then on the line or at the tempo (one Y row a row).
   job.predicted.assign(static_cast<std::size_t>(n), 0.0);
   double last_known = 0;
@@ -139,7 +139,7 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
     job.Y.resize(m, 0);
     return job;
   }
-  project_window(&job, mocap_, cam, Eigen::Vector2d(options_.intrinsics.cx_px, options_.intrinsics.cy_px), m, arrived);
+  project_window(&job, mocap(), cam, Eigen::Vector2d(options_.intrinsics.cx_px, options_.intrinsics.cy_px), m, arrived);
   set_solve_options(&job, options_, band);
   return job;
 }
