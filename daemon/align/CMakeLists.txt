@@ -4,6 +4,7 @@ add_library(mvalign_align STATIC
   options_table.cpp
   online/camera_step.cpp
   online/camera_tracker.cpp
+  online/commit_ledger.cpp
   online/loss_monitor.cpp
   online/mocap_buffer.cpp
   online/online_aligner.cpp

@@ -48,7 +48,7 @@ AcquireJob OnlineAligner::acquire_job(std::int64_t at, std::int64_t first, Keypo
 }
 
 AcquireJob OnlineAligner::first_acquire_job(bool accept_any) const {
-  return acquire_job(newest_frame(), first_index_, video_, mocap(), false, accept_any);
+  return acquire_job(newest_frame(), ledger_.first(), video_, mocap(), false, accept_any);
 }
 
 void OnlineAligner::maybe_reacquire() {
@@ -56,7 +56,7 @@ void OnlineAligner::maybe_reacquire() {
   // At a fixed frame, once the steps before it are done: the same data whatever the timing.
   const std::int64_t at = reacquire_at();
   if (newest_frame() < at || next_step() <= at) return;
-  const int rows = static_cast<int>(at - std::max(first_index_, *loss_.lost_since()) + 1);
+  const int rows = static_cast<int>(at - std::max(ledger_.first(), *loss_.lost_since()) + 1);
   start_epoch();  // what is in flight belongs to the warp that was lost
   last_step_ = at;
   // The mocap that had arrived with frame `at`, not what came in since.
@@ -67,7 +67,7 @@ void OnlineAligner::maybe_reacquire() {
     arrived_then.valid.resize(static_cast<std::size_t>(arrived) * kJointCount);
   }
   const int first = row_of(at) - rows + 1;
-  acquire_jobs_.push_back(acquire_job(at, first_index_ + first, rows_of(video_, first, rows), std::move(arrived_then), true, true));
+  acquire_jobs_.push_back(acquire_job(at, ledger_.first() + first, rows_of(video_, first, rows), std::move(arrived_then), true, true));
 }
 
 std::optional<AcquireJob> OnlineAligner::prepare_acquire() {
@@ -126,11 +126,11 @@ bool OnlineAligner::keeps_warp(const AcquireJob& job, const AlignmentRecord& rec
   std::vector<double> current(rows, NAN), found(rows, NAN), gaps_s;
   for (std::size_t i = 0; i < rows; ++i) {
     const std::int64_t index = job.first + static_cast<std::int64_t>(i);
-    if (index < std::max(first_index_, warp_from_) || row_of(index) >= static_cast<int>(warp_s_.size())) continue;
-    current[i] = warp_s_[static_cast<std::size_t>(row_of(index))];
+    if (index < ledger_.current_from() || !ledger_.holds(index)) continue;
+    current[i] = ledger_.warp_s(index);
     if (!std::isfinite(current[i])) continue;
     found[i] = rec.frames[i].mocap_time_s;
-    if (index < committed_until_) gaps_s.push_back(std::abs(found[i] - current[i]));
+    if (index < ledger_.committed_until()) gaps_s.push_back(std::abs(found[i] - current[i]));
   }
   if (!gaps_s.empty() && median_of(gaps_s) <= options_.reacquire_agree_s) return true;  // the same warp
   // Another warp: taken only if it fits the video clearly better (an alignment of 20 s of
@@ -151,7 +151,7 @@ void OnlineAligner::install_acquisition(const AcquireJob& job, AlignmentRecord r
   lock_.clear();  // a new warp: its line, if any, is for the windows to find
   if (job.again) {
     ++reacquisitions_;
-    warp_from_ = committed_until_;
+    ledger_.start_warp_at_next_commit();
   } else {
     start_epoch();  // later attempts still queued are not needed
     confidence_ = rec.global.confidence;
@@ -168,8 +168,8 @@ void OnlineAligner::install_acquisition(const AcquireJob& job, AlignmentRecord r
   // Committed frames are final; the others take the new warp.
   for (int i = 0; i < job.video.frame_count(); ++i) {
     const std::int64_t index = job.first + i;
-    if (index < std::max(committed_until_, first_index_) || row_of(index) >= static_cast<int>(warp_s_.size())) continue;
-    warp_s_[static_cast<std::size_t>(row_of(index))] = lock_.locked() ? lock_.at(index) : rec.frames[static_cast<std::size_t>(i)].mocap_time_s;
+    if (index < std::max(ledger_.committed_until(), ledger_.first()) || !ledger_.holds(index)) continue;
+    ledger_.set_warp_s(index, lock_.locked() ? lock_.at(index) : rec.frames[static_cast<std::size_t>(i)].mocap_time_s);
   }
   cleaned_ = std::move(rec.cleaned);
   cleaned_first_ = job.first;

@@ -14,11 +14,10 @@ void OnlineAligner::apply_camera(CameraSolution solution) { camera_.apply(std::m
 void OnlineAligner::maybe_schedule_camera(std::int64_t step_frame) {
   const int arrived = arrived_mocap(step_frame);  // the schedule's frame, whenever the job runs
   const CameraTracker::Gather gather = [&](std::int64_t index, std::vector<Correspondence>* out) {
-    const int r = row_of(index);
-    append_correspondences(mocap(), mocap_frame_of(warp_s_[static_cast<std::size_t>(r)]),
-                           usable_detections(video_, r, options_.acquire.min_detection_confidence), out, arrived);
+    append_correspondences(mocap(), mocap_frame_of(ledger_.warp_s(index)),
+                           usable_detections(video_, row_of(index), options_.acquire.min_detection_confidence), out, arrived);
   };
-  camera_.maybe_schedule(step_frame, epoch_, std::max(first_index_, warp_from_), committed_until_, gather, options_.intrinsics, mocap());
+  camera_.maybe_schedule(step_frame, epoch_, ledger_.current_from(), ledger_.committed_until(), gather, options_.intrinsics, mocap());
 }
 
 }  // namespace mvalign

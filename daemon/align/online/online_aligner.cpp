@@ -87,6 +87,7 @@ OnlineAligner::OnlineAligner(const OnlineAlignOptions& options)
       mocap_(options.mocap_keep_s),
       camera_(camera_tracking_options(options)),
       loss_({options.lost_ratio, options.lost_floor_px, options.video_rate_hz}),
+      ledger_({options.lag_frames, options.commit_smoothing_s, options.acquire.warp_cliff_s, options.video_rate_hz}),
       sync_(options.sync),
       lock_(lock_options(options)) {}
 
@@ -111,9 +112,9 @@ void OnlineAligner::reset() {
   mocap_.clear();
   video_ = KeypointSequence{};
   cleaned_ = CleanedKeypoints{};
-  warp_s_.clear();
+  ledger_.reset();
   mocap_end_.clear();
-  first_index_ = committed_until_ = published_until_ = announced_until_ = last_step_ = cleaned_first_ = warp_from_ = 0;
+  announced_until_ = last_step_ = cleaned_first_ = 0;
   camera_.reset();
   loss_.reset();
   confidence_ = 0;
@@ -131,14 +132,15 @@ void OnlineAligner::feed_mocap(const MocapFrame& frame) { mocap_.feed(frame); }
 std::vector<AlignmentResult> OnlineAligner::feed_keypoints(const KeypointFrame& frame) {
   const std::int64_t index = frame.video_frame_index;
   if (video_.frame_count() == 0) {
-    first_index_ = committed_until_ = published_until_ = announced_until_ = last_step_ = warp_from_ = index;
+    ledger_.start(index);
+    announced_until_ = last_step_ = index;
     camera_.start(index);
     video_.rate_hz = options_.video_rate_hz;
     video_.layout = "canonical";
     video_.image_width_px = options_.intrinsics.width_px;
     video_.image_height_px = options_.intrinsics.height_px;
   }
-  if (index < committed_until_) return {};  // late: already committed
+  if (index < ledger_.committed_until()) return {};  // late: already committed
   int row = row_of(index);
   if (row >= video_.frame_count() + options_.max_video_gap_frames) {  // a long gap: start again
     std::vector<AlignmentResult> out = publish(newest_frame(), true);
@@ -148,10 +150,10 @@ std::vector<AlignmentResult> OnlineAligner::feed_keypoints(const KeypointFrame& 
   }
   const std::int64_t mocap_end = mocap_.end_number();
   while (video_.frame_count() <= row) {
-    video_.frame_index.push_back(first_index_ + video_.frame_count());
+    video_.frame_index.push_back(ledger_.first() + video_.frame_count());
     video_.person_count.push_back(0);
     video_.keypoints.resize(video_.keypoints.size() + kJointCount);
-    warp_s_.push_back(kNaN);
+    ledger_.add_row();
     mocap_end_.push_back(mocap_end);
   }
   if (const DetectedPerson* p = main_person(frame)) {
@@ -171,14 +173,14 @@ std::vector<AlignmentResult> OnlineAligner::feed_keypoints(const KeypointFrame& 
 std::vector<AlignmentResult> OnlineAligner::announce_acquiring() {
   std::vector<AlignmentResult> out;
   if (!options_.announce_acquiring || state_ != OnlineState::kAcquiring) return out;
-  for (announced_until_ = std::max(announced_until_, published_until_); announced_until_ <= newest_frame() - options_.lag_frames; ++announced_until_)
+  for (announced_until_ = std::max(announced_until_, ledger_.published_until()); announced_until_ <= newest_frame() - options_.lag_frames; ++announced_until_)
     out.push_back(acquiring_result(row_of(announced_until_)));
   return out;
 }
 
 AlignmentResult OnlineAligner::acquiring_result(int row) const {
   AlignmentResult r;
-  r.video_frame_index = first_index_ + row;
+  r.video_frame_index = ledger_.first() + row;
   r.mocap_time_s = kNaN;
   r.state = ResultState::kAcquiring;
   for (int j = 0; j < kJointCount; ++j) {
@@ -221,17 +223,18 @@ std::vector<AlignmentResult> OnlineAligner::apply_window(WindowSolution w) {
   if (w.epoch != epoch_ || !window_out_) return {};  // stale: reset, acquired again, flushed
   window_out_ = false;
   const std::int64_t last = std::min(w.end, w.end + options_.step_frames - 1 - commit_lag());
-  if (w.ok && w.anchor >= first_index_) {
+  if (w.ok && w.anchor >= ledger_.first()) {
     update_lock(w, last);
     // Monotone from the last committed frame on, within the warp as it now runs (a reacquisition
     // may have jumped back in mocap time).
-    double floor_s = committed_until_ > std::max(first_index_, warp_from_) ? warp_s_[static_cast<std::size_t>(row_of(committed_until_ - 1))] : -1e300;
+    const std::int64_t committed = ledger_.committed_until();
+    double floor_s = committed > ledger_.current_from() ? ledger_.warp_s(committed - 1) : -1e300;
     for (std::size_t i = 0; i < w.mocap_time_s.size(); ++i) {
       const std::int64_t index = w.anchor + static_cast<std::int64_t>(i);
-      if (index < committed_until_) continue;  // final
+      if (index < committed) continue;  // final
       if (row_of(index) >= video_.frame_count()) break;
       floor_s = std::max(floor_s, lock_.locked() ? lock_.at(index) : w.mocap_time_s[i]);
-      warp_s_[static_cast<std::size_t>(row_of(index))] = floor_s;
+      ledger_.set_warp_s(index, floor_s);
     }
     cleaned_ = std::move(w.cleaned);
     cleaned_first_ = w.anchor;
@@ -249,10 +252,10 @@ void OnlineAligner::update_lock(const WindowSolution& w, std::int64_t last) {
   const auto back = static_cast<std::int64_t>(std::lround(options_.lock_evidence_back_s * options_.video_rate_hz));
   const std::int64_t rows_end = w.anchor + static_cast<std::int64_t>(w.mocap_time_s.size());  // one past the last row
   auto estimate = [&](std::int64_t index) { return w.mocap_time_s[static_cast<std::size_t>(index - w.anchor)]; };
-  for (std::int64_t index = std::max({w.anchor, warp_from_, w.end - back - options_.step_frames + 1}); index <= w.end - back && index < rows_end; ++index)
+  for (std::int64_t index = std::max({w.anchor, ledger_.warp_from(), w.end - back - options_.step_frames + 1}); index <= w.end - back && index < rows_end; ++index)
     lock_.add_evidence(index, estimate(index));
   lock_.refit();
-  for (std::int64_t index = std::max(w.anchor, committed_until_); index <= last && index < rows_end; ++index) lock_.check_departure(index, estimate(index));
+  for (std::int64_t index = std::max(w.anchor, ledger_.committed_until()); index <= last && index < rows_end; ++index) lock_.check_departure(index, estimate(index));
 }
 
 std::vector<AlignmentResult> OnlineAligner::commit_overdue(std::int64_t last) {
@@ -261,7 +264,7 @@ std::vector<AlignmentResult> OnlineAligner::commit_overdue(std::int64_t last) {
 
 AlignmentResult OnlineAligner::result_for(int row, double mocap_time_s, int mocap_limit) const {
   AlignmentResult r;
-  r.video_frame_index = first_index_ + row;
+  r.video_frame_index = ledger_.first() + row;
   r.mocap_time_s = mocap_time_s;
   r.state = ResultState::kCommitted;
   const CameraPoseEstimate& camera = *camera_.camera();
@@ -305,49 +308,20 @@ AlignmentResult OnlineAligner::result_for(int row, double mocap_time_s, int moca
 
 std::vector<AlignmentResult> OnlineAligner::commit_until(std::int64_t last, std::int64_t mocap_at) {
   if (state_ == OnlineState::kAcquiring || !camera_.camera()) return {};
-  last = std::min(last, newest_frame());
-  for (; committed_until_ <= last; ++committed_until_) {
-    const int r = row_of(committed_until_);
-    double& w = warp_s_[static_cast<std::size_t>(r)];
-    if (!std::isfinite(w) && lock_.locked()) w = lock_.at(committed_until_);
-    if (!std::isfinite(w)) w = r > 0 && std::isfinite(warp_s_[static_cast<std::size_t>(r - 1)])
-                                   ? warp_s_[static_cast<std::size_t>(r - 1)] + 1.0 / options_.video_rate_hz
-                                   : mocap().start_time_s;
-    if (r > 0 && committed_until_ > warp_from_ && std::isfinite(warp_s_[static_cast<std::size_t>(r - 1)]))
-      w = std::max(w, warp_s_[static_cast<std::size_t>(r - 1)]);
-  }
+  ledger_.commit_until(std::min(last, newest_frame()), lock_, mocap().start_time_s);
   std::vector<AlignmentResult> out = publish(mocap_at, false);
   trim();
   return out;
-}
-
-int OnlineAligner::smoothing_half() const {
-  return std::min(static_cast<int>(std::lround(options_.commit_smoothing_s * options_.video_rate_hz)), options_.lag_frames / 2);
-}
-
-double OnlineAligner::smoothed_warp_s(std::int64_t index) const {
-  // Over the committed frames of the warp the frame belongs to (a reacquisition starts another),
-  // as the offline method smooths its warp.
-  const bool current = index >= warp_from_;
-  const std::int64_t from = current ? std::max(first_index_, warp_from_) : first_index_;
-  const std::int64_t to = current ? committed_until_ : warp_from_;  // one past the last
-  const auto at = [&](int r) { return warp_s_[static_cast<std::size_t>(r)]; };  // [s]: the jump threshold is in seconds too
-  return smoothed_warp_at(at, row_of(from), row_of(to - 1), row_of(index), smoothing_half(), options_.acquire.warp_cliff_s);
 }
 
 std::vector<AlignmentResult> OnlineAligner::publish(std::int64_t mocap_at, bool all) {
   std::vector<AlignmentResult> out;
   if (!camera_.camera()) return out;
   const int mocap_limit = arrived_mocap(std::min(mocap_at, newest_frame()));
-  const std::int64_t until = all ? committed_until_ : committed_until_ - smoothing_half();
-  for (; published_until_ < until; ++published_until_) {
-    double t = smoothed_warp_s(published_until_);
-    // Never back in mocap time within a warp (fits over spans that shrink near its ends may).
-    if (published_until_ > first_index_ && published_until_ != warp_from_) t = std::max(t, last_published_s_);
-    last_published_s_ = t;
-    out.push_back(result_for(row_of(published_until_), t, mocap_limit));
-    loss_.watch(median_joint_residual_px(out.back()), published_until_);
-  }
+  ledger_.publish(all, [&](std::int64_t frame, double mocap_time_s) {
+    out.push_back(result_for(row_of(frame), mocap_time_s, mocap_limit));
+    loss_.watch(median_joint_residual_px(out.back()), frame);
+  });
   return out;
 }
 
@@ -400,17 +374,16 @@ int OnlineAligner::arrived_mocap(std::int64_t index) const {
 
 void OnlineAligner::trim() {
   // Keep the rows a window needs behind the committed frame; drop older ones in chunks.
-  const std::int64_t keep_from = committed_until_ - static_cast<std::int64_t>(options_.window_s * options_.video_rate_hz) -
+  const std::int64_t keep_from = ledger_.committed_until() - static_cast<std::int64_t>(options_.window_s * options_.video_rate_hz) -
                                  static_cast<std::int64_t>(options_.camera_history_s * options_.video_rate_hz);
-  const std::int64_t excess = keep_from - first_index_;
+  const std::int64_t excess = keep_from - ledger_.first();
   if (excess < 300) return;
   const auto n = static_cast<std::size_t>(excess);
   erase_front(video_.frame_index, n);
   erase_front(video_.person_count, n);
   erase_front(video_.keypoints, n * kJointCount);
-  erase_front(warp_s_, n);
   erase_front(mocap_end_, n);
-  first_index_ += excess;
+  ledger_.drop_front(excess);
 }
 
 }  // namespace mvalign

@@ -32,6 +32,7 @@
 #include "align/online/linear_warp_lock.hpp"
 #include "align/online/loss_monitor.hpp"
 #include "align/online/camera_tracker.hpp"
+#include "align/online/commit_ledger.hpp"
 #include "align/online/mocap_buffer.hpp"
 #include "align/online/online_jobs.hpp"
 #include "align/online/sync_clock.hpp"
@@ -147,7 +148,7 @@ class OnlineAligner {
   // Frames up to `last` (and lag_frames behind the newest) go out now, on the warp as it stands:
   // for a caller whose worker is late past its deadline.
   std::vector<AlignmentResult> commit_overdue(std::int64_t last);
-  std::int64_t newest_frame() const { return first_index_ + video_.frame_count() - 1; }
+  std::int64_t newest_frame() const { return ledger_.first() + video_.frame_count() - 1; }
 
   OnlineState state() const { return state_ == OnlineState::kTracking && camera_.relocalising() ? OnlineState::kRelocalising : state_; }
   double temporal_confidence() const { return confidence_; }
@@ -156,7 +157,7 @@ class OnlineAligner {
   int relocalisations() const { return camera_.relocalisations(); }
   int reacquisitions() const { return reacquisitions_; }  // a new warp after a loss
   int confirmed_losses() const { return confirmed_losses_; }  // a loss after which the warp stood
-  std::int64_t committed_until() const { return committed_until_; }  // next frame to commit
+  std::int64_t committed_until() const { return ledger_.committed_until(); }  // next frame to commit
   std::size_t mocap_frames() const { return static_cast<std::size_t>(mocap().frame_count); }
   std::size_t video_rows() const { return static_cast<std::size_t>(video_.frame_count()); }
 
@@ -192,31 +193,20 @@ class OnlineAligner {
   // Committed frames whose smoothing span is committed (all: every one, at the end of input or
   // before a restart) go out, projecting the mocap that had arrived with frame `mocap_at`.
   std::vector<AlignmentResult> publish(std::int64_t mocap_at, bool all);
-  double smoothed_warp_s(std::int64_t index) const;  // see commit_smoothing_s
-  int smoothing_half() const;       // [video frames]
-  int commit_lag() const { return options_.lag_frames - smoothing_half(); }  // [video frames]
+  int commit_lag() const { return ledger_.commit_lag(); }  // [video frames]
   int arrived_mocap(std::int64_t index) const;  // live mocap frames held when frame `index` arrived
-  int row_of(std::int64_t index) const { return static_cast<int>(index - first_index_); }
+  int row_of(std::int64_t index) const { return static_cast<int>(index - ledger_.first()); }
   double mocap_frame_of(double mocap_time_s) const { return mocap_.frame_of(mocap_time_s); }
   const MocapSequence& mocap() const { return mocap_.sequence(); }
   void trim();
 
   OnlineAlignOptions options_;
   MocapBuffer mocap_;               // live mocap (bounded) or the reference
-  KeypointSequence video_;          // raw detections, one row per frame index from first_index_
+  KeypointSequence video_;          // raw detections, one row per frame index from ledger_.first()
   CleanedKeypoints cleaned_;        // of the last window, rows from cleaned_first_
   std::int64_t cleaned_first_ = 0;
-  std::int64_t first_index_ = 0;
-  std::deque<double> warp_s_;       // mocap time per video row [s]; NaN where not yet estimated
   std::deque<std::int64_t> mocap_end_;  // per video row: the live mocap frame number it arrived after
-  std::int64_t committed_until_ = 0;  // next frame to commit (its warp becomes final)
-  std::int64_t published_until_ = 0;  // next committed frame to go out
-  double last_published_s_ = 0;       // the mocap time of the one before [s]
   std::int64_t announced_until_ = 0;  // next frame to get an "acquiring" result
-  // First frame of the warp as it now runs (acquisition, or the last reacquisition): windows,
-  // slopes and camera refreshes look no further back, as frames committed before a reacquisition
-  // are final but belong to the warp that was lost.
-  std::int64_t warp_from_ = 0;
   std::int64_t last_step_ = 0;      // schedule: frame of the last window step
   std::uint64_t epoch_ = 0;
   bool window_out_ = false;                       // a window step handed out and not yet back
@@ -225,6 +215,7 @@ class OnlineAligner {
   CameraTracker camera_;
   int reacquisitions_ = 0, confirmed_losses_ = 0;
   LossMonitor loss_;                       // the published frames' residuals: is the warp lost?
+  CommitLedger ledger_;                    // the warp per video frame; committed and published frames
   double confidence_ = 0;
   SyncClock sync_;
   LinearWarpLock lock_;

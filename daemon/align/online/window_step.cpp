@@ -75,10 +75,11 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
   const double rate = options_.video_rate_hz;
   const int window = static_cast<int>(options_.window_s * rate);
   // Anchor: a frame whose warp is final (the last committed) or known (acquisition).
-  std::int64_t anchor = std::max(first_index_, end - window + 1);
-  if (committed_until_ > first_index_) anchor = std::min(anchor, committed_until_ - 1);
-  anchor = std::max(anchor, warp_from_);
-  while (anchor < end && !std::isfinite(warp_s_[static_cast<std::size_t>(row_of(anchor))])) ++anchor;
+  const std::int64_t committed = ledger_.committed_until();
+  std::int64_t anchor = std::max(ledger_.first(), end - window + 1);
+  if (committed > ledger_.first()) anchor = std::min(anchor, committed - 1);
+  anchor = std::max(anchor, ledger_.warp_from());
+  while (anchor < end && !std::isfinite(ledger_.warp_s(anchor))) ++anchor;
   const int a = row_of(anchor), n = static_cast<int>(end - anchor + 1);
   if (n < 10) return std::nullopt;
   // The performer's recent tempo [mocap s per video s]: the line's rate when locked, else the
@@ -88,23 +89,23 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
   // routine; a penalty toward the video's rate made the open end lag).
   double tempo = 1;
   const auto tempo_frames = static_cast<std::int64_t>(options_.tempo_s * rate);
-  const std::int64_t slope_to = committed_until_ - 1, slope_from = std::max({first_index_, warp_from_, slope_to - tempo_frames});
+  const std::int64_t slope_to = committed - 1, slope_from = std::max(ledger_.current_from(), slope_to - tempo_frames);
   if (lock_.locked()) {
     tempo = lock_.rate();
   } else if (slope_to - slope_from >= std::min<std::int64_t>(30, tempo_frames)) {
-    const double rise_s = warp_s_[static_cast<std::size_t>(row_of(slope_to))] - warp_s_[static_cast<std::size_t>(row_of(slope_from))];
+    const double rise_s = ledger_.warp_s(slope_to) - ledger_.warp_s(slope_from);
     if (std::isfinite(rise_s)) tempo = std::clamp(rise_s * rate / static_cast<double>(slope_to - slope_from), 0.5, 2.0);
   } else {  // just acquired: the acquisition's warp
     int last = -1;
-    for (int i = 0; i < n; ++i) if (std::isfinite(warp_s_[static_cast<std::size_t>(a + i)])) last = i;
-    if (last >= 30) tempo = std::clamp((warp_s_[static_cast<std::size_t>(a + last)] - warp_s_[static_cast<std::size_t>(a + last - 30)]) * rate / 30.0, 0.5, 2.0);
+    for (int i = 0; i < n; ++i) if (std::isfinite(ledger_.warp_s(anchor + i))) last = i;
+    if (last >= 30) tempo = std::clamp((ledger_.warp_s(anchor + last) - ledger_.warp_s(anchor + last - 30)) * rate / 30.0, 0.5, 2.0);
   }
   const double per_video = mocap().rate_hz / rate * tempo;  // mocap frames per Y row
   WindowJob job;
   job.anchor = anchor;
   job.end = end;
   job.per_video = per_video;
-  job.f0 = mocap_frame_of(warp_s_[static_cast<std::size_t>(a)]);
+  job.f0 = mocap_frame_of(ledger_.warp_s(anchor));
   job.mocap_start_s = mocap().start_time_s;
   job.mocap_rate_hz = mocap().rate_hz;
   // Predicted warp [Y rows]: known rows as they are, then on the line or at the tempo (one Y row a row).
@@ -112,7 +113,7 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
   double last_known = 0;
   int known = 0;
   for (int i = 0; i < n; ++i) {
-    const double w = warp_s_[static_cast<std::size_t>(a + i)];
+    const double w = ledger_.warp_s(anchor + i);
     if (std::isfinite(w)) {
       job.predicted[static_cast<std::size_t>(i)] = (mocap_frame_of(w) - job.f0) / per_video;
       known = i;
