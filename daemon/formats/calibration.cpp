@@ -201,10 +201,9 @@ Result<CalibrationSet> parse_calibration_toml(std::string_view text, std::string
 
 Result<CalibrationSet> parse_panoptic_calibration(std::string_view text, std::string_view name, std::string_view camera_type) {
   const std::string where(name);
-  Result<json::Value> doc = json::parse(text);
-  if (!doc) return doc.status().with_context(where);
-  const json::Value* cams = doc->find("cameras");
-  if (!cams || !cams->is_array()) return parse_error(where + ": no \"cameras\" array: not a Panoptic calibration");
+  Result<json::Value> cameras = json::parse_array_member(text, where, "cameras", "a Panoptic calibration");
+  if (!cameras) return cameras.status();
+  const json::Value* cams = &*cameras;
   CalibrationSet set;
   set.path = where;
   set.format = "panoptic";

@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 #include "core/status.hpp"
 
@@ -11,6 +12,15 @@ namespace mvalign {
 // The file's bytes; refuses files over `max_bytes` (default 4 GiB) with a clear error.
 Result<std::string> read_file_bytes(const std::filesystem::path& path,
                                     std::uintmax_t max_bytes = 4ull << 30);
+
+// A file read whole and handed to a text parser as parse(bytes, the path as its name): every
+// reader is its parser plus this.
+template <class Parse>
+auto parse_file(const std::filesystem::path& path, Parse parse) -> decltype(parse(std::string_view(), std::string_view())) {
+  Result<std::string> bytes = read_file_bytes(path);
+  if (!bytes) return bytes.status();
+  return parse(std::string_view(*bytes), std::string_view(path.string()));
+}
 
 // At most the first `max_bytes` of a file: enough to recognise its kind without reading it all.
 Result<std::string> read_file_head(const std::filesystem::path& path, std::size_t max_bytes = 64 * 1024);

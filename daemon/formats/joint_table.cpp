@@ -84,9 +84,7 @@ Result<JointTable> parse_joint_table(std::string_view text, std::string_view nam
 }
 
 Result<JointTable> read_joint_table(const std::filesystem::path& path) {
-  Result<std::string> text = read_file_bytes(path);
-  if (!text) return text.status();
-  return parse_joint_table(*text, path.string());
+  return parse_file(path, parse_joint_table);
 }
 
 }  // namespace mvalign

@@ -74,9 +74,7 @@ Result<KeypointSequence> parse_keypoints_csv(std::string_view text, std::string_
 }
 
 Result<KeypointSequence> read_keypoints_csv(const std::filesystem::path& path) {
-  Result<std::string> text = read_file_bytes(path);
-  if (!text) return text.status();
-  return parse_keypoints_csv(*text, path.string());
+  return parse_file(path, parse_keypoints_csv);
 }
 
 std::string write_keypoints_csv(const KeypointSequence& seq) {

@@ -89,9 +89,7 @@ Result<KeypointSequence> parse_mediapipe_landmarks(std::string_view text, std::s
 }
 
 Result<KeypointSequence> read_mediapipe_landmarks(const std::filesystem::path& path, const KeypointReadOptions& options) {
-  Result<std::string> bytes = read_file_bytes(path, 1u << 30);
-  if (!bytes) return bytes.status();
-  return parse_mediapipe_landmarks(*bytes, path.string(), options);
+  return parse_file(path, [&](std::string_view text, std::string_view name) { return parse_mediapipe_landmarks(text, name, options); });
 }
 
 }  // namespace mvalign

@@ -28,10 +28,9 @@ std::int64_t frame_number_from_name(std::string_view name) {
 
 Result<OpenPoseFrame> parse_openpose_frame(std::string_view text, std::string_view name) {
   const std::string where(name);
-  Result<json::Value> doc = json::parse(text);
-  if (!doc) return doc.status().with_context(where);
-  const json::Value* people = doc->find("people");
-  if (!people || !people->is_array()) return parse_error(where + ": no \"people\" array: not OpenPose JSON");
+  Result<json::Value> frame_people = json::parse_array_member(text, where, "people", "OpenPose JSON");
+  if (!frame_people) return frame_people.status();
+  const json::Value* people = &*frame_people;
   OpenPoseFrame out;
   for (std::size_t p = 0; p < people->array().size(); ++p) {
     const json::Value& person = people->array()[p];

@@ -83,9 +83,7 @@ Result<MarkerSequence> parse_point_csv(std::string_view text, std::string_view n
 }
 
 Result<MarkerSequence> read_point_csv(const std::filesystem::path& path, const PointTableOptions& options) {
-  Result<std::string> text = read_file_bytes(path);
-  if (!text) return text.status();
-  return parse_point_csv(*text, path.string(), options);
+  return parse_file(path, [&](std::string_view text, std::string_view name) { return parse_point_csv(text, name, options); });
 }
 
 std::string write_point_csv(const MarkerSequence& m) {

@@ -131,9 +131,7 @@ Result<MarkerSequence> parse_trc(std::string_view text, std::string_view name, c
 }
 
 Result<MarkerSequence> read_trc(const std::filesystem::path& path, const PointTableOptions& options) {
-  Result<std::string> text = read_file_bytes(path);
-  if (!text) return text.status();
-  return parse_trc(*text, path.string(), options);
+  return parse_file(path, [&](std::string_view text, std::string_view name) { return parse_trc(text, name, options); });
 }
 
 std::string write_trc(const MarkerSequence& m, std::string_view file_name) {

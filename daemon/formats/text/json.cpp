@@ -123,6 +123,15 @@ Result<Value> parse(std::string_view text) {
   return b.result();
 }
 
+Result<Value> parse_array_member(std::string_view text, const std::string& where, std::string_view key, std::string_view kind) {
+  Result<Value> doc = parse(text);
+  if (!doc) return doc.status().with_context(where);
+  Value* member = doc->find_mutable(key);
+  if (!member || !member->is_array())
+    return ::mvalign::parse_error(where + ": no \"" + std::string(key) + "\" array: not " + std::string(kind));
+  return std::move(*member);
+}
+
 void append_quoted(std::string* out, std::string_view s) {
   out->push_back('"');
   for (char c : s) {

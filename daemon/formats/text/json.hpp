@@ -58,6 +58,10 @@ class Value {
 // Errors read "line L column C: what".
 Result<Value> parse(std::string_view text);
 
+// Parses the JSON text of `where` (a file) and takes out its top-level array `key`; errors name
+// `where`, and say it is not `kind` when there is no such array.
+Result<Value> parse_array_member(std::string_view text, const std::string& where, std::string_view key, std::string_view kind);
+
 // Appends `s` as a quoted JSON string.
 void append_quoted(std::string* out, std::string_view s);
 
