@@ -47,6 +47,7 @@ def main():
     ap.add_argument("--routine-minutes", type=float, default=5, help="a longer session repeats the routine (0: stretch it)")
     ap.add_argument("--waits", type=int, default=0, help="list this many of the longest waits beyond the lag")
     ap.add_argument("--waits-after", type=int, default=0, help="... among frames after this one (past the acquisition)")
+    ap.add_argument("--daemon", default=str(BUILD / "daemon/app/mvalignd"), help="the mvalignd to measure (another build's, to compare)")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = pathlib.Path(tmp)
@@ -56,7 +57,7 @@ def main():
                         "--fps", str(args.fps), "--no-openpose", "--out", tmp / "s"], check=True, stdout=subprocess.DEVNULL)
         synth_s = time.time() - t0
         inp, res, st, ctl, pre = free_ports(5)
-        daemon = subprocess.Popen([BUILD / "daemon/app/mvalignd", "--set", f"camera.calibration={tmp / 's/camera.yml'}",
+        daemon = subprocess.Popen([args.daemon, "--set", f"camera.calibration={tmp / 's/camera.yml'}",
                                    "--set", f"camera.video_rate_hz={args.fps}", "--set", f"alignment.lag_frames={LAG_FRAMES}",
                                    "--set", f'inputs.endpoints=["tcp://127.0.0.1:{inp}"]', "--set", f"recording.path={tmp / 'd.mcap'}",
                                    "--set", f"outputs.results=tcp://127.0.0.1:{res}", "--set", f"outputs.status=tcp://127.0.0.1:{st}",

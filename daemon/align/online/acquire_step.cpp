@@ -21,7 +21,7 @@ void OnlineAligner::schedule_acquire() {
   // Retry every `acquire_retry_s` of video, not every frame.
   const int retry = std::max(1, static_cast<int>(options_.acquire_retry_s * options_.video_rate_hz));
   if ((rows - first_rows) % retry != 0) return;
-  acquire_jobs_.push_back(first_acquire_job(rows >= 3 * first_rows));  // waited long enough: take what it finds
+  acquisitions_.push(first_acquire_job(rows >= 3 * first_rows));  // waited long enough: take what it finds
 }
 
 AcquireJob OnlineAligner::acquire_job(std::int64_t at, std::int64_t first, KeypointSequence video, MocapSequence mocap,
@@ -52,13 +52,13 @@ AcquireJob OnlineAligner::first_acquire_job(bool accept_any) const {
 }
 
 void OnlineAligner::maybe_reacquire() {
-  if (!loss_.lost_since() || window_out_ || !acquire_jobs_.empty()) return;
+  if (!loss_.lost_since() || windows_.out() || !acquisitions_.empty()) return;
   // At a fixed frame, once the steps before it are done: the same data whatever the timing.
   const std::int64_t at = reacquire_at();
   if (newest_frame() < at || next_step() <= at) return;
   const int rows = static_cast<int>(at - std::max(ledger_.first(), *loss_.lost_since()) + 1);
   start_epoch();  // what is in flight belongs to the warp that was lost
-  last_step_ = at;
+  windows_.start_at(at);
   // The mocap that had arrived with frame `at`, not what came in since.
   MocapSequence arrived_then = mocap();
   if (const int arrived = arrived_mocap(at); arrived < arrived_then.frame_count) {
@@ -67,13 +67,11 @@ void OnlineAligner::maybe_reacquire() {
     arrived_then.valid.resize(static_cast<std::size_t>(arrived) * kJointCount);
   }
   const int first = row_of(at) - rows + 1;
-  acquire_jobs_.push_back(acquire_job(at, ledger_.first() + first, rows_of(video_, first, rows), std::move(arrived_then), true, true));
+  acquisitions_.push(acquire_job(at, ledger_.first() + first, rows_of(video_, first, rows), std::move(arrived_then), true, true));
 }
 
 std::optional<AcquireJob> OnlineAligner::prepare_acquire() {
-  if (acquire_jobs_.empty() || acquire_handed_) return std::nullopt;
-  acquire_handed_ = true;
-  return acquire_jobs_.front();  // a copy: the end of input may have to solve it here
+  return acquisitions_.hand_out();  // a copy: the end of input may have to solve it here
 }
 
 AcquireSolution OnlineAligner::solve_acquire(const AcquireJob& job) {
@@ -91,10 +89,9 @@ AcquireSolution OnlineAligner::solve_acquire(const AcquireJob& job) {
 }
 
 std::vector<AlignmentResult> OnlineAligner::apply_acquire(AcquireSolution solution) {
-  if (acquire_jobs_.empty() || solution.epoch != epoch_ || solution.at != acquire_jobs_.front().at) return {};  // stale
-  const AcquireJob job = std::move(acquire_jobs_.front());
-  acquire_jobs_.pop_front();
-  acquire_handed_ = false;
+  std::optional<AcquireJob> taken = acquisitions_.take(solution, epoch_);
+  if (!taken) return {};  // stale
+  const AcquireJob job = std::move(*taken);
   if (!job.again && !solution.record) return {};  // still acquiring: the next attempt will tell
   if (solution.record) install_acquisition(job, std::move(*solution.record));
   return commit_burst(job.at - commit_lag(), job.at);
@@ -156,7 +153,7 @@ void OnlineAligner::install_acquisition(const AcquireJob& job, AlignmentRecord r
     start_epoch();  // later attempts still queued are not needed
     confidence_ = rec.global.confidence;
     options_.intrinsics = rec.camera.camera.intrinsics;  // with the focal length if it was estimated
-    last_step_ = job.at;
+    windows_.start_at(job.at);
     state_ = OnlineState::kTracking;
   }
   camera_.install(rec.camera, job.again ? std::nullopt : std::optional<std::int64_t>(job.at));
@@ -177,7 +174,7 @@ void OnlineAligner::install_acquisition(const AcquireJob& job, AlignmentRecord r
 
 std::vector<AlignmentResult> OnlineAligner::run_acquisitions_inline() {
   std::vector<AlignmentResult> out;
-  while (!acquire_jobs_.empty() && !acquire_handed_) append(&out, apply_acquire(solve_acquire(acquire_jobs_.front())));
+  while (!acquisitions_.empty() && !acquisitions_.handed()) append(&out, apply_acquire(solve_acquire(acquisitions_.front())));
   return out;
 }
 

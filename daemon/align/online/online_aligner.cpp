@@ -85,6 +85,7 @@ LinearWarpLockOptions lock_options(const OnlineAlignOptions& o) {
 OnlineAligner::OnlineAligner(const OnlineAlignOptions& options)
     : options_(options),
       mocap_(options.mocap_keep_s),
+      windows_(options.step_frames),
       camera_(camera_tracking_options(options)),
       loss_({options.lost_ratio, options.lost_floor_px, options.video_rate_hz}),
       ledger_({options.lag_frames, options.commit_smoothing_s, options.acquire.warp_cliff_s, options.video_rate_hz}),
@@ -102,8 +103,8 @@ std::vector<double> OnlineAligner::synced_mocap_time_s(std::int64_t first, int c
 
 void OnlineAligner::start_epoch() {
   ++epoch_;
-  window_out_ = acquire_handed_ = false;
-  acquire_jobs_.clear();
+  windows_.drop();
+  acquisitions_.clear();
   camera_.drop_in_flight();
 }
 
@@ -114,7 +115,8 @@ void OnlineAligner::reset() {
   cleaned_ = CleanedKeypoints{};
   ledger_.reset();
   mocap_end_.clear();
-  announced_until_ = last_step_ = cleaned_first_ = 0;
+  announced_until_ = cleaned_first_ = 0;
+  windows_.reset();
   camera_.reset();
   loss_.reset();
   confidence_ = 0;
@@ -133,7 +135,8 @@ std::vector<AlignmentResult> OnlineAligner::feed_keypoints(const KeypointFrame& 
   const std::int64_t index = frame.video_frame_index;
   if (video_.frame_count() == 0) {
     ledger_.start(index);
-    announced_until_ = last_step_ = index;
+    announced_until_ = index;
+    windows_.start_at(index);
     camera_.start(index);
     video_.rate_hz = options_.video_rate_hz;
     video_.layout = "canonical";
@@ -216,12 +219,12 @@ bool OnlineAligner::window_blocked() const {
 }
 
 std::int64_t OnlineAligner::reacquire_at() const {
-  return std::max(*loss_.lost_since() + static_cast<std::int64_t>(options_.reacquire_s * options_.video_rate_hz), last_step_);
+  return std::max(*loss_.lost_since() + static_cast<std::int64_t>(options_.reacquire_s * options_.video_rate_hz), windows_.last());
 }
 
 std::vector<AlignmentResult> OnlineAligner::apply_window(WindowSolution w) {
-  if (w.epoch != epoch_ || !window_out_) return {};  // stale: reset, acquired again, flushed
-  window_out_ = false;
+  if (w.epoch != epoch_ || !windows_.out()) return {};  // stale: reset, acquired again, flushed
+  windows_.back();
   const std::int64_t last = std::min(w.end, w.end + options_.step_frames - 1 - commit_lag());
   if (w.ok && w.anchor >= ledger_.first()) {
     update_lock(w, last);
@@ -335,7 +338,7 @@ std::vector<AlignmentResult> OnlineAligner::flush() {
   if (video_.frame_count() == 0) return {};
   const std::int64_t newest = newest_frame();
   // What was scheduled is done first, as the schedule had it (a worker's answer will be stale).
-  acquire_handed_ = false;
+  acquisitions_.recall();
   std::vector<AlignmentResult> out = run_acquisitions_inline();
   if (state_ == OnlineState::kAcquiring) {
     // The input ended before acquisition: align whatever arrived (two seconds at least).
@@ -344,8 +347,8 @@ std::vector<AlignmentResult> OnlineAligner::flush() {
     finish_in_flight();
     loss_.forget_loss();  // too late to acquire again
     append(&out, run_steps_inline());  // every step due
-    if (newest > last_step_) {         // and one to the newest frame
-      last_step_ = newest - options_.step_frames;
+    if (newest > windows_.last()) {    // and one to the newest frame
+      windows_.start_at(newest - options_.step_frames);
       append(&out, run_steps_inline());
     }
   }
@@ -357,9 +360,9 @@ std::vector<AlignmentResult> OnlineAligner::flush() {
 void OnlineAligner::finish_in_flight() {
   // What the workers still hold is done here, as the schedule had it; their answers will be stale.
   std::optional<CameraSolution> camera = camera_.finish_in_flight();
-  const bool redo_window = window_out_;
+  const bool redo_window = windows_.out();
   start_epoch();
-  if (redo_window) last_step_ -= options_.step_frames;  // its job is prepared again, unchanged
+  if (redo_window) windows_.redo();  // its job is prepared again, unchanged
   if (camera) {
     camera->epoch = epoch_;
     camera_.hold(std::move(*camera));

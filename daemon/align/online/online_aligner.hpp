@@ -31,11 +31,13 @@
 
 #include "align/online/linear_warp_lock.hpp"
 #include "align/online/loss_monitor.hpp"
+#include "align/online/acquire_queue.hpp"
 #include "align/online/camera_tracker.hpp"
 #include "align/online/commit_ledger.hpp"
 #include "align/online/mocap_buffer.hpp"
 #include "align/online/online_jobs.hpp"
 #include "align/online/sync_clock.hpp"
+#include "align/online/window_schedule.hpp"
 #include "align/pipeline/offline_aligner.hpp"
 #include "core/messages.hpp"
 #include "core/sequence.hpp"
@@ -175,7 +177,7 @@ class OnlineAligner {
   void install_acquisition(const AcquireJob& job, AlignmentRecord record);
   // A reacquisition agrees with the committed warp, or does not fit its video clearly better.
   bool keeps_warp(const AcquireJob& job, const AlignmentRecord& record) const;
-  std::int64_t next_step() const { return last_step_ + options_.step_frames; }
+  std::int64_t next_step() const { return windows_.next(); }
   bool window_blocked() const;      // by a camera refresh about to take effect, or a reacquisition
   std::int64_t reacquire_at() const;  // the frame a pending reacquisition aligns up to (loss_ says lost)
   // Mocap time [s] of video frames [first, first + count) by the sync box; empty when not synced.
@@ -207,11 +209,9 @@ class OnlineAligner {
   std::int64_t cleaned_first_ = 0;
   std::deque<std::int64_t> mocap_end_;  // per video row: the live mocap frame number it arrived after
   std::int64_t announced_until_ = 0;  // next frame to get an "acquiring" result
-  std::int64_t last_step_ = 0;      // schedule: frame of the last window step
   std::uint64_t epoch_ = 0;
-  bool window_out_ = false;                       // a window step handed out and not yet back
-  std::deque<AcquireJob> acquire_jobs_;           // scheduled, in order, until applied (kept for the end of input)
-  bool acquire_handed_ = false;                   // the first of them went to the caller
+  WindowSchedule windows_;                        // when window steps run; one in flight at most
+  AcquireQueue acquisitions_;                     // scheduled, in order, until applied
   CameraTracker camera_;
   int reacquisitions_ = 0, confirmed_losses_ = 0;
   LossMonitor loss_;                       // the published frames' residuals: is the warp lost?

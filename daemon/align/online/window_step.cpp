@@ -55,18 +55,16 @@ void set_solve_options(WindowJob* job, const OnlineAlignOptions& o, int band) {
 }  // namespace
 
 std::optional<WindowJob> OnlineAligner::prepare_window() {
-  if (window_out_ || !camera_.camera() || state_ == OnlineState::kAcquiring) return std::nullopt;
+  if (windows_.out() || !camera_.camera() || state_ == OnlineState::kAcquiring) return std::nullopt;
   if (newest_frame() < next_step() || window_blocked()) return std::nullopt;
   camera_.take_effect_before(next_step());
-  const std::int64_t end = next_step();
-  last_step_ = end;
+  const std::int64_t end = windows_.hand_out();
   std::optional<WindowJob> job = window_job(end);
   if (!job) {  // nothing to solve (the mocap is not there yet, too few rows): its frames still go out
     job = WindowJob{};
     job->end = end;
   }
   job->epoch = epoch_;
-  window_out_ = true;
   return job;
 }
 
