@@ -22,6 +22,8 @@
 // are done; that changes when results come out, never what they are (unless the caller commits
 // frames early: commit_overdue).
 // Memory is bounded: live mocap older than `mocap_keep_s` and video rows behind the window go.
+// The work is done by parts with one job each (MocapBuffer, CommitLedger, CameraTracker,
+// LossMonitor, WindowSchedule, AcquireQueue, LinearWarpLock, SyncClock); this class wires them.
 #pragma once
 
 #include <cstdint>
