@@ -6,20 +6,10 @@
 #include "formats/keypoints_csv.hpp"
 #include "formats/mediapipe_json.hpp"
 #include "formats/openpose_json.hpp"
+#include "formats/text/delimited.hpp"
 
 namespace mvalign {
 namespace {
-
-// The header row of a CSV (comment lines skipped).
-std::string_view csv_header(std::string_view head) {
-  std::size_t b = 0;
-  while (b < head.size() && head[b] == '#') {
-    const std::size_t nl = head.find('\n', b);
-    if (nl == std::string_view::npos) return {};
-    b = nl + 1;
-  }
-  return head.substr(b, head.find('\n', b) - b);
-}
 
 Result<KeypointSequence> read_csv(const std::filesystem::path& path, const KeypointReadOptions& options) {
   Result<KeypointSequence> k = read_keypoints_csv(path);
@@ -29,20 +19,17 @@ Result<KeypointSequence> read_csv(const std::filesystem::path& path, const Keypo
 
 constexpr std::array kFormats = {
     KeypointFormat{"keypoints CSV", "a keypoints .csv (frame, <joint>_x, _y, _c columns)",
-                   [](const std::filesystem::path&, std::string_view ext, std::string_view head) {
-                     const std::string_view h = csv_header(head);
-                     return (ext == "csv" || ext == "tsv") && !h.starts_with("video_frame,mocap_time_s") && h.find("_c") != std::string_view::npos;
+                   [](const KeypointProbe& p) {
+                     const std::string_view h = text::header_row(p.head);
+                     return (p.extension == "csv" || p.extension == "tsv") && !h.starts_with("video_frame,mocap_time_s") &&
+                            h.find("_c") != std::string_view::npos;
                    },
                    read_csv},
     KeypointFormat{"MediaPipe pose landmarks JSON", "a MediaPipe landmarks .json or .jsonl (NormalizedLandmarkList frames)",
-                   [](const std::filesystem::path&, std::string_view ext, std::string_view head) {
-                     return (ext == "json" || ext == "jsonl") && looks_like_mediapipe_landmarks(head);
-                   },
+                   [](const KeypointProbe& p) { return (p.extension == "json" || p.extension == "jsonl") && looks_like_mediapipe_landmarks(p.head); },
                    read_mediapipe_landmarks},
     KeypointFormat{"OpenPose JSON", "an OpenPose .json file or a folder of them",
-                   [](const std::filesystem::path& path, std::string_view ext, std::string_view head) {
-                     return head.empty() ? std::filesystem::is_directory(path) : ext == "json";
-                   },
+                   [](const KeypointProbe& p) { return p.folder || p.extension == "json"; },
                    read_openpose},
 };
 
@@ -50,20 +37,19 @@ constexpr std::array kFormats = {
 
 std::span<const KeypointFormat> keypoint_formats() { return kFormats; }
 
+const KeypointFormat* keypoint_format_of(const KeypointProbe& probe) {
+  for (const KeypointFormat& f : kFormats)
+    if (f.recognises(probe)) return &f;
+  return nullptr;
+}
+
 const KeypointFormat* keypoint_format_of(const std::filesystem::path& path) {
   std::error_code ec;
-  const bool folder = std::filesystem::is_directory(path, ec);
-  std::string head;
-  if (!folder) {
-    Result<std::string> h = read_file_head(path);
-    if (!h) return nullptr;
-    head = std::move(*h);
-    if (head.empty()) head = " ";  // an empty file is a file, not a folder
-  }
+  if (std::filesystem::is_directory(path, ec)) return keypoint_format_of(KeypointProbe{true, {}, {}});
+  Result<std::string> head = read_file_head(path);
+  if (!head) return nullptr;
   const std::string ext = file_kind_extension(path);
-  for (const KeypointFormat& f : kFormats)
-    if (f.recognises(path, ext, head)) return &f;
-  return nullptr;
+  return keypoint_format_of(KeypointProbe{false, ext, *head});
 }
 
 std::string keypoint_formats_expected() {

@@ -20,17 +20,25 @@ struct KeypointReadOptions {
   int image_width_px = 0, image_height_px = 0;
 };
 
+// What a format is recognised by: a folder, or a file's extension (file_kind_extension) and
+// first bytes (read_file_head).
+struct KeypointProbe {
+  bool folder = false;
+  std::string_view extension;
+  std::string_view head;
+};
+
 struct KeypointFormat {
   std::string_view name;         // "OpenPose JSON"
   std::string_view looks_like;   // for messages: "a .json file or a folder of them"
-  // Whether `path` is in this format; `head` holds a file's first bytes (empty for a folder).
-  bool (*recognises)(const std::filesystem::path& path, std::string_view extension, std::string_view head);
+  bool (*recognises)(const KeypointProbe& probe);
   Result<KeypointSequence> (*read)(const std::filesystem::path& path, const KeypointReadOptions& options);
 };
 
 // In the order they are tried: the first that recognises a path reads it.
 std::span<const KeypointFormat> keypoint_formats();
-const KeypointFormat* keypoint_format_of(const std::filesystem::path& path);
+const KeypointFormat* keypoint_format_of(const KeypointProbe& probe);
+const KeypointFormat* keypoint_format_of(const std::filesystem::path& path);  // probes it
 // What the formats look like, for a message that none recognised a path.
 std::string keypoint_formats_expected();
 

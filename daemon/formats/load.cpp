@@ -4,12 +4,13 @@
 #include "formats/file_bytes.hpp"
 #include "formats/keypoint_formats.hpp"
 #include "formats/point_csv.hpp"
+#include "formats/text/delimited.hpp"
 
 namespace mvalign {
 
 FileKind guess_file_kind(const std::filesystem::path& path) {
   std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) return keypoint_format_of(path) ? FileKind::kKeypoints : FileKind::kUnknown;
+  if (std::filesystem::is_directory(path, ec)) return keypoint_format_of(KeypointProbe{true, {}, {}}) ? FileKind::kKeypoints : FileKind::kUnknown;
   const std::string ext = file_kind_extension(path);
   if (ext == "c3d") return FileKind::kC3d;
   if (ext == "bvh") return FileKind::kBvh;
@@ -17,23 +18,18 @@ FileKind guess_file_kind(const std::filesystem::path& path) {
   if (ext == "mva") return FileKind::kMessage;
   if (ext == "mcap") return FileKind::kRecording;
   if (ext == "qca.txt" || ext == "toml" || ext == "yml" || ext == "yaml" || ext == "xml") return FileKind::kCalibration;
-  if (ext == "json") {
-    // Panoptic calibrations have "cameras"; keypoint files (OpenPose frames: "people") do not.
-    Result<std::string> head = read_file_head(path);
-    if (head && head->find("\"cameras\"") != std::string::npos && head->find("\"people\"") == std::string::npos)
-      return FileKind::kCalibration;
-  }
-  if (keypoint_format_of(path)) return FileKind::kKeypoints;
+  Result<std::string> head = read_file_head(path);
+  if (!head) return FileKind::kUnknown;
+  // Panoptic calibrations have "cameras"; keypoint files (OpenPose frames: "people") do not.
+  if (ext == "json" && head->find("\"cameras\"") != std::string::npos && head->find("\"people\"") == std::string::npos)
+    return FileKind::kCalibration;
+  if (keypoint_format_of(KeypointProbe{false, ext, *head})) return FileKind::kKeypoints;
   if (ext == "csv" || ext == "tsv") {
-    Result<std::string> text = read_file_head(path);
-    if (!text) return FileKind::kUnknown;
-    // The header row decides: keypoint CSVs start with "frame" and have _c columns.
-    std::size_t b = 0;
-    while (b < text->size() && (*text)[b] == '#') b = text->find('\n', b) + 1;
-    const std::string header = text->substr(b, text->find('\n', b) - b);
+    // The header row decides.
+    const std::string_view header = text::header_row(*head);
     if (header.starts_with("video_frame,mocap_time_s")) return FileKind::kJointTable;
     // Point CSVs start with a time or frame column; other tables (truth_frames.csv) are not ours to read.
-    const std::string first = header.substr(0, header.find_first_of(",;\t\r"));
+    const std::string_view first = header.substr(0, header.find_first_of(",;\t\r"));
     for (const char* t : {"time_s", "time", "Time", "frame", "Frame", ""})
       if (first == t) return FileKind::kPointCsv;  // (an empty header: the reader says what is wrong)
     return FileKind::kUnknown;

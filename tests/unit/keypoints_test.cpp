@@ -160,6 +160,10 @@ TEST(KeypointFormats, EachFormatIsRecognisedAndAnythingElseIsNamed) {
   EXPECT_EQ(keypoint_format_of(dir / "openpose")->name, "OpenPose JSON");
   EXPECT_EQ(keypoint_format_of(dir / "k.csv")->name, "keypoints CSV");
   EXPECT_EQ(keypoint_format_of(dir / "notes.txt"), nullptr);
+  // A CSV of one comment line without a newline is told apart (this used to loop for ever).
+  std::ofstream(dir / "comment.csv") << "# only a comment";
+  EXPECT_EQ(guess_file_kind(dir / "comment.csv"), FileKind::kPointCsv);
+  EXPECT_FALSE(load_markers(dir / "comment.csv")) << "and its reader says what is wrong";
   Result<KeypointSequence> none = load_keypoints(dir / "notes.txt");
   ASSERT_FALSE(none);
   EXPECT_NE(none.status().message().find("expected a keypoints .csv"), std::string::npos) << none.status().message();

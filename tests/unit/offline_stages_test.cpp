@@ -95,6 +95,8 @@ TEST(OfflineStages, LinearWarpAndItsTimeMap) {
   std::vector<double> mocap_time_s;
   for (int r = 0; r < c.rows(); ++r) mocap_time_s.push_back(1.0002 * c.video_time_s(r) + 2.5);
   const LinearTimeMap map = fit_time_map(c, mocap_time_s);
+  const Warp known = known_warp(c, mocap_time_s);
+  EXPECT_NEAR(known[10], (mocap_time_s[10] - c.mocap.start_time_s) * c.mocap.rate_hz, 1e-9);
   EXPECT_NEAR(map.scale, 1.0002, 1e-9);
   EXPECT_NEAR(map.offset_s, 2.5, 1e-9);
   EXPECT_NEAR(map.drift_ppm, 200, 1e-3);

@@ -91,6 +91,12 @@ Warp linear_warp(const AlignContext& c, double scale, double offset_s) {
   return w;
 }
 
+Warp known_warp(const AlignContext& c, const std::vector<double>& mocap_time_s) {
+  Warp w(mocap_time_s.size());
+  for (std::size_t r = 0; r < w.size(); ++r) w[r] = (mocap_time_s[r] - c.mocap.start_time_s) * c.mocap.rate_hz;
+  return w;
+}
+
 LinearTimeMap fit_time_map(const AlignContext& c, const std::vector<double>& mocap_time_s) {
   double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
   for (std::size_t r = 0; r < mocap_time_s.size(); ++r) {

@@ -82,9 +82,7 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
   if (rec.global.confidence < o.min_temporal_confidence)
     rec.warnings.push_back("global temporal alignment is ambiguous (confidence " + std::to_string(rec.global.confidence) + ")");
   if (c.focal_guessed) rec.warnings.push_back("focal length estimated (no camera intrinsics given)");
-  Warp first = linear_warp(c, rec.global.scale, rec.global.offset_s);
-  if (c.known_warp)
-    for (int r = 0; r < c.rows(); ++r) first[static_cast<std::size_t>(r)] = ((*in.known_mocap_time_s)[static_cast<std::size_t>(r)] - c.mocap.start_time_s) * c.mocap.rate_hz;
+  const Warp first = c.known_warp ? known_warp(c, *in.known_mocap_time_s) : linear_warp(c, rec.global.scale, rec.global.offset_s);
 
   std::vector<StartCandidate> candidates = start_candidates(c, rec.global, first);
   c.progress("choosing between " + std::to_string(candidates.size()) + " starting warps", 0.07);

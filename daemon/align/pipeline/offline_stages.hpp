@@ -51,6 +51,8 @@ Result<AlignContext> make_align_context(const AlignInput& input, const OfflineAl
 
 // The warp of a linear time map: mocap time = scale * video time + offset_s.
 Warp linear_warp(const AlignContext& c, double scale, double offset_s);
+// A known warp (a sync box's mocap time of every row [s]) in mocap frames.
+Warp known_warp(const AlignContext& c, const std::vector<double>& mocap_time_s);
 // The linear map a known warp follows (least squares), with full confidence.
 LinearTimeMap fit_time_map(const AlignContext& c, const std::vector<double>& mocap_time_s);
 // Video rows the warp sends outside the mocap.

@@ -30,8 +30,10 @@ bool mocap_joints_at(const MocapSequence& m, double frame, std::array<Eigen::Vec
 // Linear interpolation over runs of missing samples up to `max_gap` frames, per joint.
 double mean_head_height_m(const MocapSequence& m) {
   double sum = 0;
-  for (int f = 0; f < m.frame_count; ++f) sum += m.has(f, Joint::kHead) ? m.pos(f, Joint::kHead).z() : 0;
-  return m.frame_count > 0 ? sum / m.frame_count : 0;
+  int n = 0;
+  for (int f = 0; f < m.frame_count; ++f)
+    if (m.has(f, Joint::kHead)) sum += m.pos(f, Joint::kHead).z(), ++n;
+  return n > 0 ? sum / n : 0;
 }
 
 MocapSequence fill_mocap_gaps(const MocapSequence& in, int max_gap) {

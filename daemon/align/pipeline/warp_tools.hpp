@@ -20,8 +20,7 @@ namespace mvalign {
 bool mocap_joints_at(const MocapSequence& m, double frame, std::array<Eigen::Vector3d, kJointCount>* joints,
                      std::array<bool, kJointCount>* valid, int frame_limit = -1);
 
-// The head's mean height over the sequence (frames without it count as 0: a sequence that has
-// been through fill_mocap_gaps has it nearly everywhere) [m].
+// The head's mean height over the frames that have it (0 when none has) [m].
 double mean_head_height_m(const MocapSequence& m);
 
 // Linear interpolation over runs of missing samples up to `max_gap` frames, per joint.

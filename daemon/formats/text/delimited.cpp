@@ -52,6 +52,16 @@ bool parse_double(std::string_view field, double* out) {
   return ec == std::errc() && p == field.data() + field.size() && !std::isinf(*out);
 }
 
+std::string_view header_row(std::string_view text) {
+  std::size_t b = 0;
+  while (b < text.size() && text[b] == '#') {
+    const std::size_t nl = text.find('\n', b);
+    if (nl == std::string_view::npos) return {};
+    b = nl + 1;
+  }
+  return text.substr(b, text.find('\n', b) - b);
+}
+
 char guess_separator(std::string_view header) {
   std::size_t best = 0;
   char sep = ',';

@@ -13,6 +13,8 @@ std::vector<std::string_view> split_fields(std::string_view line, char sep);
 std::string_view trim(std::string_view s);
 // A finite or NaN number occupying the whole (trimmed) field; false for anything else.
 bool parse_double(std::string_view field, double* out);
+// The first line not starting with '#' (a header row after comment lines); empty if none.
+std::string_view header_row(std::string_view text);
 // Guess between ',', ';' and '\t' from a header line.
 char guess_separator(std::string_view header);
 
