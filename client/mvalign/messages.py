@@ -48,7 +48,8 @@ MAX_MESSAGE_BYTES = 64 << 20
 def _enum_names(enum: type) -> tuple:
     """The schema's enum (a generated class) as snake_case names indexed by value."""
     members = {v: k for k, v in vars(enum).items() if not k.startswith("_") and isinstance(v, int)}
-    assert sorted(members) == list(range(len(members))), f"{enum.__name__} values must run 0, 1, ..."
+    if sorted(members) != list(range(len(members))):
+        raise ValueError(f"{enum.__name__} values must run 0, 1, ...: the schema changed in a way this module does not read")
     return tuple(re.sub(r"(?<!^)(?=[A-Z])", "_", members[i]).lower() for i in range(len(members)))
 
 

@@ -9,15 +9,6 @@
 namespace mvalign {
 namespace {
 
-std::string quoted(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "\"";
-}
-
 std::string number(double v) {
   char b[32];
   std::snprintf(b, sizeof b, "%.10g", v);
@@ -99,16 +90,33 @@ Status SettingsTable::set(std::string_view name, const SettingValue& value, std:
   return Status::ok();
 }
 
+std::string toml_quoted(std::string_view s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(static_cast<unsigned char>(c)));
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
 std::string setting_as_toml(const SettingsTable::Field& field) {
   struct Show {
     std::string operator()(const double* v) const { return number(*v); }
     std::string operator()(const int* v) const { return std::to_string(*v); }
     std::string operator()(const std::uint32_t* v) const { return std::to_string(*v); }
     std::string operator()(const bool* v) const { return *v ? "true" : "false"; }
-    std::string operator()(const std::string* v) const { return quoted(*v); }
+    std::string operator()(const std::string* v) const { return toml_quoted(*v); }
     std::string operator()(const std::vector<std::string>* v) const {
       std::string s = "[";
-      for (std::size_t i = 0; i < v->size(); ++i) s += (i ? ", " : "") + quoted((*v)[i]);
+      for (std::size_t i = 0; i < v->size(); ++i) s += (i ? ", " : "") + toml_quoted((*v)[i]);
       return s + "]";
     }
     std::string operator()(const std::vector<double>* v) const {

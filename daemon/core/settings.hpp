@@ -46,6 +46,8 @@ class SettingsTable {
   std::vector<Setting> settings_;
 };
 
+// A TOML basic string: quotes, backslashes and control characters escaped.
+std::string toml_quoted(std::string_view s);
 // A value as TOML (strings quoted, lists in brackets).
 std::string setting_as_toml(const SettingsTable::Field& field);
 

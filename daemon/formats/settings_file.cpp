@@ -42,11 +42,7 @@ Status apply_setting_override(const SettingsTable& t, const std::string& o) {
   if (eq == std::string::npos || eq == 0) return invalid_argument("--set " + o + ": expected section.key=value");
   const std::string name = o.substr(0, eq), value = o.substr(eq + 1);
   Result<json::Value> v = toml::parse("v = " + value);
-  if (!v) {
-    std::string quoted = "\"";
-    for (char c : value) quoted += (c == '"' || c == '\\') ? std::string("\\") + c : std::string(1, c);
-    v = toml::parse("v = " + quoted + "\"");
-  }
+  if (!v) v = toml::parse("v = " + toml_quoted(value));
   if (!v) return invalid_argument("--set " + o + ": " + v.status().message());
   return t.set(name, value_of(*v->find("v")), "--set");
 }

@@ -66,7 +66,7 @@ TEST(Settings, ErrorsNameWhereAndTheKey) {
 
 TEST(Settings, DescribeIsTomlThatReadsBackToTheSameValues) {
   Fields f;
-  f.name = "with \"quotes\" and \\";
+  f.name = "with \"quotes\", \\, a tab\tand a newline\n";
   f.rate_hz = 0.1;
   const SettingsTable t = table_of(&f);
   const std::string text = t.describe("test");
