@@ -35,8 +35,6 @@ constexpr std::array kFormats = {
 
 }  // namespace
 
-std::span<const KeypointFormat> keypoint_formats() { return kFormats; }
-
 const KeypointFormat* keypoint_format_of(const KeypointProbe& probe) {
   for (const KeypointFormat& f : kFormats)
     if (f.recognises(probe)) return &f;

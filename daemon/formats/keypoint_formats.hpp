@@ -4,7 +4,6 @@
 #pragma once
 
 #include <filesystem>
-#include <span>
 #include <string>
 #include <string_view>
 
@@ -35,8 +34,7 @@ struct KeypointFormat {
   Result<KeypointSequence> (*read)(const std::filesystem::path& path, const KeypointReadOptions& options);
 };
 
-// In the order they are tried: the first that recognises a path reads it.
-std::span<const KeypointFormat> keypoint_formats();
+// The formats are tried in the order of their table: the first that recognises a path reads it.
 const KeypointFormat* keypoint_format_of(const KeypointProbe& probe);
 const KeypointFormat* keypoint_format_of(const std::filesystem::path& path);  // probes it
 // What the formats look like, for a message that none recognised a path.

@@ -28,7 +28,7 @@ const char* file_kind_name(FileKind kind);
 Result<MocapSequence> load_mocap(const std::filesystem::path& path, const MocapLoadOptions& options = {});
 // Labelled markers from C3D, TRC or CSV (not BVH, which has joints only).
 Result<MarkerSequence> load_markers(const std::filesystem::path& path, const MocapLoadOptions& options = {});
-// 2D keypoints in any format of keypoint_formats() (OpenPose JSON, keypoints CSV, MediaPipe).
+// 2D keypoints in any format of formats/keypoint_formats.cpp (OpenPose JSON, keypoints CSV, MediaPipe).
 Result<KeypointSequence> load_keypoints(const std::filesystem::path& path, const KeypointReadOptions& options = {});
 
 }  // namespace mvalign

@@ -109,7 +109,7 @@ TEST(WindowScheduleAndAcquireQueue, OneStepInFlightAndStaleAnswersDropped) {
   EXPECT_TRUE(w.out());
   w.redo();
   EXPECT_EQ(w.next(), 105) << "prepared again, unchanged";
-  w.back();
+  w.done();
   EXPECT_FALSE(w.out());
 
   AcquireQueue q;

@@ -103,7 +103,7 @@ std::vector<double> OnlineAligner::synced_mocap_time_s(std::int64_t first, int c
 
 void OnlineAligner::start_epoch() {
   ++epoch_;
-  windows_.drop();
+  windows_.done();
   acquisitions_.clear();
   camera_.drop_in_flight();
 }
@@ -224,7 +224,7 @@ std::int64_t OnlineAligner::reacquire_at() const {
 
 std::vector<AlignmentResult> OnlineAligner::apply_window(WindowSolution w) {
   if (w.epoch != epoch_ || !windows_.out()) return {};  // stale: reset, acquired again, flushed
-  windows_.back();
+  windows_.done();
   const std::int64_t last = std::min(w.end, w.end + options_.step_frames - 1 - commit_lag());
   if (w.ok && w.anchor >= ledger_.first()) {
     update_lock(w, last);

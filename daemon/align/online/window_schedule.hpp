@@ -16,8 +16,7 @@ class WindowSchedule {
   std::int64_t next() const { return last_ + step_frames_; }
   bool out() const { return out_; }                      // a step handed out and not yet back
   std::int64_t hand_out() { out_ = true; return last_ = next(); }  // the next step goes out: its frame
-  void back() { out_ = false; }                          // its answer came back
-  void drop() { out_ = false; }                          // its answer will be stale (a new epoch)
+  void done() { out_ = false; }                          // its answer came back, or will be stale (a new epoch)
   void redo() { last_ -= step_frames_; }                 // the step in flight is to be prepared again
 
  private:
