@@ -8,7 +8,7 @@ target_link_libraries(mvalign_sim PUBLIC mvalign_core mvalign_formats mvalign_io
 # Replay over ZeroMQ (faults are pure; the replayer owns the socket).
 add_library(mvalign_replay STATIC replay/faults.cpp replay/replayer.cpp)
 target_include_directories(mvalign_replay PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(mvalign_replay PUBLIC mvalign_io PRIVATE PkgConfig::ZMQ mvalign_warnings)
+target_link_libraries(mvalign_replay PUBLIC mvalign_io PRIVATE mvalign_transport mvalign_warnings)
 
 add_library(mvalign_sim_app STATIC app/replay_command.cpp app/synth_command.cpp)
 target_link_libraries(mvalign_sim_app PUBLIC mvalign_sim mvalign_replay PRIVATE mvalign_warnings)

@@ -19,8 +19,9 @@ from mvalign.messages import (
     TruthFrame,
     VideoFrame,
     decode,
-    encode_control_request,
 )
+from mvalign.encoders import encode, encode_control_request, topic_of
+from mvalign import topics
 from mvalign.live import ControlClient, CurveKeys, DaemonError, Endpoints, StreamHealth, Subscriber
 from mvalign.results import ResultTable, open_results, read_alignment
 from mvalign.recording import Recording, RecordingWriter
@@ -28,7 +29,7 @@ from mvalign.recording import Recording, RecordingWriter
 __all__ = [
     "MvalignError", "JOINT_NAMES", "JOINT_COUNT", "BONES", "AlignmentResult", "ControlReply", "ControlRequest",
     "DecodeError", "Header", "Heartbeat", "KeypointFrame", "Message", "MocapFrame", "Status",
-    "SyncEvent", "TruthFrame", "VideoFrame", "decode", "encode_control_request",
+    "SyncEvent", "TruthFrame", "VideoFrame", "decode", "encode", "encode_control_request", "topic_of", "topics",
     "ControlClient", "CurveKeys", "DaemonError", "Endpoints", "StreamHealth", "Subscriber",
     "ResultTable", "open_results", "read_alignment", "Recording", "RecordingWriter",
 ]

@@ -16,7 +16,8 @@ import zmq
 import zmq.asyncio
 
 from mvalign.live import CurveKeys, Endpoints, book, no_reply, reply_to, subscribe
-from mvalign.messages import ControlReply, Message, encode_control_request
+from mvalign.encoders import encode_control_request
+from mvalign.messages import ControlReply, Message
 
 
 class AsyncSubscriber:

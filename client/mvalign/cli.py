@@ -14,6 +14,7 @@ import zmq
 
 from mvalign.live import ControlClient, CurveKeys, DaemonError, Endpoints, Subscriber
 from mvalign.messages import AlignmentResult, Status
+from mvalign import topics
 
 
 def _endpoints(a) -> Endpoints:
@@ -64,7 +65,7 @@ def cmd_status(a) -> int:
         print(f"mvalign-client: {err}", file=sys.stderr)
         return 2
     print(f"mvalignd {reply.state}: {reply.message}")
-    with Subscriber(e.status, "/status", curve=_curve(a)) as sub:
+    with Subscriber(e.status, topics.STATUS, curve=_curve(a)) as sub:
         m = sub.receive(timeout_s=a.timeout)
     if m is None:
         print(f"(no Status on {e.status} within {a.timeout:g} s)")
@@ -76,8 +77,8 @@ def cmd_status(a) -> int:
 def cmd_watch(a) -> int:
     """A live text view, redrawn twice a second until Ctrl-C (or --duration)."""
     e = _endpoints(a)
-    results = Subscriber(e.results, "/results", curve=_curve(a))
-    status = Subscriber(e.status, "/status", curve=_curve(a))
+    results = Subscriber(e.results, topics.RESULTS, curve=_curve(a))
+    status = Subscriber(e.status, topics.STATUS, curve=_curve(a))
     poller = zmq.Poller()
     poller.register(results.socket, zmq.POLLIN)
     poller.register(status.socket, zmq.POLLIN)
@@ -140,13 +141,13 @@ def cmd_record(a) -> int:
     """Results and status (and preview frames with --with-preview) into an MCAP file, until Ctrl-C."""
     from mvalign.recording import RecordingWriter
     e = _endpoints(a)
-    subs = [Subscriber(e.results, "/results", curve=_curve(a)), Subscriber(e.status, "/status", curve=_curve(a))]
+    subs = [Subscriber(e.results, topics.RESULTS, curve=_curve(a)), Subscriber(e.status, topics.STATUS, curve=_curve(a))]
     if a.with_preview:
-        subs.append(Subscriber(e.preview, "/preview", curve=_curve(a)))
+        subs.append(Subscriber(e.preview, topics.PREVIEW, curve=_curve(a)))
     poller = zmq.Poller()
     for s in subs:
         poller.register(s.socket, zmq.POLLIN)
-    topic_of = {"/preview": "/video"}
+    topic_of = {topics.PREVIEW: topics.VIDEO}
     start = time.monotonic()
     with RecordingWriter(a.out, {"tool": "mvalign-client record", "daemon": e.results}) as w:
         try:

@@ -14,7 +14,8 @@ from typing import Iterator, Optional
 import zmq
 
 from mvalign.errors import MvalignError
-from mvalign.messages import ControlReply, DecodeError, Message, decode, encode_control_request
+from mvalign.encoders import encode_control_request
+from mvalign.messages import ControlReply, DecodeError, Message, decode
 
 
 @dataclass

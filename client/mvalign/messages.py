@@ -1,4 +1,4 @@
-"""Decoding and encoding of the mvalign Envelope (proto/mvalign.fbs).
+"""Decoding of the mvalign Envelope (proto/mvalign.fbs); mvalign.encoders is the other direction.
 
 The Python FlatBuffers runtime has no verifier, so every read happens inside one guard: a
 truncated or malformed buffer raises DecodeError naming what failed, never a stray IndexError.
@@ -12,7 +12,6 @@ import struct
 from dataclasses import dataclass, field
 from typing import Optional, Union
 
-import flatbuffers
 import numpy as np
 
 from mvalign.joints import JOINT_COUNT
@@ -117,6 +116,12 @@ class VideoFrame:
     stride_bytes: int
     camera_id: str
     data: bytes
+    device_frame_id: int = -1      # the source's own frame number (V4L2 sequence, GigE block id); -1 none
+    dropped_before: int = 0        # frames lost just before this one
+    source_dropped: int = 0        # lost so far before the host had them (driver, network, device)
+    capture_dropped: int = 0       # skipped so far by the capture process (its publisher was behind)
+    arrival_clock: str = "unknown"  # clock of arrival_t_ns when not `clock` ("unknown": the same)
+    full_size: tuple = (0, 0)      # the image's size before a preview downscale; (0, 0): width x height
 
 
 @dataclass
@@ -278,7 +283,9 @@ def _video(t) -> VideoFrame:
     data = f.DataAsNumpy()
     return VideoFrame(f.Index(), f.ExposureStartTNs() if f.ExposureStartKnown() else None, f.ArrivalTNs(),
                       _name(CLOCK_SOURCES, f.Clock()), f.Width(), f.Height(), _name(PIXEL_FORMATS, f.PixelFormat()),
-                      f.StrideBytes(), _str(f.CameraId()), bytes(data) if isinstance(data, np.ndarray) else b"")
+                      f.StrideBytes(), _str(f.CameraId()), bytes(data) if isinstance(data, np.ndarray) else b"",
+                      f.DeviceFrameId(), f.DroppedBefore(), f.SourceDropped(), f.CaptureDropped(),
+                      _name(CLOCK_SOURCES, f.ArrivalClock()), (f.FullWidth(), f.FullHeight()))
 
 
 def _sync(t) -> SyncEvent:
@@ -416,26 +423,3 @@ def decode(buf: bytes) -> Message:
     except (IndexError, struct.error, ValueError, TypeError, AttributeError, OverflowError) as e:
         raise DecodeError(f"malformed Envelope: {type(e).__name__}: {e}") from None
 
-
-def encode_control_request(seq: int, t_ns: int, source: str, request_id: int, command: str, argument: str = "") -> bytes:
-    """A ControlRequest Envelope, for the daemon's control socket."""
-    if command not in CONTROL_COMMANDS:
-        raise ValueError(f"unknown command {command!r}; one of {CONTROL_COMMANDS}")
-    b = flatbuffers.Builder(256)
-    arg = b.CreateString(argument)
-    _ControlRequest.Start(b)
-    _ControlRequest.AddRequestId(b, request_id)
-    _ControlRequest.AddCommand(b, CONTROL_COMMANDS.index(command))
-    _ControlRequest.AddArgument(b, arg)
-    req = _ControlRequest.End(b)
-    src = b.CreateString(source)
-    _Envelope.Start(b)
-    _Envelope.AddSeq(b, seq)
-    _Envelope.AddTNs(b, t_ns)
-    _Envelope.AddClock(b, CLOCK_SOURCES.index("host_monotonic"))
-    _Envelope.AddSource(b, src)
-    _Envelope.AddPayloadType(b, _Payload.ControlRequest)
-    _Envelope.AddPayload(b, req)
-    env = _Envelope.End(b)
-    b.Finish(env, file_identifier=FILE_IDENTIFIER)
-    return bytes(b.Output())

@@ -15,6 +15,7 @@ from mcap.writer import CompressionType, Writer
 
 from mvalign.messages import AlignmentResult, DecodeError, Message, Status, TruthFrame, VideoFrame, decode
 from mvalign.results import ResultTable
+from mvalign import topics
 
 SCHEMA_NAME = "mvalign.proto.Envelope"   # as the C++ recorder names it
 
@@ -60,17 +61,17 @@ class Recording:
                 self.truncated = True
 
     def results(self) -> ResultTable:
-        return ResultTable.from_results((r.message.payload for r in self.records(("/results",))
+        return ResultTable.from_results((r.message.payload for r in self.records((topics.RESULTS,))
                                          if isinstance(r.message.payload, AlignmentResult)), str(self.path))
 
     def statuses(self) -> list:
-        return [r.message.payload for r in self.records(("/status",)) if isinstance(r.message.payload, Status)]
+        return [r.message.payload for r in self.records((topics.STATUS,)) if isinstance(r.message.payload, Status)]
 
     def truth(self) -> list:
-        return [r.message.payload for r in self.records(("/truth",)) if isinstance(r.message.payload, TruthFrame)]
+        return [r.message.payload for r in self.records((topics.TRUTH,)) if isinstance(r.message.payload, TruthFrame)]
 
     def video_frames(self) -> Iterator[VideoFrame]:
-        for r in self.records(("/video",)):
+        for r in self.records((topics.VIDEO,)):
             if isinstance(r.message.payload, VideoFrame):
                 yield r.message.payload
 

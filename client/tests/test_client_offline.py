@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import mvalign
+import mvalign.encoders
 from mvalign.images import browser_image, png, to_rgb
 from mvalign.live import StreamHealth
 from mvalign.plots import plot_all
@@ -192,7 +193,7 @@ def test_enum_names_come_from_the_generated_schema_and_errors_share_a_root():
     from mvalign.proto.ResultState import ResultState
     assert messages.PIXEL_FORMATS[PixelFormat.BayerRggb8] == "bayer_rggb8" and messages.PIXEL_FORMATS[PixelFormat.H264] == "h264"
     assert messages.RESULT_STATES[ResultState.Committed] == "committed"
-    request = messages.encode_control_request(1, 0, "test", 7, "recording_start")  # encoding by a generated name
+    request = mvalign.encoders.encode_control_request(1, 0, "test", 7, "recording_start")  # encoding by a generated name
     assert mvalign.decode(request).payload.command == "recording_start"
     for error in (mvalign.DecodeError, mvalign.DaemonError):
         assert issubclass(error, mvalign.MvalignError)

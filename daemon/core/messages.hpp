@@ -17,7 +17,7 @@
 
 namespace mvalign {
 
-enum class ClockSource : std::uint8_t { kUnknown = 0, kHostMonotonic, kHostRealtime, kSyncBox, kDevice, kPtp, kSimulated };
+enum class ClockSource : std::uint8_t { kUnknown = 0, kHostMonotonic, kHostRealtime, kSyncBox, kDevice, kPtp, kSimulated, kMediaTime };
 
 struct Timecode {
   std::uint8_t hours = 0, minutes = 0, seconds = 0, frames = 0;
@@ -80,6 +80,12 @@ struct VideoFrame {
   std::uint32_t stride_bytes = 0;
   std::string camera_id;
   std::vector<std::uint8_t> data;
+  std::int64_t device_frame_id = -1;     // the source's own frame number; -1 none
+  std::uint32_t dropped_before = 0;      // lost just before this one (a gap in device_frame_id)
+  std::uint64_t source_dropped = 0;      // lost so far before the host had them
+  std::uint64_t capture_dropped = 0;     // skipped so far by the capture process
+  ClockSource arrival_clock = ClockSource::kUnknown;  // of arrival_t_ns when not `clock`
+  std::uint32_t full_width = 0, full_height = 0;      // before a preview downscale; 0: width x height
 };
 
 struct SyncEvent {

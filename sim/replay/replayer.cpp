@@ -5,38 +5,16 @@
 #include <thread>
 #include <zmq.hpp>
 
+#include "io/transport/publisher.hpp"
+
 namespace mvalign::sim {
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// Binds an XPUB that keeps messages rather than drop them at the high-water mark.
-zmq::socket_t open_publisher(zmq::context_t& ctx, const ReplayOptions& o) {
-  zmq::socket_t s(ctx, zmq::socket_type::xpub);
-  s.set(zmq::sockopt::xpub_nodrop, 1);
-  s.set(zmq::sockopt::sndhwm, o.send_hwm);
-  s.set(zmq::sockopt::linger, 2000);
-  s.bind(o.endpoint);
-  return s;
-}
-
-// Waits for a subscription (XPUB hands them to us as messages starting with byte 1).
-bool wait_for_subscriber(zmq::socket_t& s, double seconds, const std::atomic<bool>* stop) {
-  const auto until = Clock::now() + std::chrono::duration<double>(seconds);
-  while (Clock::now() < until && !(stop && *stop)) {
-    zmq::pollitem_t item{s.handle(), 0, ZMQ_POLLIN, 0};
-    zmq::poll(&item, 1, std::chrono::milliseconds(50));
-    if (!(item.revents & ZMQ_POLLIN)) continue;
-    zmq::message_t m;
-    if (s.recv(m, zmq::recv_flags::dontwait) && m.size() > 0 && static_cast<const std::uint8_t*>(m.data())[0] == 1) return true;
-  }
-  return false;
-}
-
-void drain_subscriptions(zmq::socket_t& s) {
-  zmq::message_t m;
-  while (s.recv(m, zmq::recv_flags::dontwait)) {
-  }
+// An XPUB bound like a mocap server's that keeps messages rather than drop them at the high-water mark.
+Result<transport::Publisher> open_publisher(zmq::context_t& ctx, const ReplayOptions& o) {
+  return transport::Publisher::open(ctx, {.endpoint = o.endpoint, .send_hwm = o.send_hwm, .keep_all = true, .linger_ms = 2000}, "mvalign-sim");
 }
 
 }  // namespace
@@ -86,8 +64,10 @@ Result<ReplayReport> replay(const MessageSource& next, const ReplayOptions& o) {
   ReplayReport report;
   try {
     zmq::context_t ctx(1);
-    zmq::socket_t pub = open_publisher(ctx, o);
-    if (!wait_for_subscriber(pub, o.wait_subscriber_s, o.stop))
+    Result<transport::Publisher> opened = open_publisher(ctx, o);
+    if (!opened) return opened.status();
+    transport::Publisher pub = std::move(*opened);
+    if (!pub.wait_for_subscriber(o.wait_subscriber_s, o.stop))
       return Status(ErrorCode::kFailedPrecondition, o.endpoint + ": no subscriber within " + std::to_string(o.wait_subscriber_s) + " s");
     FaultInjector faults(o.faults, o.seed);
     const Clock::time_point start = Clock::now();
@@ -95,20 +75,17 @@ Result<ReplayReport> replay(const MessageSource& next, const ReplayOptions& o) {
     std::uint64_t last_ns = 0;
 
     auto send = [&](const recording::RecordedMessage& m) -> Status {
-      const auto give_up = Clock::now() + std::chrono::duration<double>(o.receiver_timeout_s);
-      for (;;) {
-        if (pub.send(zmq::buffer(m.topic), zmq::send_flags::sndmore | zmq::send_flags::dontwait)) {
-          pub.send(zmq::buffer(m.envelope), zmq::send_flags::none);
+      const std::span<const std::uint8_t> bytes(reinterpret_cast<const std::uint8_t*>(m.envelope.data()), m.envelope.size());
+      // Timed, a full queue loses the message, as a live source would; as fast as possible, it waits.
+      for (const auto give_up = Clock::now() + std::chrono::duration<double>(o.receiver_timeout_s);;) {
+        if (pub.send(m.topic, bytes, o.speed > 0 ? 0.0 : 0.1)) {
           ++report.sent[m.topic];
           return Status::ok();
         }
-        if (o.speed > 0) {  // timed: a full queue loses the message, as a live source would
+        if (o.speed > 0) {
           ++report.not_taken;
           return Status::ok();
         }
-        drain_subscriptions(pub);
-        zmq::pollitem_t item{pub.handle(), 0, ZMQ_POLLOUT, 0};
-        zmq::poll(&item, 1, std::chrono::milliseconds(20));
         if (Clock::now() > give_up || (o.stop && *o.stop))
           return Status(ErrorCode::kFailedPrecondition, o.endpoint + ": the receiver took nothing for " + std::to_string(o.receiver_timeout_s) + " s");
       }
@@ -132,8 +109,10 @@ Result<ReplayReport> replay(const MessageSource& next, const ReplayOptions& o) {
       if (restart) {
         pub.close();
         std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the publisher is down for a moment
-        pub = open_publisher(ctx, o);
-        wait_for_subscriber(pub, o.wait_subscriber_s, o.stop);
+        Result<transport::Publisher> again = open_publisher(ctx, o);
+        if (!again) return again.status();
+        pub = std::move(*again);
+        pub.wait_for_subscriber(o.wait_subscriber_s, o.stop);
       }
       for (const auto& x : out) MVALIGN_RETURN_IF_ERROR(send(x));
     }

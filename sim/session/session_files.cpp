@@ -101,7 +101,7 @@ std::vector<recording::RecordedMessage> session_messages(const Session& s) {
       frame.joint_in_world_m[static_cast<std::size_t>(j)] = m.pos(f, joint_at(j)).cast<float>();
       frame.occluded[static_cast<std::size_t>(j)] = !m.has(f, joint_at(j));
     }
-    out.push_back(envelope(recording::kMocapTopic, to_ns(f / m.rate_hz), static_cast<std::uint64_t>(f), "sim-mocap", frame));
+    out.push_back(envelope(transport::kMocapTopic, to_ns(f / m.rate_hz), static_cast<std::uint64_t>(f), "sim-mocap", frame));
     if (sync) edges.emplace_back(to_ns(f / m.rate_hz), sync_edge(1, f, f / m.rate_hz));
   }
   std::size_t other = 0;
@@ -121,7 +121,7 @@ std::vector<recording::RecordedMessage> session_messages(const Session& s) {
     k.persons.push_back({0, row_keypoints(s.seen.detected, row)});
     for (; other < s.seen.others.size() && s.seen.others[other].row <= row; ++other)
       if (s.seen.others[other].row == row) k.persons.push_back({1, s.seen.others[other].keypoints});
-    out.push_back(envelope(recording::kKeypointsTopic, to_ns(d.true_time_s), static_cast<std::uint64_t>(i), "sim-detector", k));
+    out.push_back(envelope(transport::kKeypointsTopic, to_ns(d.true_time_s), static_cast<std::uint64_t>(i), "sim-detector", k));
     TruthFrame t;
     t.video_frame_index = d.index;
     t.video_time_s = d.true_time_s;
@@ -131,10 +131,10 @@ std::vector<recording::RecordedMessage> session_messages(const Session& s) {
     for (int j = 0; j < kJointCount; ++j) t.hidden[static_cast<std::size_t>(j)] = s.seen.hidden[i * kJointCount + static_cast<std::size_t>(j)] != 0;
     t.dropped_before = d.dropped_before;
     t.duplicate = d.duplicate;
-    out.push_back(envelope(recording::kTruthTopic, to_ns(d.true_time_s), static_cast<std::uint64_t>(i), "sim-truth", t));
+    out.push_back(envelope(transport::kTruthTopic, to_ns(d.true_time_s), static_cast<std::uint64_t>(i), "sim-truth", t));
   }
   std::stable_sort(edges.begin(), edges.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  for (std::size_t e = 0; e < edges.size(); ++e) out.push_back(envelope(recording::kSyncTopic, edges[e].first, e, "sim-sync", edges[e].second));
+  for (std::size_t e = 0; e < edges.size(); ++e) out.push_back(envelope(transport::kSyncTopic, edges[e].first, e, "sim-sync", edges[e].second));
   std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.log_time_ns < b.log_time_ns; });
   return out;
 }

@@ -73,7 +73,7 @@ void bench_replay(double speed) {
   const sim::Session s = five_minutes();
   std::vector<recording::RecordedMessage> messages;
   for (auto& m : sim::session_messages(s))
-    if (m.topic == recording::kMocapTopic || m.topic == recording::kKeypointsTopic) messages.push_back(std::move(m));
+    if (m.topic == transport::kMocapTopic || m.topic == transport::kKeypointsTopic) messages.push_back(std::move(m));
   const std::string endpoint = "tcp://127.0.0.1:5699";
   std::atomic<std::uint64_t> received{0};
   std::atomic<bool> done{false};

@@ -48,7 +48,7 @@ TEST(Recording, EveryMessageComesBackOnItsTopicInOrder) {
   ASSERT_EQ(back.size(), 3 * golden.size());
   for (std::size_t k = 0; k < back.size(); ++k) {
     const Message& want = golden[k % golden.size()].second;
-    EXPECT_EQ(back[k].topic, recording::topic_of(want.payload));
+    EXPECT_EQ(back[k].topic, transport::topic_of(want.payload));
     EXPECT_EQ(back[k].envelope, wire::encode(want));
     EXPECT_EQ(back[k].log_time_ns, 1000 * ((k / golden.size()) * 100 + k % golden.size()));
     ASSERT_TRUE(wire::decode(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(back[k].envelope.data()),

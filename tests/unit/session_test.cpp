@@ -208,9 +208,9 @@ TEST(Session, RecordingHoldsEveryStreamAndTheTruth) {
     last = m.log_time_ns;
     Result<Message> decoded = wire::decode(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(m.envelope.data()), m.envelope.size()));
     ASSERT_TRUE(decoded) << decoded.status().message();
-    if (m.topic == recording::kMocapTopic) ++mocap;
-    if (m.topic == recording::kKeypointsTopic) ++keypoints;
-    if (m.topic == recording::kTruthTopic) {
+    if (m.topic == transport::kMocapTopic) ++mocap;
+    if (m.topic == transport::kKeypointsTopic) ++keypoints;
+    if (m.topic == transport::kTruthTopic) {
       const TruthFrame& t = std::get<TruthFrame>(decoded->payload);
       EXPECT_DOUBLE_EQ(t.mocap_time_s, s.true_mocap_time_s[truth]);
       ++truth;

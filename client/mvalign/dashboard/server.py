@@ -19,6 +19,7 @@ from mvalign.dashboard.view import SessionView
 from mvalign.live import CurveKeys, Endpoints, Subscriber
 from mvalign.messages import AlignmentResult, Status, VideoFrame
 from mvalign.recording import Recording
+from mvalign import topics
 
 
 class LiveSource(threading.Thread):
@@ -31,9 +32,9 @@ class LiveSource(threading.Thread):
 
     def run(self) -> None:
         ctx = zmq.Context.instance()
-        subs = [Subscriber(self.endpoints.results, "/results", curve=self.curve, context=ctx),
-                Subscriber(self.endpoints.status, "/status", curve=self.curve, context=ctx),
-                Subscriber(self.endpoints.preview, "/preview", curve=self.curve, latest_only=True, context=ctx)]
+        subs = [Subscriber(self.endpoints.results, topics.RESULTS, curve=self.curve, context=ctx),
+                Subscriber(self.endpoints.status, topics.STATUS, curve=self.curve, context=ctx),
+                Subscriber(self.endpoints.preview, topics.PREVIEW, curve=self.curve, latest_only=True, context=ctx)]
         poller = zmq.Poller()
         for s in subs:
             poller.register(s.socket, zmq.POLLIN)
@@ -71,7 +72,7 @@ def load_recording(view: SessionView, path) -> None:
     """Fills the view with a whole recording (results, the last status, up to max_images video frames)."""
     rec = Recording(path)
     videos = []
-    for r in rec.records(("/results", "/status", "/video")):
+    for r in rec.records((topics.RESULTS, topics.STATUS, topics.VIDEO)):
         p = r.message.payload
         if isinstance(p, AlignmentResult):
             view.add_result(p)

@@ -10,3 +10,4 @@ class ClockSource(object):
     Device = 4
     Ptp = 5
     Simulated = 6
+    MediaTime = 7

@@ -125,7 +125,56 @@ class VideoFrame(object):
         o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(24))
         return o == 0
 
-def VideoFrameStart(builder): builder.StartObject(11)
+    # VideoFrame
+    def DeviceFrameId(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(26))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Int64Flags, o + self._tab.Pos)
+        return -1
+
+    # VideoFrame
+    def DroppedBefore(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(28))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Uint32Flags, o + self._tab.Pos)
+        return 0
+
+    # VideoFrame
+    def SourceDropped(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(30))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Uint64Flags, o + self._tab.Pos)
+        return 0
+
+    # VideoFrame
+    def CaptureDropped(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(32))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Uint64Flags, o + self._tab.Pos)
+        return 0
+
+    # VideoFrame
+    def ArrivalClock(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(34))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Uint8Flags, o + self._tab.Pos)
+        return 0
+
+    # VideoFrame
+    def FullWidth(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(36))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Uint32Flags, o + self._tab.Pos)
+        return 0
+
+    # VideoFrame
+    def FullHeight(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(38))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Uint32Flags, o + self._tab.Pos)
+        return 0
+
+def VideoFrameStart(builder): builder.StartObject(18)
 def Start(builder):
     return VideoFrameStart(builder)
 def VideoFrameAddIndex(builder, index): builder.PrependInt64Slot(0, index, 0)
@@ -164,6 +213,27 @@ def AddData(builder, data):
 def VideoFrameStartDataVector(builder, numElems): return builder.StartVector(1, numElems, 1)
 def StartDataVector(builder, numElems):
     return VideoFrameStartDataVector(builder, numElems)
+def VideoFrameAddDeviceFrameId(builder, deviceFrameId): builder.PrependInt64Slot(11, deviceFrameId, -1)
+def AddDeviceFrameId(builder, deviceFrameId):
+    return VideoFrameAddDeviceFrameId(builder, deviceFrameId)
+def VideoFrameAddDroppedBefore(builder, droppedBefore): builder.PrependUint32Slot(12, droppedBefore, 0)
+def AddDroppedBefore(builder, droppedBefore):
+    return VideoFrameAddDroppedBefore(builder, droppedBefore)
+def VideoFrameAddSourceDropped(builder, sourceDropped): builder.PrependUint64Slot(13, sourceDropped, 0)
+def AddSourceDropped(builder, sourceDropped):
+    return VideoFrameAddSourceDropped(builder, sourceDropped)
+def VideoFrameAddCaptureDropped(builder, captureDropped): builder.PrependUint64Slot(14, captureDropped, 0)
+def AddCaptureDropped(builder, captureDropped):
+    return VideoFrameAddCaptureDropped(builder, captureDropped)
+def VideoFrameAddArrivalClock(builder, arrivalClock): builder.PrependUint8Slot(15, arrivalClock, 0)
+def AddArrivalClock(builder, arrivalClock):
+    return VideoFrameAddArrivalClock(builder, arrivalClock)
+def VideoFrameAddFullWidth(builder, fullWidth): builder.PrependUint32Slot(16, fullWidth, 0)
+def AddFullWidth(builder, fullWidth):
+    return VideoFrameAddFullWidth(builder, fullWidth)
+def VideoFrameAddFullHeight(builder, fullHeight): builder.PrependUint32Slot(17, fullHeight, 0)
+def AddFullHeight(builder, fullHeight):
+    return VideoFrameAddFullHeight(builder, fullHeight)
 def VideoFrameEnd(builder): return builder.EndObject()
 def End(builder):
     return VideoFrameEnd(builder)

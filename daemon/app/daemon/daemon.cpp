@@ -11,21 +11,19 @@
 
 #include "align/online/online_aligner.hpp"
 #include "app/daemon/step_worker.hpp"
-#include "app/daemon/stream_monitor.hpp"
 #include "formats/calibration.hpp"
 #include "formats/load.hpp"
 #include "io/recording/session_recording.hpp"
+#include "io/transport/input_hub.hpp"
+#include "io/transport/publisher.hpp"
 #include "io/wire/envelope_codec.hpp"
 
 namespace mvalign::daemon {
 namespace {
 
-std::int64_t monotonic_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-std::int64_t wall_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
+using transport::InputStream;
+using transport::monotonic_ns;
+std::int64_t wall_ns() { return transport::realtime_ns(); }
 
 std::span<const std::uint8_t> bytes_of(const zmq::message_t& m) {
   return {static_cast<const std::uint8_t*>(m.data()), m.size()};
@@ -43,25 +41,6 @@ DaemonState state_of(OnlineState s) {
   return DaemonState::kIdle;
 }
 
-// A sender clock that jumps: a step in its timestamps far from the stream's usual step.
-class ClockWatch {
- public:
-  std::optional<double> on(std::int64_t sender_ns) {
-    std::optional<double> jump;
-    if (last_ns_ != 0) {
-      const double step_s = (sender_ns - last_ns_) * 1e-9;
-      if (typical_s_ > 0 && std::abs(step_s - typical_s_) > 0.5 + 10 * typical_s_) jump = step_s - typical_s_;
-      else typical_s_ = typical_s_ > 0 ? 0.95 * typical_s_ + 0.05 * step_s : step_s;
-    }
-    last_ns_ = sender_ns;
-    return jump;
-  }
-
- private:
-  std::int64_t last_ns_ = 0;
-  double typical_s_ = 0;
-};
-
 constexpr const char* kStepsDoneEndpoint = "inproc://mvalignd-steps-done";
 
 class DaemonImpl final : public Daemon {
@@ -77,9 +56,7 @@ class DaemonImpl final : public Daemon {
       return loop(stop);
     } catch (const zmq::error_t& e) {
       close_recording();
-      results_.close();
-      status_.close();
-      preview_.close();
+      close_outputs();
       return Status(ErrorCode::kIo, std::string("ZeroMQ: ") + e.what());
     }
   }
@@ -87,31 +64,18 @@ class DaemonImpl final : public Daemon {
  private:
   Status loop(const std::atomic<bool>& stop) {
     zmq::context_t& ctx = ctx_;
-    std::vector<zmq::socket_t> inputs;
-    for (const std::string& e : config_.input_endpoints) {
-      zmq::socket_t s(ctx, zmq::socket_type::sub);
-      s.set(zmq::sockopt::rcvhwm, 100000);
-      s.set(zmq::sockopt::linger, 0);
-      s.connect(e);
-      s.set(zmq::sockopt::subscribe, "");
-      inputs.push_back(std::move(s));
-    }
-    auto bind_pub = [&](const std::string& endpoint, int hwm) {
-      zmq::socket_t s(ctx, zmq::socket_type::pub);
-      s.set(zmq::sockopt::sndhwm, hwm);
-      s.set(zmq::sockopt::linger, 500);
-      secure(s);
-      s.bind(endpoint);
-      return s;
-    };
+    Result<transport::InputHub> hub = transport::InputHub::open(ctx, config_.input_endpoints, 100000,
+                                                                [this](const std::string& kind, const std::string& detail) { note(kind, detail); });
+    if (!hub) return hub.status();
+    inputs_ = std::move(*hub);
     // An acquisition commits its whole window at once, and the frames that came while it ran
     // follow as fast as the window steps catch up: the queue must hold that burst. The longest is
     // an acquisition that waited for a confident offset (3 x acquire_s) on a replay faster than
     // real time.
     const int burst = static_cast<int>(2 * (3 * config_.alignment.acquire_s + 5) * config_.alignment.video_rate_hz);
-    results_ = bind_pub(config_.results_endpoint, std::max(config_.send_hwm, burst));
-    status_ = bind_pub(config_.status_endpoint, 100);
-    preview_ = bind_pub(config_.preview_endpoint, 2);  // latest-frame semantics: a slow viewer skips
+    MVALIGN_RETURN_IF_ERROR(bind_output(&results_, config_.results_endpoint, std::max(config_.send_hwm, burst)));
+    MVALIGN_RETURN_IF_ERROR(bind_output(&status_, config_.status_endpoint, 100));
+    MVALIGN_RETURN_IF_ERROR(bind_output(&preview_, config_.preview_endpoint, 2));  // latest-frame semantics: a slow viewer skips
     zmq::socket_t control(ctx, zmq::socket_type::router);
     control.set(zmq::sockopt::linger, 0);
     secure(control);
@@ -124,7 +88,7 @@ class DaemonImpl final : public Daemon {
     steps_done.set(zmq::sockopt::linger, 0);
     steps_done.bind(kStepsDoneEndpoint);
     std::vector<zmq::pollitem_t> items;
-    for (auto& s : inputs) items.push_back({s.handle(), 0, ZMQ_POLLIN, 0});
+    inputs_.append_poll_items(&items);
     items.push_back({steps_done.handle(), 0, ZMQ_POLLIN, 0});
     items.push_back({control.handle(), 0, ZMQ_POLLIN, 0});
     while (!stop) {
@@ -137,23 +101,20 @@ class DaemonImpl final : public Daemon {
       }
       const std::int64_t polled = monotonic_ns();
       bool had_input = false;
-      for (std::size_t i = 0; i < inputs.size(); ++i) {
+      for (std::size_t i = 0; i < inputs_.size(); ++i) {
         if (!(items[i].revents & ZMQ_POLLIN)) continue;
         had_input = true;
-        for (int n = 0; n < 1000; ++n) {  // drain, but let the status and control in regularly
-          std::vector<zmq::message_t> parts;
-          if (!recv_multipart(inputs[i], &parts)) break;
-          on_input(parts);
-        }
+        // Drain, but let the status and control in regularly.
+        inputs_.drain(i, monotonic_ns(), 1000, [this](const transport::Delivery& d) { on_input(d); });
       }
-      if (items[inputs.size()].revents & ZMQ_POLLIN)
+      if (items[inputs_.size()].revents & ZMQ_POLLIN)
         for (zmq::message_t m; steps_done.recv(m, zmq::recv_flags::dontwait);) {}
       if (items.back().revents & ZMQ_POLLIN) on_control(control);
       drive_steps();
       const std::int64_t now = monotonic_ns();
       // The end of the keypoint stream (or a stall): commit what is pending instead of waiting.
       // Judged when the poll returned with no input: a long step on this thread is not a stall.
-      if (!had_input && keypoints_.stalled(polled, config_.stall_s) && aligner_.video_rows() > 0 && !flushed_since_last_keypoints_) {
+      if (!had_input && inputs_.monitor(InputStream::kKeypoints).stalled(polled, config_.stall_s) && aligner_.video_rows() > 0 && !flushed_since_last_keypoints_) {
         publish_results(aligner_.flush(), false);
         flushed_since_last_keypoints_ = true;
       }
@@ -167,12 +128,10 @@ class DaemonImpl final : public Daemon {
     publish_status(monotonic_ns());
     close_recording();
     // The context waits for every socket: close ours before it goes.
-    for (auto& s : inputs) s.close();
+    inputs_.close();
     steps_done.close();
     control.close();
-    results_.close();
-    status_.close();
-    preview_.close();
+    close_outputs();
     return Status::ok();
   }
 
@@ -182,6 +141,19 @@ class DaemonImpl final : public Daemon {
     if (curve_secret_.empty()) return;
     s.set(zmq::sockopt::curve_server, true);
     s.set(zmq::sockopt::curve_secretkey, zmq::buffer(curve_secret_.data(), curve_secret_.size()));
+  }
+
+  Status bind_output(transport::Publisher* out, const std::string& endpoint, int hwm) {
+    Result<transport::Publisher> p = transport::Publisher::open(ctx_, {.endpoint = endpoint, .send_hwm = hwm, .curve_secret = curve_secret_}, config_.source_name);
+    if (!p) return p.status();
+    *out = std::move(*p);
+    return Status::ok();
+  }
+
+  void close_outputs() {
+    results_.close();
+    status_.close();
+    preview_.close();
   }
 
   // The aligner's steps on the workers: hand back what is done, hand out what is due. Results do
@@ -230,40 +202,18 @@ class DaemonImpl final : public Daemon {
     return aligner_.newest_frame();
   }
 
-  static bool recv_multipart(zmq::socket_t& s, std::vector<zmq::message_t>* parts) {
-    zmq::message_t m;
-    if (!s.recv(m, zmq::recv_flags::dontwait)) return false;
-    parts->push_back(std::move(m));
-    while (parts->back().more() && parts->size() < 8) {
-      zmq::message_t next;
-      if (!s.recv(next, zmq::recv_flags::none)) break;
-      parts->push_back(std::move(next));
-    }
-    return true;
-  }
-
-  void on_input(const std::vector<zmq::message_t>& parts) {
+  void on_input(const transport::Delivery& d) {
     const std::int64_t now = monotonic_ns();
-    // [topic, Envelope] or a bare Envelope.
-    const zmq::message_t& body = parts.back();
-    Result<Message> m = parts.size() <= 2 ? wire::decode(bytes_of(body)) : Result<Message>(parse_error("more than two message parts"));
-    if (!m) {
-      const std::string topic = parts.size() == 2 ? parts[0].to_string() : "";
-      monitor_for_topic(topic).on_rejected();
-      note("rejected buffers", "on '" + topic + "': " + m.status().message());
+    const Message* m = &d.message;
+    if (!d.stream) {  // not an input: another process's Status (a capture's camera lost ...) is passed on in ours
+      if (const auto* s = std::get_if<DaemonStatus>(&m->payload); s && m->header.source != config_.source_name)
+        upstream_[m->header.source] = s->message;
       return;
     }
-    StreamMonitor* monitor = monitor_for(m->payload);
-    if (!monitor) return;  // results, status, truth ...: not inputs
-    const Arrival a = monitor->on_message(m->header.source, m->header.seq, now);
-    if (a == Arrival::kDuplicate) return;
-    if (a == Arrival::kRestart) note("publisher restarted", "'" + m->header.source + "', sequence back to " + std::to_string(m->header.seq));
-    if (auto jump = clocks_[monitor].on(m->header.t_ns)) note("sender clock jumped", "'" + m->header.source + "' by " + std::to_string(*jump) + " s");
-    const bool is_video = std::holds_alternative<VideoFrame>(m->payload);
-    if (recorder_ && (!is_video || config_.record_video)) record(recording::topic_of(m->payload), bytes_of(body));
+    const bool is_video = *d.stream == InputStream::kVideo;
+    if (recorder_ && (!is_video || config_.record_video)) record(transport::topic_of(m->payload), d.envelope);
     if (is_video) {
-      preview_.send(zmq::buffer(std::string("/preview")), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
-      preview_.send(zmq::buffer(body.data(), body.size()), zmq::send_flags::dontwait);
+      preview_.send(transport::kPreviewTopic, d.envelope);
       return;
     }
     if (!running_) return;
@@ -297,10 +247,8 @@ class DaemonImpl final : public Daemon {
       r.stage_times.received_t_ns = it != received_at_.end() ? it->second : 0;
       r.stage_times.aligned_t_ns = now;
       r.stage_times.published_t_ns = now;
-      const std::string bytes = wire::encode(Message{{results_seq_++, wall_ns(), ClockSource::kHostRealtime, config_.source_name}, r});
-      results_.send(zmq::buffer(std::string("/results")), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
-      results_.send(zmq::buffer(bytes), zmq::send_flags::dontwait);
-      if (recorder_) record(recording::kResultsTopic, bytes_of(bytes));
+      const std::string bytes = results_.publish(r, wall_ns(), ClockSource::kHostRealtime);
+      if (recorder_ && !bytes.empty()) record(transport::kResultsTopic, bytes_of(bytes));
       if (count_latency) {
         // Frames the schedule commits before frame v + lag arrives count as no wait at all.
         auto due = received_at_.find(v + options_.lag_frames);
@@ -318,7 +266,7 @@ class DaemonImpl final : public Daemon {
     DaemonStatus s;
     s.state = running_ ? state_of(aligner_.state()) : DaemonState::kIdle;
     s.uptime_s = (now - started_ns_) * 1e-9;
-    for (const StreamMonitor* m : {&mocap_, &keypoints_, &video_, &sync_}) s.streams.push_back(m->stats(now, config_.stall_s));
+    s.streams = inputs_.stats(now, config_.stall_s);
     s.latencies = {{"align", static_cast<float>(align_ms_.percentile(0.5)), static_cast<float>(align_ms_.percentile(0.99))},
                    {"ingest_to_publish", static_cast<float>(ingest_ms_.percentile(0.5)), static_cast<float>(ingest_ms_.percentile(0.99))},
                    {"ingest_to_commit", static_cast<float>(commit_ms_.percentile(0.5)), static_cast<float>(commit_ms_.percentile(0.99))},
@@ -336,8 +284,8 @@ class DaemonImpl final : public Daemon {
     std::string msg = std::to_string(published_) + " results committed";
     if (reference_) msg += ", reference " + reference_->source.path;
     if (aligner_.relocalisations() > 0) msg += ", camera relocalised " + std::to_string(aligner_.relocalisations()) + " times";
-    for (const StreamMonitor* m : {&mocap_, &keypoints_})
-      if (m->stalled(now, config_.stall_s)) msg += ", " + m->stats(now, config_.stall_s).name + " stalled";
+    for (InputStream k : {InputStream::kMocap, InputStream::kKeypoints})
+      if (inputs_.monitor(k).stalled(now, config_.stall_s)) msg += std::string(", ") + transport::stream_name(k) + " stalled";
     if (aligner_.warp_locked()) {
       char line[96];
       std::snprintf(line, sizeof line, ", warp locked to a line (rate %+.0f ppm, sd %.1f ms)", (aligner_.warp_lock().rate() - 1) * 1e6, aligner_.warp_lock().residual_s() * 1e3);
@@ -347,16 +295,15 @@ class DaemonImpl final : public Daemon {
     if (aligner_.reacquisitions() > 0) msg += ", warp reacquired " + std::to_string(aligner_.reacquisitions()) + " times";
     if (aligner_.confirmed_losses() > 0) msg += ", warp confirmed after " + std::to_string(aligner_.confirmed_losses()) + " rises of the residuals";
     for (const auto& [kind, seen] : problems_) msg += "; " + kind + " x" + std::to_string(seen.first) + " (last: " + seen.second + ")";
+    for (const auto& [source, message] : upstream_) msg += "; " + source + ": " + message;
     s.message = msg;
-    const std::string bytes = wire::encode(Message{{status_seq_++, wall_ns(), ClockSource::kHostRealtime, config_.source_name}, s});
-    status_.send(zmq::buffer(std::string("/status")), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
-    status_.send(zmq::buffer(bytes), zmq::send_flags::dontwait);
-    if (recorder_) record(recording::kStatusTopic, bytes_of(bytes));
+    const std::string bytes = status_.publish(s, wall_ns(), ClockSource::kHostRealtime);
+    if (recorder_ && !bytes.empty()) record(transport::kStatusTopic, bytes_of(bytes));
   }
 
   void on_control(zmq::socket_t& control) {
     std::vector<zmq::message_t> parts;
-    while (recv_multipart(control, &parts)) {
+    while (transport::receive_multipart(control, &parts)) {
       // ROUTER: [identity, (empty,) request]
       ControlReply reply;
       Result<Message> m = parts.size() >= 2 ? wire::decode(bytes_of(parts.back())) : Result<Message>(parse_error("no request frame"));
@@ -365,13 +312,13 @@ class DaemonImpl final : public Daemon {
         reply.message = m ? "not a ControlRequest" : m.status().message();
       } else {
         reply = handle(std::get<ControlRequest>(m->payload));
-        if (recorder_) record(recording::kControlTopic, bytes_of(parts.back()));
+        if (recorder_) record(transport::kControlTopic, bytes_of(parts.back()));
       }
       reply.state = running_ ? state_of(aligner_.state()) : DaemonState::kIdle;
       const std::string bytes = wire::encode(Message{{control_seq_++, wall_ns(), ClockSource::kHostRealtime, config_.source_name}, reply});
       for (std::size_t i = 0; i + 1 < parts.size(); ++i) control.send(parts[i], zmq::send_flags::sndmore);
       control.send(zmq::buffer(bytes), zmq::send_flags::dontwait);
-      if (recorder_) record(recording::kControlTopic, bytes_of(bytes));
+      if (recorder_) record(transport::kControlTopic, bytes_of(bytes));
       parts.clear();
     }
   }
@@ -380,7 +327,7 @@ class DaemonImpl final : public Daemon {
     ControlReply reply{r.request_id, true, "", DaemonState::kIdle};
     switch (r.command) {
       case ControlCommand::kStateQuery:
-        reply.message = std::to_string(published_) + " results committed, " + std::to_string(keypoints_.received()) + " keypoint frames received";
+        reply.message = std::to_string(published_) + " results committed, " + std::to_string(inputs_.monitor(InputStream::kKeypoints).received()) + " keypoint frames received";
         break;
       case ControlCommand::kStart: running_ = true; reply.message = "running"; break;
       case ControlCommand::kStop: running_ = false; reply.message = "stopped: inputs are counted and recorded, not aligned"; break;
@@ -455,20 +402,6 @@ class DaemonImpl final : public Daemon {
     recorder_.reset();
   }
 
-  StreamMonitor* monitor_for(const Payload& p) {
-    if (std::holds_alternative<MocapFrame>(p)) return &mocap_;
-    if (std::holds_alternative<KeypointFrame>(p)) return &keypoints_;
-    if (std::holds_alternative<VideoFrame>(p)) return &video_;
-    if (std::holds_alternative<SyncEvent>(p)) return &sync_;
-    return nullptr;
-  }
-  StreamMonitor& monitor_for_topic(const std::string& topic) {
-    if (topic == recording::kMocapTopic) return mocap_;
-    if (topic == recording::kVideoTopic) return video_;
-    if (topic == recording::kSyncTopic) return sync_;
-    return keypoints_;  // unknown topics count against the keypoints, the stream that matters most
-  }
-
   DaemonConfig config_;
   OnlineAlignOptions options_;
   OnlineAligner aligner_;
@@ -476,15 +409,15 @@ class DaemonImpl final : public Daemon {
   std::string curve_secret_;  // 32 bytes, or empty: no CURVE
   bool running_ = true;
   zmq::context_t ctx_{1};  // before the sockets: destroyed after them
-  zmq::socket_t results_, status_, preview_;
+  transport::InputHub inputs_;
+  transport::Publisher results_, status_, preview_;
   std::optional<recording::Recorder> recorder_;
-  StreamMonitor mocap_{"mocap"}, keypoints_{"keypoints"}, video_{"video"}, sync_{"sync"};
-  std::map<const StreamMonitor*, ClockWatch> clocks_;
-  LatencySummary align_ms_, ingest_ms_, commit_ms_, window_ms_, camera_ms_, acquire_ms_;  // [ms]: per frame on the loop, beyond the lag (first result, committed), worker solves
+  std::map<std::string, std::string> upstream_;  // the latest Status message of each input process, by source
+  transport::LatencySummary align_ms_, ingest_ms_, commit_ms_, window_ms_, camera_ms_, acquire_ms_;  // [ms]: per frame on the loop, beyond the lag (first result, committed), worker solves
   std::int64_t first_unpublished_ = 0;  // frames before it have had a result
   std::map<std::int64_t, std::int64_t> received_at_;  // video frame -> when its keypoints arrived [ns]
   static constexpr std::size_t kMaxPendingFrames = 1 << 18;  // 73 minutes at 60 fps
-  std::uint64_t results_seq_ = 0, status_seq_ = 0, control_seq_ = 0, published_ = 0;
+  std::uint64_t control_seq_ = 0, published_ = 0;
   std::int64_t started_ns_ = 0;
   bool flushed_since_last_keypoints_ = false;
   std::map<std::string, std::pair<std::uint64_t, std::string>> problems_;

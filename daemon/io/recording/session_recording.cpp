@@ -9,22 +9,6 @@ extern const std::size_t kBfbsSize;
 
 namespace mvalign::recording {
 
-const char* topic_of(const Payload& payload) {
-  struct Topic {
-    const char* operator()(const MocapFrame&) const { return kMocapTopic; }
-    const char* operator()(const KeypointFrame&) const { return kKeypointsTopic; }
-    const char* operator()(const VideoFrame&) const { return kVideoTopic; }
-    const char* operator()(const SyncEvent&) const { return kSyncTopic; }
-    const char* operator()(const AlignmentResult&) const { return kResultsTopic; }
-    const char* operator()(const DaemonStatus&) const { return kStatusTopic; }
-    const char* operator()(const ControlRequest&) const { return kControlTopic; }
-    const char* operator()(const ControlReply&) const { return kControlTopic; }
-    const char* operator()(const Heartbeat&) const { return kStatusTopic; }
-    const char* operator()(const TruthFrame&) const { return kTruthTopic; }
-  };
-  return std::visit(Topic{}, payload);
-}
-
 Result<Recorder> Recorder::create(const std::filesystem::path& path, const std::map<std::string, std::string>& metadata) {
   Result<mcap::Writer> w = mcap::Writer::create(path);
   if (!w) return w.status();
@@ -50,7 +34,7 @@ Status Recorder::record(const std::string& topic, std::uint64_t log_time_ns, std
 
 Status Recorder::record(const Message& message, std::uint64_t log_time_ns) {
   const std::string bytes = wire::encode(message);
-  return record(topic_of(message.payload), log_time_ns,
+  return record(transport::topic_of(message.payload), log_time_ns,
                 std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()));
 }
 

@@ -14,21 +14,9 @@
 #include "core/messages.hpp"
 #include "core/status.hpp"
 #include "formats/mcap.hpp"
+#include "io/transport/topics.hpp"  // the channel names
 
 namespace mvalign::recording {
-
-// Topics of a session recording.
-inline constexpr const char* kMocapTopic = "/mocap";
-inline constexpr const char* kKeypointsTopic = "/keypoints";
-inline constexpr const char* kVideoTopic = "/video";
-inline constexpr const char* kSyncTopic = "/sync";
-inline constexpr const char* kTruthTopic = "/truth";
-inline constexpr const char* kResultsTopic = "/results";
-inline constexpr const char* kStatusTopic = "/status";
-inline constexpr const char* kControlTopic = "/control";
-
-// The topic a payload is recorded under.
-const char* topic_of(const Payload& payload);
 
 class Recorder {
  public:
@@ -36,7 +24,7 @@ class Recorder {
   static Result<Recorder> create(const std::filesystem::path& path, const std::map<std::string, std::string>& metadata = {});
   // One encoded Envelope on `topic`; channels appear on first use.
   Status record(const std::string& topic, std::uint64_t log_time_ns, std::span<const std::uint8_t> envelope);
-  Status record(const Message& message, std::uint64_t log_time_ns);  // encodes it, on topic_of(payload)
+  Status record(const Message& message, std::uint64_t log_time_ns);  // encodes it, on transport::topic_of(payload)
   Status close();
   std::uint64_t message_count() const { return writer_.message_count(); }
   std::uint64_t bytes_written() const { return writer_.bytes_written(); }

@@ -34,6 +34,16 @@ Offset<w::Camera> encode_camera(FlatBufferBuilder& b, const CameraEstimate& c) {
   return w::CreateCamera(b, &intr, &pose, c.rotation_sd_deg, c.position_sd_m, c.focal_estimated);
 }
 
+// The pixels come apart from the frame's fields so that a capture copies them once, into the buffer.
+Offset<w::VideoFrame> encode_video_frame(FlatBufferBuilder& b, const VideoFrame& v, std::span<const std::uint8_t> pixels) {
+  const auto camera_id = b.CreateString(v.camera_id);
+  const auto data = pixels.empty() ? Offset<flatbuffers::Vector<std::uint8_t>>() : b.CreateVector(pixels.data(), pixels.size());
+  return w::CreateVideoFrame(b, v.index, v.exposure_start_t_ns.value_or(0), v.exposure_start_t_ns.has_value(), v.arrival_t_ns,
+                             cast_enum<w::ClockSource>(v.clock), v.width, v.height, cast_enum<w::PixelFormat>(v.pixel_format),
+                             v.stride_bytes, camera_id, data, v.device_frame_id, v.dropped_before, v.source_dropped,
+                             v.capture_dropped, cast_enum<w::ClockSource>(v.arrival_clock), v.full_width, v.full_height);
+}
+
 struct Encoder {
   FlatBufferBuilder& b;
 
@@ -71,11 +81,7 @@ struct Encoder {
   }
 
   std::pair<w::Payload, Offset<void>> operator()(const VideoFrame& v) {
-    auto off = w::CreateVideoFrameDirect(b, v.index, v.exposure_start_t_ns.value_or(0), v.exposure_start_t_ns.has_value(),
-                                         v.arrival_t_ns, cast_enum<w::ClockSource>(v.clock), v.width, v.height,
-                                         cast_enum<w::PixelFormat>(v.pixel_format), v.stride_bytes, v.camera_id.c_str(),
-                                         v.data.empty() ? nullptr : &v.data);
-    return {w::Payload::VideoFrame, off.Union()};
+    return {w::Payload::VideoFrame, encode_video_frame(b, v, v.data).Union()};
   }
 
   std::pair<w::Payload, Offset<void>> operator()(const SyncEvent& s) {
@@ -219,6 +225,13 @@ Result<Payload> decode_video(const w::VideoFrame& f) {
   v.stride_bytes = f.stride_bytes();
   v.camera_id = str(f.camera_id());
   if (f.data()) v.data.assign(f.data()->begin(), f.data()->end());
+  v.device_frame_id = f.device_frame_id();
+  v.dropped_before = f.dropped_before();
+  v.source_dropped = f.source_dropped();
+  v.capture_dropped = f.capture_dropped();
+  v.arrival_clock = cast_enum<ClockSource>(f.arrival_clock());
+  v.full_width = f.full_width();
+  v.full_height = f.full_height();
   return Payload(std::move(v));
 }
 
@@ -305,16 +318,24 @@ Result<Payload> decode_status(const w::Status& f) {
   return Payload(std::move(s));
 }
 
+std::string finish_envelope(FlatBufferBuilder& b, const EnvelopeHeader& h, w::Payload type, Offset<void> payload) {
+  auto source = b.CreateString(h.source);
+  auto env = w::CreateEnvelope(b, h.seq, h.t_ns, cast_enum<w::ClockSource>(h.clock), source, type, payload);
+  b.Finish(env, kFileIdentifier);
+  return std::string(reinterpret_cast<const char*>(b.GetBufferPointer()), b.GetSize());
+}
+
 }  // namespace
 
 std::string encode(const Message& message) {
   FlatBufferBuilder b(1024);
   const auto [type, payload] = std::visit(Encoder{b}, message.payload);
-  auto source = b.CreateString(message.header.source);
-  auto env = w::CreateEnvelope(b, message.header.seq, message.header.t_ns,
-                               cast_enum<w::ClockSource>(message.header.clock), source, type, payload);
-  b.Finish(env, kFileIdentifier);
-  return std::string(reinterpret_cast<const char*>(b.GetBufferPointer()), b.GetSize());
+  return finish_envelope(b, message.header, type, payload);
+}
+
+std::string encode_video(const EnvelopeHeader& header, const VideoFrame& frame, std::span<const std::uint8_t> pixels) {
+  FlatBufferBuilder b(pixels.size() + 512);
+  return finish_envelope(b, header, w::Payload::VideoFrame, encode_video_frame(b, frame, pixels).Union());
 }
 
 Result<Message> decode(std::span<const std::uint8_t> bytes) {

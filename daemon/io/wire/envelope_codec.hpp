@@ -18,6 +18,9 @@ inline constexpr std::size_t kMaxMessageBytes = 64u << 20;  // a raw 4K frame fi
 inline constexpr char kFileIdentifier[] = "MVA1";
 
 std::string encode(const Message& message);
+// A VideoFrame Envelope whose pixels are `pixels` (frame.data is not read): the capture's path,
+// which copies the image once, into the buffer.
+std::string encode_video(const EnvelopeHeader& header, const VideoFrame& frame, std::span<const std::uint8_t> pixels);
 Result<Message> decode(std::span<const std::uint8_t> bytes);
 inline Result<Message> decode(std::string_view bytes) {
   return decode(std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()));

@@ -1,8 +1,8 @@
-#include "app/daemon/stream_monitor.hpp"
+#include "io/transport/stream_monitor.hpp"
 
 #include <algorithm>
 
-namespace mvalign::daemon {
+namespace mvalign::transport {
 
 Arrival StreamMonitor::on_message(const std::string& source, std::uint64_t seq, std::int64_t now_ns) {
   last_ns_ = now_ns;
@@ -77,4 +77,4 @@ double LatencySummary::percentile(double q) const {
   return v[k];
 }
 
-}  // namespace mvalign::daemon
+}  // namespace mvalign::transport

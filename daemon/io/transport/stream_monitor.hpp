@@ -11,7 +11,7 @@
 
 #include "core/messages.hpp"
 
-namespace mvalign::daemon {
+namespace mvalign::transport {
 
 enum class Arrival { kNew, kDuplicate, kReordered, kRestart };
 
@@ -47,4 +47,4 @@ class LatencySummary {
   std::deque<double> samples_;
 };
 
-}  // namespace mvalign::daemon
+}  // namespace mvalign::transport
