@@ -1,7 +1,9 @@
 cmake_minimum_required(VERSION 3.25)
 project(mvalign VERSION 0.1.0 LANGUAGES C CXX)
 
-# Options (ARCHITECTURE.md). MVALIGN_WITH_{GST,ARAVIS,USB} join with the code that uses them.
+# Options (ARCHITECTURE.md). MVALIGN_WITH_USB joins with the code that uses it.
+option(MVALIGN_WITH_GST "Capture from GStreamer pipelines (gst: sources)" ON)
+option(MVALIGN_WITH_ARAVIS "Capture from GenICam cameras through Aravis (aravis: sources)" ON)
 option(MVALIGN_BENCH "Build the benchmarks in tests/bench" ON)
 option(MVALIGN_TESTS "Build the tests" ON)
 option(MVALIGN_FUZZ "Build libFuzzer targets (needs clang)" OFF)

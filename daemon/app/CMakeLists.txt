@@ -10,3 +10,9 @@ add_library(mvalign_daemon STATIC daemon/daemon.cpp daemon/daemon_config.cpp)
 target_link_libraries(mvalign_daemon PUBLIC mvalign_formats mvalign_align mvalign_io PRIVATE mvalign_transport mvalign_warnings)
 add_executable(mvalignd mvalignd_main.cpp)
 target_link_libraries(mvalignd PRIVATE mvalign_daemon mvalign_warnings)
+
+# mvalign-capture: one camera (GStreamer, Aravis, V4L2) published as VideoFrames.
+add_library(mvalign_capture_app STATIC capture/capture_config.cpp capture/capture_session.cpp)
+target_link_libraries(mvalign_capture_app PUBLIC mvalign_capture mvalign_formats mvalign_io PRIVATE mvalign_transport mvalign_warnings)
+add_executable(mvalign-capture mvalign_capture_main.cpp)
+target_link_libraries(mvalign-capture PRIVATE mvalign_capture_app mvalign_warnings)

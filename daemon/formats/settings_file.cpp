@@ -41,6 +41,14 @@ Status apply_setting_override(const SettingsTable& t, const std::string& o) {
   const auto eq = o.find('=');
   if (eq == std::string::npos || eq == 0) return invalid_argument("--set " + o + ": expected section.key=value");
   const std::string name = o.substr(0, eq), value = o.substr(eq + 1);
+  // A string setting takes the text as it is (--set capture.keep_all=false, a pipeline with '='),
+  // unless it is quoted.
+  if (const SettingsTable::Setting* s = t.find(name); s && std::holds_alternative<std::string*>(s->field) && !value.starts_with('"')) {
+    SettingValue text;
+    text.kind = SettingValue::Kind::kString;
+    text.text = value;
+    return t.set(name, text, "--set");
+  }
   Result<json::Value> v = toml::parse("v = " + value);
   if (!v) v = toml::parse("v = " + toml_quoted(value));
   if (!v) return invalid_argument("--set " + o + ": " + v.status().message());

@@ -12,3 +12,18 @@ set_source_files_properties(${MVALIGN_BFBS_SOURCE} PROPERTIES GENERATED TRUE SKI
 # The ZeroMQ ends of every stream (publisher, input hub): shared by mvalignd, the replayer and capture.
 add_library(mvalign_transport STATIC transport/input_hub.cpp transport/publisher.cpp)
 target_link_libraries(mvalign_transport PUBLIC mvalign_io PkgConfig::ZMQ PRIVATE mvalign_warnings)
+
+# Capture sources behind one FrameSource (V4L2 always; GStreamer and Aravis by option).
+add_library(mvalign_capture STATIC capture/frame_source.cpp capture/frame_encoder.cpp capture/v4l2_source.cpp capture/v4l2_timing.cpp)
+target_link_libraries(mvalign_capture PUBLIC mvalign_core mvalign_transport opencv_core PRIVATE opencv_imgproc opencv_imgcodecs mvalign_warnings)
+if(MVALIGN_WITH_GST)
+  pkg_check_modules(GST REQUIRED IMPORTED_TARGET gstreamer-1.0 gstreamer-app-1.0 gstreamer-video-1.0)
+  target_sources(mvalign_capture PRIVATE capture/gst_source.cpp)
+  target_link_libraries(mvalign_capture PRIVATE PkgConfig::GST)
+endif()
+if(MVALIGN_WITH_ARAVIS)
+  pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8)
+  target_sources(mvalign_capture PRIVATE capture/aravis_source.cpp)
+  target_link_libraries(mvalign_capture PRIVATE PkgConfig::ARAVIS)
+endif()
+target_compile_definitions(mvalign_capture PRIVATE MVALIGN_WITH_GST=$<BOOL:${MVALIGN_WITH_GST}> MVALIGN_WITH_ARAVIS=$<BOOL:${MVALIGN_WITH_ARAVIS}>)

@@ -1,0 +1,97 @@
+// mvalign-capture: one camera or video published as VideoFrames (see app/capture/capture_session.hpp).
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "app/capture/capture_config.hpp"
+#include "app/capture/capture_session.hpp"
+#include "formats/settings_file.hpp"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop = true; }
+
+void usage(std::FILE* out) {
+  std::fputs(
+      "usage: mvalign-capture --source SPEC [--publish ENDPOINT] [--config FILE] [--set capture.key=value]... [--print-config]\n"
+      "  --source SPEC     gst:PIPELINE     any GStreamer pipeline (appsink name=mvalign is added at its end if absent),\n"
+      "                                     e.g. gst:\"filesrc location=clip.mp4 ! decodebin\", gst:\"v4l2src ! videoconvert\"\n"
+      "                    aravis:CAMERA    a GenICam camera by name (arv-tool-0.8 lists them)\n"
+      "                    v4l2:/dev/videoN a V4L2 device (mmap streaming)\n"
+      "  --publish EP      bound PUB endpoint of the frames and this process's Status (default tcp://127.0.0.1:5610)\n"
+      "  --camera-id NAME  the camera's name in every frame (default cam0)\n"
+      "  --jpeg            publish JPEG instead of the source's raw pixels\n"
+      "  --scale F         downscale by F in (0, 1] (a preview stream)\n"
+      "  --frames N        stop after N frames\n"
+      "  --record FILE     also write every frame and status to an MCAP recording\n"
+      "  --config FILE     TOML settings (--print-config shows every key and its default)\n"
+      "  --set K=V         override one key, e.g. --set capture.aravis.frame_rate_hz=30 (repeatable)\n"
+      "Prints a JSON report on stdout at the end. SIGINT / SIGTERM: stop, close the recording, exit 0.\n",
+      out);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace mvalign;
+  std::string config_path;
+  std::vector<std::string> overrides;
+  bool print = false;
+  const std::vector<std::pair<std::string, std::string>> shorthands = {
+      {"--source", "capture.source"}, {"--publish", "capture.publish"}, {"--camera-id", "capture.camera_id"},
+      {"--scale", "capture.scale"}, {"--frames", "capture.max_frames"}, {"--record", "capture.record"}};
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    bool taken = false;
+    for (const auto& [flag, key] : shorthands)
+      if (a == flag && i + 1 < argc) {
+        overrides.push_back(key + "=" + argv[++i]);
+        taken = true;
+      }
+    if (taken) continue;
+    if ((a == "--config" || a == "--set") && i + 1 < argc) {
+      (a == "--config" ? config_path : overrides.emplace_back()) = argv[++i];
+    } else if (a == "--jpeg") {
+      overrides.push_back("capture.encoding=jpeg");
+    } else if (a == "--print-config") {
+      print = true;
+    } else if (a == "--help" || a == "-h") {
+      usage(stdout);
+      return 0;
+    } else {
+      std::fprintf(stderr, "mvalign-capture: unknown or incomplete argument '%s'\n", a.c_str());
+      usage(stderr);
+      return 2;
+    }
+  }
+  if (print) {
+    capture_app::CaptureConfig c;
+    SettingsTable t = capture_app::settings_of(&c);
+    Status st = apply_settings(t, config_path, overrides);
+    if (!st) {
+      std::fprintf(stderr, "mvalign-capture: %s\n", st.message().c_str());
+      return 2;
+    }
+    std::fputs(t.describe("mvalign-capture settings").c_str(), stdout);
+    return 0;
+  }
+  Result<capture_app::CaptureConfig> config = capture_app::read_capture_config(config_path, overrides);
+  if (!config) {
+    std::fprintf(stderr, "mvalign-capture: %s\n", config.status().message().c_str());
+    return 2;
+  }
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigaction(SIGTERM, &sa, nullptr);
+  sigaction(SIGINT, &sa, nullptr);
+  Result<capture_app::CaptureReport> report = capture_app::run_capture(*config, g_stop);
+  if (!report) {
+    std::fprintf(stderr, "mvalign-capture: %s\n", report.status().message().c_str());
+    return 1;
+  }
+  std::printf("%s\n", report->to_json().c_str());
+  return 0;
+}
