@@ -91,6 +91,22 @@ TEST(V4l2Timing, AWebcamTraceGivesItsDropsAndExposures) {
   EXPECT_EQ(seq.lost(), 2u);
 }
 
+TEST(FrameSequence, GigEBlockIdsWrapWithoutALoss) {
+  FrameSequence gige(65535);
+  EXPECT_EQ(gige.on(65534), 0u);
+  EXPECT_EQ(gige.on(65535), 0u);
+  EXPECT_EQ(gige.on(1), 0u);   // after 65535 comes 1: block id 0 is never used
+  EXPECT_EQ(gige.on(4), 2u);
+  FrameSequence across(65535);
+  EXPECT_EQ(across.on(65533), 0u);
+  EXPECT_EQ(across.on(2), 3u);  // 65534, 65535 and 1 lost across the wrap
+  EXPECT_EQ(gige.lost() + across.lost(), 5u);
+  FrameSequence plain;
+  EXPECT_EQ(plain.on(100), 0u);
+  EXPECT_EQ(plain.on(3), 0u);  // a restarted counter: no loss counted
+  EXPECT_EQ(plain.on(5), 1u);
+}
+
 TEST(V4l2Source, StreamsFromADeviceWhereOneExists) {
   if (!fs::exists("/dev/video0")) GTEST_SKIP() << "no V4L2 device (/dev/video0) on this machine";
   std::unique_ptr<FrameSource> s = opened("v4l2:/dev/video0");

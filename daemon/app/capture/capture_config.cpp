@@ -9,6 +9,7 @@ Status CaptureConfig::check() const {
   if (publish.empty()) return invalid_argument("capture.publish is empty");
   if (keep_all != "auto" && keep_all != "true" && keep_all != "false") return invalid_argument("capture.keep_all must be auto, true or false");
   if (send_hwm < 1) return invalid_argument("capture.send_hwm must be >= 1");
+  if (queue_frames < 1 || queue_frames > 64) return invalid_argument("capture.queue_frames must be in [1, 64]");
   if (!(lost_after_s > 0 && reopen_every_s > 0 && status_period_s > 0)) return invalid_argument("capture timeouts and periods must be positive");
   if (max_frames < 0 || max_seconds < 0) return invalid_argument("capture.max_frames and capture.max_seconds must be >= 0");
   MVALIGN_RETURN_IF_ERROR(source_options.check());
@@ -26,6 +27,7 @@ SettingsTable settings_of(CaptureConfig* c) {
   t.add("capture.keep_all", &c->keep_all, "auto: a file waits for its subscribers, a camera drops for slow ones; true / false force it");
   t.add("capture.wait_subscriber_s", &c->wait_subscriber_s, "keep-all: wait for a first subscriber this long before the first frame", "s");
   t.add("capture.send_hwm", &c->send_hwm, "frames queued per subscriber");
+  t.add("capture.queue_frames", &c->queue_frames, "frames queued between grabbing and publishing: a camera drops the oldest beyond it, a file waits");
   t.add("capture.lost_after_s", &c->lost_after_s, "a camera that sends nothing this long is reported lost and reopened", "s");
   t.add("capture.reopen_every_s", &c->reopen_every_s, "how often a lost camera is tried again", "s");
   t.add("capture.status_period_s", &c->status_period_s, "Status period", "s");

@@ -20,6 +20,7 @@ struct CaptureConfig {
   std::string keep_all = "auto";              // "auto" (files keep all, cameras drop), "true", "false"
   double wait_subscriber_s = 10;              // keep-all: wait this long for a first subscriber
   int send_hwm = 30;                          // frames queued per subscriber
+  int queue_frames = 4;                       // frames queued between grabbing and publishing
   double lost_after_s = 3;                    // a camera silent this long is reported lost and reopened
   double reopen_every_s = 1;                  // how often a lost camera is tried again
   double status_period_s = 1;

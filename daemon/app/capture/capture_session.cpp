@@ -3,6 +3,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
+#include <deque>
 #include <mutex>
 #include <optional>
 #include <thread>
@@ -24,31 +25,41 @@ struct HeldFrame {
   std::vector<std::uint8_t> pixels;
 };
 
-// The newest frame, handed from the grab thread to the publisher. A camera overwrites what was
-// not taken (counted); a file waits until it was.
-class Mailbox {
+// Frames handed from the grab thread to the publisher: a few, to ride out a moment's delay. When
+// it is full a camera drops the oldest (counted: the publisher is behind, the newest matters); a
+// file waits. Pixel buffers are reused, not reallocated per frame.
+class FrameQueue {
  public:
-  explicit Mailbox(bool keep_all) : keep_all_(keep_all) {}
+  FrameQueue(bool keep_all, std::size_t capacity) : keep_all_(keep_all), capacity_(capacity) {}
   // False when closed while waiting.
   bool put(const capture::CapturedFrame& f) {
     std::unique_lock lock(mutex_);
-    if (keep_all_) taken_.wait(lock, [&] { return !full_ || closed_; });
+    if (keep_all_) taken_.wait(lock, [&] { return queue_.size() < capacity_ || closed_; });
     if (closed_) return false;
-    if (full_) ++overwritten_;
-    slot_.meta = f;
-    slot_.pixels.assign(f.pixels.begin(), f.pixels.end());
-    slot_.meta.pixels = slot_.pixels;
-    full_ = true;
+    if (queue_.size() >= capacity_) {
+      spare_.push_back(std::move(queue_.front()));
+      queue_.pop_front();
+      ++overwritten_;
+    }
+    HeldFrame slot;
+    if (!spare_.empty()) {
+      slot = std::move(spare_.back());
+      spare_.pop_back();
+    }
+    slot.meta = f;
+    slot.pixels.assign(f.pixels.begin(), f.pixels.end());
+    queue_.push_back(std::move(slot));
     filled_.notify_one();
     return true;
   }
-  // Waits up to timeout_s; the frame is swapped into *out.
+  // Waits up to timeout_s for the oldest frame; the one in *out goes back to the spares.
   bool take(HeldFrame* out, double timeout_s) {
     std::unique_lock lock(mutex_);
-    if (!filled_.wait_for(lock, std::chrono::duration<double>(timeout_s), [&] { return full_; })) return false;
-    std::swap(*out, slot_);
+    if (!filled_.wait_for(lock, std::chrono::duration<double>(timeout_s), [&] { return !queue_.empty(); })) return false;
+    if (!out->pixels.empty()) spare_.push_back(std::move(*out));
+    *out = std::move(queue_.front());
+    queue_.pop_front();
     out->meta.pixels = out->pixels;
-    full_ = false;
     taken_.notify_one();
     return true;
   }
@@ -65,10 +76,12 @@ class Mailbox {
 
  private:
   const bool keep_all_;
+  const std::size_t capacity_;
   mutable std::mutex mutex_;
   std::condition_variable filled_, taken_;
-  HeldFrame slot_;
-  bool full_ = false, closed_ = false;
+  std::deque<HeldFrame> queue_;
+  std::vector<HeldFrame> spare_;
+  bool closed_ = false;
   std::uint64_t overwritten_ = 0;
 };
 
@@ -84,7 +97,7 @@ struct SourceState {
 class CaptureSession {
  public:
   CaptureSession(const CaptureConfig& c, std::unique_ptr<capture::FrameSource> source, bool keep_all)
-      : config_(c), source_(std::move(source)), keep_all_(keep_all), mailbox_(keep_all) {}
+      : config_(c), source_(std::move(source)), keep_all_(keep_all), queue_(keep_all, static_cast<std::size_t>(c.queue_frames)) {}
 
   Result<CaptureReport> run(const std::atomic<bool>& stop) {
     zmq::context_t ctx(1);
@@ -103,7 +116,7 @@ class CaptureSession {
     std::thread grab([&] { grab_loop(stop, grab_stop); });
     Status st = publish_loop(*pub, stop);
     grab_stop = true;
-    mailbox_.close();
+    queue_.close();
     grab.join();
     publish_status(*pub, true);
     if (recorder_) {
@@ -148,7 +161,7 @@ class CaptureSession {
       if (*p == capture::Pull::kEnd) break;
       if (*p == capture::Pull::kTimeout) continue;
       last_frame_ns = monotonic_ns();
-      if (!mailbox_.put(frame)) break;
+      if (!queue_.put(frame)) break;
       std::lock_guard lock(state_.mutex);
       state_.counters = source_->counters();
     }
@@ -181,7 +194,7 @@ class CaptureSession {
       if (stop) break;
       if (config_.max_seconds > 0 && monotonic_ns() - started_ns_ > config_.max_seconds * 1e9) break;
       if (config_.max_frames > 0 && published_ >= static_cast<std::uint64_t>(config_.max_frames)) break;
-      if (!mailbox_.take(&held, 0.05)) {
+      if (!queue_.take(&held, 0.05)) {
         std::lock_guard lock(state_.mutex);
         if (state_.ended) break;
         continue;
@@ -213,7 +226,7 @@ class CaptureSession {
       std::lock_guard lock(state_.mutex);
       v.source_dropped = state_.counters.dropped;
     }
-    v.capture_dropped = mailbox_.overwritten();
+    v.capture_dropped = queue_.overwritten();
     if (image.width != f.width || image.height != f.height) {
       v.full_width = f.width;
       v.full_height = f.height;
@@ -237,10 +250,10 @@ class CaptureSession {
       std::lock_guard lock(state_.mutex);
       s.state = final ? DaemonState::kStopped : state_.streaming ? DaemonState::kTracking : DaemonState::kAcquiring;
       stream.received = published_;
-      stream.dropped = state_.counters.dropped + mailbox_.overwritten();
+      stream.dropped = state_.counters.dropped + queue_.overwritten();
       stream.stalled = !state_.streaming;
       message = state_.description + ": " + std::to_string(published_) + " frames published, " + std::to_string(state_.counters.dropped) +
-                " lost at the source, " + std::to_string(mailbox_.overwritten()) + " skipped by capture";
+                " lost at the source, " + std::to_string(queue_.overwritten()) + " skipped by capture";
       if (state_.counters.resent_packets || state_.counters.missing_packets)
         message += ", packets resent " + std::to_string(state_.counters.resent_packets) + " missing " + std::to_string(state_.counters.missing_packets);
       if (state_.losses) message += ", camera lost " + std::to_string(state_.losses) + " times, reopened " + std::to_string(state_.counters.reopened);
@@ -267,7 +280,7 @@ class CaptureSession {
     std::lock_guard lock(state_.mutex);
     r.published = published_;
     r.source_dropped = state_.counters.dropped;
-    r.capture_dropped = mailbox_.overwritten();
+    r.capture_dropped = queue_.overwritten();
     r.losses = state_.losses;
     r.reopens = state_.counters.reopened;
     r.encode_ms_p50 = encode_ms_.percentile(0.5);
@@ -277,13 +290,16 @@ class CaptureSession {
   }
 
  public:
-  void set_description(std::string d) { state_.description = std::move(d); }
+  void set_opened(std::string description) {  // run_capture opened the source
+    state_.description = std::move(description);
+    state_.streaming = true;
+  }
 
  private:
   const CaptureConfig& config_;
   std::unique_ptr<capture::FrameSource> source_;
   const bool keep_all_;
-  Mailbox mailbox_;
+  FrameQueue queue_;
   SourceState state_;
   std::optional<recording::Recorder> recorder_;
   transport::LatencySummary encode_ms_;
@@ -322,7 +338,7 @@ Result<CaptureReport> run_capture(const CaptureConfig& config, const std::atomic
                keep_all ? "every frame kept for the subscribers" : "a slow subscriber skips frames");
   const std::string description = (*source)->describe();
   CaptureSession session(config, std::move(*source), keep_all);
-  session.set_description(description);
+  session.set_opened(description);
   return session.run(stop);
 }
 

@@ -1,7 +1,7 @@
-// One camera published: a grab thread takes frames from the FrameSource as they come and leaves
-// the newest in a one-frame mailbox; the publishing thread encodes and sends it. A camera never
-// waits for the publisher (a frame not taken before the next one arrives is skipped and counted
-// as capture_dropped); a file does (nothing of it is skipped). A lost camera is reported in the
+// One camera published: a grab thread takes frames from the FrameSource as they come and queues
+// a few (capture.queue_frames); the publishing thread encodes and sends them. A camera never waits
+// for the publisher (with the queue full the oldest frame is skipped and counted as
+// capture_dropped); a file does (nothing of it is skipped). A lost camera is reported in the
 // Status stream, closed and tried again every reopen_every_s; frames already sent and recorded stay.
 #pragma once
 

@@ -246,7 +246,7 @@ class AravisSource final : public FrameSource {
   gulong lost_handler_ = 0;
   std::atomic<bool> lost_{false};
   bool opened_before_ = false;
-  FrameSequence sequence_;
+  FrameSequence sequence_{65535};  // GigE Vision 1.x block ids are 16 bits (a USB3 or GEV 2 camera's never wrap in practice)
   SourceCounters counters_, base_;
 };
 

@@ -46,8 +46,10 @@ Result<std::unique_ptr<FrameSource>> make_frame_source(const std::string& spec, 
 }
 
 std::uint32_t FrameSequence::on(std::int64_t id) {
-  std::uint32_t lost = 0;
-  if (last_ >= 0 && id > last_ + 1) lost = static_cast<std::uint32_t>(std::min<std::int64_t>(id - last_ - 1, UINT32_MAX));
+  std::int64_t gap = 0;
+  if (last_ >= 0 && id > last_ + 1) gap = id - last_ - 1;
+  if (wrap_at_ > 0 && last_ >= 0 && id < last_ && last_ - id > wrap_at_ / 2) gap = (wrap_at_ - last_) + (id - 1);  // wrapped round
+  const auto lost = static_cast<std::uint32_t>(std::min<std::int64_t>(gap, UINT32_MAX));
   last_ = id;
   lost_ += lost;
   return lost;

@@ -78,16 +78,18 @@ struct SourceOptions {
 // lacks says which build option it needs.
 Result<std::unique_ptr<FrameSource>> make_frame_source(const std::string& spec, const SourceOptions& options);
 
-// Tracks a source's frame numbers: how many were lost before each one. A number that goes back
-// (a device restarted its counter) starts again without counting a loss.
+// Tracks a source's frame numbers: how many were lost before each one. With `wrap_at`, numbers
+// run 1..wrap_at and then from 1 again (GigE Vision's 16-bit block ids, which skip 0); any other
+// number that goes back (a device restarted its counter) starts again without counting a loss.
 class FrameSequence {
  public:
+  explicit FrameSequence(std::int64_t wrap_at = 0) : wrap_at_(wrap_at) {}
   std::uint32_t on(std::int64_t frame_id);
   std::uint64_t lost() const { return lost_; }
   void reset() { last_ = -1; }
 
  private:
-  std::int64_t last_ = -1;
+  std::int64_t wrap_at_, last_ = -1;
   std::uint64_t lost_ = 0;
 };
 
