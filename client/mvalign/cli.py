@@ -221,6 +221,34 @@ def cmd_dashboard(a) -> int:
     return 0
 
 
+def cmd_detect(a) -> int:
+    """A video file to DIR/keypoints.csv, or live: frames from mvalign-capture to KeypointFrames."""
+    import json
+    from mvalign.detect.detectors import DetectorError, make_detector
+    from mvalign.detect.files import VideoError, detect_file
+    from mvalign.detect.live import run_live
+    if (a.video is None) == (a.subscribe is None):
+        print("mvalign-client detect: give a VIDEO file (with --out DIR) or --subscribe ENDPOINT (with --publish ENDPOINT)", file=sys.stderr)
+        return 2
+    if a.video is not None and a.out is None:
+        print("mvalign-client detect: --out DIR is needed with a video file", file=sys.stderr)
+        return 2
+    try:
+        detector = make_detector(a.detector, video=True)
+        if a.video is not None:
+            summary = detect_file(a.video, a.out, detector, progress=not a.quiet)
+        else:
+            summary = run_live(a.subscribe, a.publish, detector, keep_all=a.keep_all, source=a.source,
+                               idle_exit_s=a.idle_exit, max_frames=a.frames or 0, log=lambda m: print(m, file=sys.stderr))
+    except (DetectorError, VideoError) as e:
+        print(f"mvalign-client detect: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        return 0
+    print(json.dumps(summary))
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="mvalign-client", description=__doc__)
     daemon = argparse.ArgumentParser(add_help=False)
@@ -256,6 +284,18 @@ def main(argv=None) -> int:
     p.add_argument("--recording", type=pathlib.Path, help="show a recording instead of a live daemon")
     p.add_argument("--http-port", type=int, default=8765)
     p.set_defaults(run=cmd_dashboard)
+    p = sub.add_parser("detect", help="2D joints with MediaPipe Pose: a video file to keypoints.csv, or live frames to mvalignd")
+    p.add_argument("video", nargs="?", type=pathlib.Path, help="a video file (then --out DIR)")
+    p.add_argument("--out", type=pathlib.Path, help="folder for keypoints.csv (mvalign align --keypoints reads it)")
+    p.add_argument("--subscribe", help="live: mvalign-capture's endpoint, e.g. tcp://127.0.0.1:5610")
+    p.add_argument("--publish", default="tcp://127.0.0.1:5620", help="live: bound endpoint of the KeypointFrames (mvalignd's inputs.endpoints)")
+    p.add_argument("--keep-all", action="store_true", help="live: detect every frame and never drop a result (a file played through the chain)")
+    p.add_argument("--source", default="detect0", help="live: the Envelope source name")
+    p.add_argument("--idle-exit", type=float, metavar="S", help="live: stop after S seconds without frames")
+    p.add_argument("--frames", type=int, help="live: stop after this many frames")
+    p.add_argument("--detector", default="mediapipe", help="the detector (mediapipe)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(run=cmd_detect)
     a = ap.parse_args(argv)
     signal.signal(signal.SIGTERM, _interrupt)  # SIGTERM stops watch, record, dashboard as Ctrl-C does
     return a.run(a)
