@@ -3,3 +3,6 @@ target_link_libraries(mvalign_bench PRIVATE mvalign_align mvalign_sim mvalign_wa
 
 add_executable(mvalign_sim_bench sim_bench.cpp)
 target_link_libraries(mvalign_sim_bench PRIVATE mvalign_sim mvalign_replay PkgConfig::ZMQ opencv_imgcodecs mvalign_warnings)
+
+add_executable(mvalign_capture_bench capture_bench.cpp)
+target_link_libraries(mvalign_capture_bench PRIVATE mvalign_capture mvalign_io opencv_videoio mvalign_warnings)

@@ -32,7 +32,8 @@ def run_live(subscribe: str, publish: str, detector: Detector, keep_all: bool = 
              idle_exit_s: Optional[float] = None, max_frames: int = 0, log=print) -> dict:
     counts = {"received": 0, "detected_frames": 0, "published": 0, "skipped": 0, "bad_frames": 0}
     ctx = zmq.Context.instance()
-    with Subscriber(subscribe, context=ctx) as sub, Publisher(publish, source, keep_all=keep_all, send_hwm=10000, context=ctx) as pub:
+    # A short receive queue: live, the newest frame is near; keeping all, the capture waits for us.
+    with Subscriber(subscribe, latest_only=True, context=ctx) as sub, Publisher(publish, source, keep_all=keep_all, send_hwm=10000, context=ctx) as pub:
         if keep_all:
             pub.wait_for_subscriber(30.0)
         last = time.monotonic()

@@ -101,8 +101,11 @@ class CaptureSession {
 
   Result<CaptureReport> run(const std::atomic<bool>& stop) {
     zmq::context_t ctx(1);
+    // Keeping all, a short queue passes the subscriber's pace back to the file (frames of 6 MB
+    // must not pile up in memory), and closing waits up to a minute for the last ones to go out.
+    const int hwm = keep_all_ ? std::min(config_.send_hwm, 4) : config_.send_hwm;
     Result<transport::Publisher> pub = transport::Publisher::open(
-        ctx, {.endpoint = config_.publish, .send_hwm = config_.send_hwm, .keep_all = keep_all_, .linger_ms = keep_all_ ? 5000 : 200}, config_.camera_id);
+        ctx, {.endpoint = config_.publish, .send_hwm = hwm, .keep_all = keep_all_, .linger_ms = keep_all_ ? 60000 : 200}, config_.camera_id);
     if (!pub) return pub.status();
     if (!config_.record.empty()) {
       Result<recording::Recorder> r = recording::Recorder::create(config_.record, {{"tool", "mvalign-capture"}, {"source", config_.source}});
