@@ -132,6 +132,13 @@ def test_preview_images():
     idat_len = struct.unpack(">I", body[33:37])[0]
     raw = zlib.decompress(body[41:41 + idat_len])
     assert np.array_equal(np.frombuffer(raw, np.uint8).reshape(h, 1 + 3 * w)[:, 1:].reshape(h, w, 3), rgb)
+    # Planar YUV shows its luma; Bayer each 2x2 cell as one colour pixel.
+    i420 = mvalign.VideoFrame(**{**v.__dict__, "width": 4, "height": 2, "pixel_format": "i420", "stride_bytes": 0, "data": bytes(range(12))})
+    assert to_rgb(i420)[1, 2].tolist() == [6, 6, 6]
+    mosaic = np.zeros((2, 4), np.uint8)
+    mosaic[0, 0::2], mosaic[1, 1::2] = 200, 90   # RGGB: red top left, blue bottom right
+    rggb = mvalign.VideoFrame(**{**v.__dict__, "width": 4, "height": 2, "pixel_format": "bayer_rggb8", "stride_bytes": 0, "data": mosaic.tobytes()})
+    assert to_rgb(rggb).shape == (1, 2, 3) and to_rgb(rggb)[0, 0].tolist() == [200, 0, 90]
     jpeg = mvalign.VideoFrame(**{**v.__dict__, "pixel_format": "jpeg", "data": b"\xff\xd8jpeg"})
     assert browser_image(jpeg) == ("image/jpeg", b"\xff\xd8jpeg")
     assert browser_image(mvalign.VideoFrame(**{**v.__dict__, "pixel_format": "h264"})) is None

@@ -24,9 +24,14 @@ std::string pipeline(int frames, const char* format) {
   return "videotestsrc num-buffers=" + std::to_string(frames) + " pattern=ball ! video/x-raw,format=" + format + ",width=1920,height=1080,framerate=60/1";
 }
 
-// ms per frame of pulling `frames` frames and doing `work` on each.
+struct Cost {
+  double wall_ms = 0;  // per frame, source included (the source runs on its own thread)
+  double work_ms = 0;  // per frame, on the calling thread: the publishing work alone
+};
+
+// Pulls `frames` frames and does `work` on each.
 template <class Work>
-double ours(int frames, const char* format, Work work) {
+Cost ours(int frames, const char* format, Work work) {
   auto source = capture::make_frame_source("gst:" + pipeline(frames, format), {});
   if (!source || !(*source)->open()) {
     std::fprintf(stderr, "cannot open the test pipeline\n");
@@ -34,9 +39,14 @@ double ours(int frames, const char* format, Work work) {
   }
   capture::CapturedFrame f;
   int n = 0;
+  double work_s = 0;
   const Clock::time_point t0 = Clock::now();
-  for (Result<capture::Pull> p = (*source)->next(5, &f); p && *p == capture::Pull::kFrame; p = (*source)->next(5, &f), ++n) work(f);
-  return 1e3 * seconds_since(t0) / std::max(n, 1);
+  for (Result<capture::Pull> p = (*source)->next(5, &f); p && *p == capture::Pull::kFrame; p = (*source)->next(5, &f), ++n) {
+    const Clock::time_point w0 = Clock::now();
+    work(f);
+    work_s += seconds_since(w0);
+  }
+  return {1e3 * seconds_since(t0) / std::max(n, 1), 1e3 * work_s / std::max(n, 1)};
 }
 
 double opencv_peer(int frames, const char* format) {
@@ -60,21 +70,22 @@ int main(int argc, char** argv) {
     (void)f;
   };
   capture::FrameEncoder raw({}), jpeg({.encoding = "jpeg"}), preview({.encoding = "jpeg", .scale = 0.5});
-  const double pull_bgr = ours(frames, "BGR", [](const capture::CapturedFrame&) {});
-  const double raw_bgr = ours(frames, "BGR", [&](const capture::CapturedFrame& f) { envelope(f, *raw.encode(f)); });
-  const double raw_i420 = ours(frames, "I420", [&](const capture::CapturedFrame& f) { envelope(f, *raw.encode(f)); });
-  const double jpeg_bgr = ours(frames, "BGR", [&](const capture::CapturedFrame& f) { envelope(f, *jpeg.encode(f)); });
-  const double jpeg_i420 = ours(frames, "I420", [&](const capture::CapturedFrame& f) { envelope(f, *jpeg.encode(f)); });
-  const double preview_bgr = ours(frames, "BGR", [&](const capture::CapturedFrame& f) { envelope(f, *preview.encode(f)); });
-  const double peer_bgr = opencv_peer(frames, "BGR");
-  std::printf("capture, 1920x1080, %d frames each, ms per frame (source included)\n", frames);
-  std::printf("  ours: pull BGR (mapped, no copy)          %7.2f\n", pull_bgr);
-  std::printf("  ours: BGR raw into an Envelope           %7.2f\n", raw_bgr);
-  std::printf("  ours: I420 raw into an Envelope          %7.2f\n", raw_i420);
-  std::printf("  ours: BGR to JPEG q90 Envelope           %7.2f\n", jpeg_bgr);
-  std::printf("  ours: I420 to JPEG q90 Envelope          %7.2f\n", jpeg_i420);
-  std::printf("  ours: BGR to a half-size JPEG preview    %7.2f\n", preview_bgr);
-  std::printf("  peer: cv::VideoCapture(CAP_GSTREAMER) read BGR  %7.2f  (ours pull / peer: %.2f x)\n", peer_bgr, pull_bgr / peer_bgr);
+  const Cost pull = ours(frames, "BGR", [](const capture::CapturedFrame&) {});
+  const Cost raw_bgr = ours(frames, "BGR", [&](const capture::CapturedFrame& f) { envelope(f, *raw.encode(f)); });
+  const Cost raw_i420 = ours(frames, "I420", [&](const capture::CapturedFrame& f) { envelope(f, *raw.encode(f)); });
+  const Cost jpeg_bgr = ours(frames, "BGR", [&](const capture::CapturedFrame& f) { envelope(f, *jpeg.encode(f)); });
+  const Cost jpeg_i420 = ours(frames, "I420", [&](const capture::CapturedFrame& f) { envelope(f, *jpeg.encode(f)); });
+  const Cost preview_bgr = ours(frames, "BGR", [&](const capture::CapturedFrame& f) { envelope(f, *preview.encode(f)); });
+  const double peer = opencv_peer(frames, "BGR");
+  std::printf("capture, 1920x1080, %d frames each: ms per frame, the work on the publishing thread (and wall time with the test source)\n", frames);
+  auto row = [](const char* what, const Cost& c) { std::printf("  %-40s %7.2f   (%6.2f)\n", what, c.work_ms, c.wall_ms); };
+  row("ours: pull BGR, mapped", pull);
+  row("ours: BGR raw into an Envelope", raw_bgr);
+  row("ours: I420 raw into an Envelope", raw_i420);
+  row("ours: BGR to a JPEG q90 Envelope", jpeg_bgr);
+  row("ours: I420 to a JPEG q90 Envelope", jpeg_i420);
+  row("ours: BGR to a half-size JPEG preview", preview_bgr);
+  std::printf("  peer: cv::VideoCapture(CAP_GSTREAMER).read BGR, wall %.2f ms a frame; ours pulling BGR: %.2f ms (%.2f x)\n", peer, pull.wall_ms, pull.wall_ms / peer);
   std::printf("  (%zu bytes of Envelopes; peak RSS %.0f MB)\n", bytes, bench::peak_rss_mb());
   return 0;
 }

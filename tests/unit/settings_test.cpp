@@ -44,6 +44,12 @@ TEST(Settings, TomlAndOverridesSetTheBoundFields) {
   EXPECT_EQ(f.distances, std::vector<double>{3.5});
   ASSERT_TRUE(apply_setting_override(t, "names.name=plain words"));
   EXPECT_EQ(f.name, "plain words") << "a bare word is a string";
+  ASSERT_TRUE(apply_setting_override(t, "names.name=false"));
+  EXPECT_EQ(f.name, "false") << "a string setting takes the text as it is";
+  ASSERT_TRUE(apply_setting_override(t, "names.name=filesrc location=a.mp4 ! decodebin"));
+  EXPECT_EQ(f.name, "filesrc location=a.mp4 ! decodebin");
+  ASSERT_TRUE(apply_setting_override(t, "names.name=\"quoted\""));
+  EXPECT_EQ(f.name, "quoted");
   ASSERT_TRUE(apply_setting_override(t, "flags.on=false"));
   EXPECT_FALSE(f.on);
   ASSERT_TRUE(apply_setting_override(t, "video.seed=4000000000"));

@@ -46,9 +46,10 @@ bool same_value(const std::string& a, const std::string& b) {
   return ea != a.c_str() && *ea == 0 && eb != b.c_str() && *eb == 0 && std::abs(x - y) <= 1e-6 * std::max(1.0, std::abs(x));
 }
 
-class AravisSource final : public FrameSource {
+class AravisSource final : public CountingSource {
  public:
-  AravisSource(std::string name, SourceOptions o) : name_(std::move(name)), options_(std::move(o)) {}
+  // GigE Vision 1.x block ids are 16 bits (a USB3 or GEV 2 camera's never wrap in practice).
+  AravisSource(std::string name, SourceOptions o) : CountingSource(65535), name_(std::move(name)), options_(std::move(o)) {}
   ~AravisSource() override { close(); }
 
   Status open() override {
@@ -63,18 +64,9 @@ class AravisSource final : public FrameSource {
     ArvDevice* device = arv_camera_get_device(camera_);
     lost_ = false;
     lost_handler_ = g_signal_connect(device, "control-lost", G_CALLBACK(+[](ArvDevice*, gpointer self) { static_cast<AravisSource*>(self)->lost_ = true; }), this);
-    if (Status st = configure(device); !st) {
-      close();
-      return st;
-    }
-    if (Status st = start_stream(); !st) {
-      close();
-      return st;
-    }
-    sequence_.reset();
-    if (opened_before_) ++counters_.reopened;
-    opened_before_ = true;
-    return Status::ok();
+    Status st = configure(device);
+    if (st) st = start_stream();
+    return opened(st);
   }
 
   Result<Pull> next(double timeout_s, CapturedFrame* frame) override {
@@ -106,14 +98,13 @@ class AravisSource final : public FrameSource {
     frame->pixels = {static_cast<const std::uint8_t*>(data), size};
     frame->stride_bytes = static_cast<std::uint32_t>(size / std::max<std::uint32_t>(frame->height, 1));
     frame->device_frame_id = static_cast<std::int64_t>(arv_buffer_get_frame_id(buffer_));
-    frame->dropped_before = sequence_.on(frame->device_frame_id);
+    frame->dropped_before = delivered(frame->device_frame_id);
     const guint64 device_ns = arv_buffer_get_timestamp(buffer_);
     if (device_ns != 0) {
       frame->exposure_t_ns = static_cast<std::int64_t>(device_ns);
       frame->clock = ClockSource::kDevice;
     }
     frame->arrival_t_ns = arrival;
-    ++counters_.delivered;
     return Pull::kFrame;
   }
 
@@ -227,13 +218,12 @@ class AravisSource final : public FrameSource {
     buffer_ = nullptr;
   }
 
-  // The stream's own counts, added to those of the streams before a reopen.
+  // The stream's packet counts, added to those of the streams before a reopen. (Failed and missed
+  // buffers leave gaps in the frame ids: delivered() counts them as lost frames.)
   void read_counters() {
     if (!stream_) return;
     guint64 resent = 0, missing = 0;
     if (ARV_IS_GV_STREAM(stream_)) arv_gv_stream_get_statistics(ARV_GV_STREAM(stream_), &resent, &missing);
-    // Failed and missed buffers leave gaps in the frame ids: the gaps are the count of lost frames.
-    counters_.dropped = sequence_.lost();
     counters_.resent_packets = base_.resent_packets + resent;
     counters_.missing_packets = base_.missing_packets + missing;
   }
@@ -245,9 +235,7 @@ class AravisSource final : public FrameSource {
   ArvBuffer* buffer_ = nullptr;
   gulong lost_handler_ = 0;
   std::atomic<bool> lost_{false};
-  bool opened_before_ = false;
-  FrameSequence sequence_{65535};  // GigE Vision 1.x block ids are 16 bits (a USB3 or GEV 2 camera's never wrap in practice)
-  SourceCounters counters_, base_;
+  SourceCounters base_;  // the packet counts of the streams before a reopen
 };
 
 }  // namespace

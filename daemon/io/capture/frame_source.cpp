@@ -55,6 +55,24 @@ std::uint32_t FrameSequence::on(std::int64_t id) {
   return lost;
 }
 
+Status CountingSource::opened(Status steps) {
+  if (!steps) {
+    close();
+    return steps;
+  }
+  sequence_.reset();
+  if (opened_before_) ++counters_.reopened;
+  opened_before_ = true;
+  return steps;
+}
+
+std::uint32_t CountingSource::delivered(std::int64_t frame_id) {
+  const std::uint32_t lost = frame_id >= 0 ? sequence_.on(frame_id) : 0;
+  counters_.dropped += lost;
+  ++counters_.delivered;
+  return lost;
+}
+
 std::size_t min_row_bytes(PixelFormat f, std::uint32_t width) {
   switch (f) {
     case PixelFormat::kGray8:

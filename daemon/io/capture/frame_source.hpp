@@ -93,6 +93,25 @@ class FrameSequence {
   std::uint64_t lost_ = 0;
 };
 
+// What every source keeps: its counters, its frame numbering, whether it was open before.
+class CountingSource : public FrameSource {
+ public:
+  SourceCounters counters() const override { return counters_; }
+
+ protected:
+  explicit CountingSource(std::int64_t wrap_at = 0) : sequence_(wrap_at) {}
+  // The end of open(): a failed step closes the source and is passed on; success counts a reopen.
+  Status opened(Status steps);
+  // A frame handed out with the source's frame number (or -1): frames lost just before it.
+  std::uint32_t delivered(std::int64_t frame_id);
+
+  SourceCounters counters_;
+  FrameSequence sequence_;
+
+ private:
+  bool opened_before_ = false;
+};
+
 // The bytes of one row of a raw frame without padding, and of a whole raw frame (0 for encoded
 // formats or an unknown one).
 std::size_t min_row_bytes(PixelFormat f, std::uint32_t width);

@@ -42,7 +42,7 @@ PixelFormat pixel_format_of(const GstStructure* s) {
   return PixelFormat::kUnknown;
 }
 
-class GstSource final : public FrameSource {
+class GstSource final : public CountingSource {
  public:
   explicit GstSource(std::string pipeline) : description_(std::move(pipeline)) {}
   ~GstSource() override { close(); }
@@ -87,10 +87,7 @@ class GstSource final : public FrameSource {
       return st;
     }
     clock_ = clock_of_pipeline();
-    sequence_.reset();
-    if (opened_before_) ++counters_.reopened;
-    opened_before_ = true;
-    return Status::ok();
+    return opened(Status::ok());
   }
 
   Result<Pull> next(double timeout_s, CapturedFrame* frame) override {
@@ -131,12 +128,8 @@ class GstSource final : public FrameSource {
       frame->clock = live_ ? clock_ : ClockSource::kMediaTime;
     }
     // Live sources number their buffers (v4l2src: the driver's sequence; videotestsrc: frames).
-    if (live_ && GST_BUFFER_OFFSET_IS_VALID(buffer)) {
-      frame->device_frame_id = static_cast<std::int64_t>(GST_BUFFER_OFFSET(buffer));
-      frame->dropped_before = sequence_.on(frame->device_frame_id);
-      counters_.dropped += frame->dropped_before;
-    }
-    ++counters_.delivered;
+    if (live_ && GST_BUFFER_OFFSET_IS_VALID(buffer)) frame->device_frame_id = static_cast<std::int64_t>(GST_BUFFER_OFFSET(buffer));
+    frame->dropped_before = delivered(frame->device_frame_id);
     return Pull::kFrame;
   }
 
@@ -151,7 +144,6 @@ class GstSource final : public FrameSource {
     sink_ = nullptr;
   }
 
-  SourceCounters counters() const override { return counters_; }
   bool live() const override { return live_; }
   std::string describe() const override { return "gst: " + description_ + (live_ ? " (live)" : " (file)"); }
 
@@ -212,10 +204,8 @@ class GstSource final : public FrameSource {
   GstAppSink* sink_ = nullptr;
   GstSample* sample_ = nullptr;
   GstMapInfo map_{};
-  bool mapped_ = false, live_ = false, opened_before_ = false;
+  bool mapped_ = false, live_ = false;
   ClockSource clock_ = ClockSource::kUnknown;
-  FrameSequence sequence_;
-  SourceCounters counters_;
 };
 
 }  // namespace

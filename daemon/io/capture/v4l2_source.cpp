@@ -48,7 +48,7 @@ int xioctl(int fd, unsigned long request, void* arg) {
   return r;
 }
 
-class V4l2Source final : public FrameSource {
+class V4l2Source final : public CountingSource {
  public:
   V4l2Source(std::string device, SourceOptions o) : device_(std::move(device)), options_(std::move(o)) {}
   ~V4l2Source() override { close(); }
@@ -57,18 +57,9 @@ class V4l2Source final : public FrameSource {
     close();
     fd_ = ::open(device_.c_str(), O_RDWR | O_NONBLOCK);
     if (fd_ < 0) return Status(errno == ENOENT ? ErrorCode::kNotFound : ErrorCode::kIo, "v4l2: " + device_ + ": " + std::strerror(errno));
-    if (Status st = configure(); !st) {
-      close();
-      return st;
-    }
-    if (Status st = start_stream(); !st) {
-      close();
-      return st;
-    }
-    sequence_.reset();
-    if (opened_before_) ++counters_.reopened;
-    opened_before_ = true;
-    return Status::ok();
+    Status st = configure();
+    if (st) st = start_stream();
+    return opened(st);
   }
 
   Result<Pull> next(double timeout_s, CapturedFrame* frame) override {
@@ -100,10 +91,8 @@ class V4l2Source final : public FrameSource {
     frame->clock = e.clock;
     frame->arrival_t_ns = arrival;
     frame->device_frame_id = b.sequence;
-    frame->dropped_before = sequence_.on(b.sequence);
+    frame->dropped_before = delivered(b.sequence);
     if (b.flags & V4L2_BUF_FLAG_ERROR) ++counters_.dropped;  // delivered, but the driver says it is damaged
-    counters_.dropped += frame->dropped_before;
-    ++counters_.delivered;
     return Pull::kFrame;
   }
 
@@ -119,7 +108,6 @@ class V4l2Source final : public FrameSource {
     fd_ = -1;
   }
 
-  SourceCounters counters() const override { return counters_; }
   bool live() const override { return true; }
   std::string describe() const override {
     return "v4l2: " + device_ + " (" + std::to_string(width_) + "x" + std::to_string(height_) + " " + fourcc_text(fourcc_) + ")";
@@ -199,9 +187,6 @@ class V4l2Source final : public FrameSource {
   std::uint32_t fourcc_ = 0, width_ = 0, height_ = 0, stride_ = 0;
   PixelFormat format_ = PixelFormat::kUnknown;
   std::int64_t frame_interval_ns_ = 0;
-  bool opened_before_ = false;
-  FrameSequence sequence_;
-  SourceCounters counters_;
 };
 
 }  // namespace
