@@ -71,5 +71,7 @@ add_test(NAME align_code_size
 add_test(NAME cli_inspect_sample COMMAND mvalign inspect --sample ${CMAKE_CURRENT_BINARY_DIR}/sample)
 add_test(NAME cli_inspect_broken COMMAND mvalign inspect ${MVALIGN_TEST_DATA}/broken/truncated_header.c3d)
 set_tests_properties(cli_inspect_broken PROPERTIES WILL_FAIL TRUE)
+add_test(NAME cli_capture COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/cli_capture.sh $<TARGET_FILE:mvalign-capture>
+         ${CMAKE_CURRENT_BINARY_DIR}/cli_capture)
 add_test(NAME cli_align_sample COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/cli_align.sh $<TARGET_FILE:mvalign>
          ${CMAKE_CURRENT_BINARY_DIR}/cli_align)

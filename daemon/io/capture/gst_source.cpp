@@ -156,18 +156,18 @@ class GstSource final : public CountingSource {
   }
 
   Status fail_start() {
-    Status st = bus_error();
+    Status st = bus_error(GST_SECOND);  // the element's own error may follow the failed state change
     if (st) st = Status(ErrorCode::kFailedPrecondition, "gst: pipeline '" + description_ + "' failed to start");
     close();
     return st;
   }
 
-  // The first error on the bus, naming the element that raised it.
-  Status bus_error() {
+  // The first error on the bus, naming the element that raised it; waits up to wait_ns for one.
+  Status bus_error(GstClockTime wait_ns = 0) {
     if (!pipeline_) return Status::ok();
     GstBus* bus = gst_element_get_bus(pipeline_);
     Status st;
-    while (GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR)) {
+    for (GstMessage* m = gst_bus_timed_pop_filtered(bus, wait_ns, GST_MESSAGE_ERROR); m; m = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR)) {
       GError* err = nullptr;
       gchar* debug = nullptr;
       gst_message_parse_error(m, &err, &debug);
