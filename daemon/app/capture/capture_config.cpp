@@ -25,7 +25,7 @@ SettingsTable settings_of(CaptureConfig* c) {
   t.add("capture.jpeg_quality", &c->encode.jpeg_quality, "JPEG quality 1..100");
   t.add("capture.scale", &c->encode.scale, "downscale factor in (0, 1] for a preview stream (1: full size)");
   t.add("capture.keep_all", &c->keep_all, "auto: a file waits for its subscribers, a camera drops for slow ones; true / false force it");
-  t.add("capture.wait_subscriber_s", &c->wait_subscriber_s, "keep-all: wait for a first subscriber this long before the first frame", "s");
+  t.add("capture.wait_subscriber_s", &c->wait_subscriber_s, "keep-all: wait for a first subscriber this long before the first frame (0: do not wait, e.g. a file only recorded)", "s");
   t.add("capture.send_hwm", &c->send_hwm, "frames queued per subscriber");
   t.add("capture.queue_frames", &c->queue_frames, "frames queued between grabbing and publishing: a camera drops the oldest beyond it, a file waits");
   t.add("capture.lost_after_s", &c->lost_after_s, "a camera that sends nothing this long is reported lost and reopened", "s");

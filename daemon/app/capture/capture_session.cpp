@@ -112,7 +112,7 @@ class CaptureSession {
       if (!r) return r.status();
       recorder_ = std::move(*r);
     }
-    if (keep_all_ && !pub->wait_for_subscriber(config_.wait_subscriber_s, &stop))
+    if (keep_all_ && config_.wait_subscriber_s > 0 && !pub->wait_for_subscriber(config_.wait_subscriber_s, &stop))
       return Status(ErrorCode::kFailedPrecondition, config_.publish + ": no subscriber within " + std::to_string(config_.wait_subscriber_s) + " s");
     started_ns_ = monotonic_ns();
     std::atomic<bool> grab_stop{false};
