@@ -198,9 +198,13 @@ class CaptureSession {
       if (config_.max_seconds > 0 && monotonic_ns() - started_ns_ > config_.max_seconds * 1e9) break;
       if (config_.max_frames > 0 && published_ >= static_cast<std::uint64_t>(config_.max_frames)) break;
       if (!queue_.take(&held, 0.05)) {
-        std::lock_guard lock(state_.mutex);
-        if (state_.ended) break;
-        continue;
+        bool ended;
+        {
+          std::lock_guard lock(state_.mutex);
+          ended = state_.ended;
+        }
+        if (!ended) continue;
+        if (!queue_.take(&held, 0)) break;  // the grab thread is done: what it queued last still goes out
       }
       const std::int64_t t0 = monotonic_ns();
       Result<capture::EncodedImage> image = encoder.encode(held.meta);
