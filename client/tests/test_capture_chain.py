@@ -38,7 +38,8 @@ def test_rendered_session_through_capture_detect_and_mvalignd(tmp_path, request)
     assert detect.returncode == 0, detect_err[-2000:]
     report, counts = json.loads(capture_out.strip().splitlines()[-1]), json.loads(detect_out.strip().splitlines()[-1])
     frames = report["published"]
-    assert frames >= SECONDS * 30 and counts["published"] == frames and report["capture_dropped"] == 0, (report, counts)
+    truth_frames = sum(1 for _ in open(session / "truth.csv")) - 1
+    assert frames == truth_frames and counts["published"] == frames and report["capture_dropped"] == 0, (truth_frames, report, counts)
     for _ in range(60):  # the results queued while the chain ran, and the commit at the end of the stream
         d.pump(1.0)
         if len(d.by_frame) >= frames:
