@@ -2,6 +2,7 @@
 
 import json
 import os
+import pathlib
 import shutil
 import signal
 import subprocess
@@ -14,6 +15,19 @@ from mvalign import topics
 from sim_tools import free_port, program
 
 FAKE_CAMERA = "Aravis-Fake-GV01"   # the name arv-fake-gv-camera-0.8 answers to (not Aravis-GV01)
+
+
+def running(name: str) -> bool:
+    """Whether a process with `name` in its command line runs (from /proc: no procps needed)."""
+    for cmdline in pathlib.Path("/proc").glob("[0-9]*/cmdline"):
+        if cmdline.parent.name == str(os.getpid()):
+            continue
+        try:
+            if name.encode() in cmdline.read_bytes():
+                return True
+        except OSError:
+            pass
+    return False
 
 
 class FakeGigECamera:
@@ -29,7 +43,7 @@ class FakeGigECamera:
         self.start()
 
     def start(self):
-        if subprocess.run(["pgrep", "-f", "arv-fake-gv-camera"], stdout=subprocess.DEVNULL).returncode == 0:
+        if running("arv-fake-gv-camera"):
             pytest.fail("another arv-fake-gv-camera-0.8 is running: it would answer in this test's place")
         self.proc = subprocess.Popen([self.exe, "-i", "127.0.0.1"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         time.sleep(1.0)   # it answers discovery once its GVCP socket is bound

@@ -90,6 +90,7 @@ struct SourceState {
   std::mutex mutex;
   std::string description, lost_reason;
   bool streaming = false, ended = false;
+  Status file_error;  // what stopped a file before its end
   capture::SourceCounters counters;
   std::uint64_t losses = 0;
 };
@@ -122,6 +123,10 @@ class CaptureSession {
     queue_.close();
     grab.join();
     publish_status(*pub, true);
+    {
+      std::lock_guard lock(state_.mutex);
+      if (st && !state_.file_error) st = state_.file_error.with_context("after " + std::to_string(published_) + " frames (those are sent and recorded)");
+    }
     if (recorder_) {
       Status closed = recorder_->close();
       if (st && !closed) st = closed;
@@ -132,7 +137,8 @@ class CaptureSession {
   }
 
  private:
-  // Grab thread: frames into the mailbox; losses reported and reopened; the end of a file ends it.
+  // Grab thread: frames into the queue; a camera's losses reported and reopened; the end of a file,
+  // or an error in it, ends it.
   void grab_loop(const std::atomic<bool>& stop, const std::atomic<bool>& grab_stop) {
     std::int64_t last_frame_ns = monotonic_ns();
     bool open = true;  // opened by run_capture
@@ -155,6 +161,11 @@ class CaptureSession {
       capture::CapturedFrame frame;
       Result<capture::Pull> p = source_->next(0.2, &frame);
       const bool silent = p && *p == capture::Pull::kTimeout && source_->live() && monotonic_ns() - last_frame_ns > config_.lost_after_s * 1e9;
+      if (!p && !source_->live()) {  // a damaged file: an error, not a camera to reopen (that would start it again)
+        std::lock_guard lock(state_.mutex);
+        state_.file_error = p.status();
+        break;
+      }
       if (!p || silent) {
         set_lost(p ? "no frame for " + std::to_string(config_.lost_after_s) + " s" : p.status().message(), true);
         source_->close();

@@ -6,6 +6,7 @@
 #include <gst/gst.h>
 #include <gst/video/video.h>
 
+#include <cstdio>
 #include <mutex>
 
 #include "io/capture/frame_source.hpp"
@@ -87,6 +88,7 @@ class GstSource final : public CountingSource {
       return st;
     }
     clock_ = clock_of_pipeline();
+    end_ns_ = 0;
     return opened(Status::ok());
   }
 
@@ -96,7 +98,9 @@ class GstSource final : public CountingSource {
     sample_ = gst_app_sink_try_pull_sample(sink_, static_cast<GstClockTime>(timeout_s * 1e9));
     if (!sample_) {
       MVALIGN_RETURN_IF_ERROR(bus_error());
-      return gst_app_sink_is_eos(sink_) ? Pull::kEnd : Pull::kTimeout;
+      if (!gst_app_sink_is_eos(sink_)) return Pull::kTimeout;
+      MVALIGN_RETURN_IF_ERROR(check_whole_file());
+      return Pull::kEnd;
     }
     const std::int64_t arrival = transport::monotonic_ns();
     GstBuffer* buffer = gst_sample_get_buffer(sample_);
@@ -124,6 +128,7 @@ class GstSource final : public CountingSource {
     frame->arrival_t_ns = arrival;
     const GstClockTime pts = GST_BUFFER_PTS(buffer);
     if (GST_CLOCK_TIME_IS_VALID(pts)) {
+      end_ns_ = pts + (GST_BUFFER_DURATION_IS_VALID(buffer) ? GST_BUFFER_DURATION(buffer) : 0);
       frame->exposure_t_ns = live_ ? static_cast<std::int64_t>(gst_element_get_base_time(pipeline_) + pts) : static_cast<std::int64_t>(pts);
       frame->clock = live_ ? clock_ : ClockSource::kMediaTime;
     }
@@ -153,6 +158,18 @@ class GstSource final : public CountingSource {
     mapped_ = false;
     if (sample_) gst_sample_unref(sample_);
     sample_ = nullptr;
+  }
+
+  // A file whose stream ends well before the duration its header states was cut short: GStreamer
+  // ends such a file quietly, but the frames after the cut are missing.
+  Status check_whole_file() {
+    gint64 duration = 0;
+    if (live_ || !gst_element_query_duration(pipeline_, GST_FORMAT_TIME, &duration) || duration <= 0) return Status::ok();
+    const std::int64_t tolerance_ns = 100'000'000;  // a frame or two of rounding in the header
+    if (static_cast<std::int64_t>(end_ns_) + tolerance_ns >= duration) return Status::ok();
+    char what[160];
+    std::snprintf(what, sizeof what, "ends at %.3f s of the %.3f s its header states: the file is cut short", end_ns_ * 1e-9, duration * 1e-9);
+    return Status(ErrorCode::kParse, "gst: pipeline '" + description_ + "' " + what);
   }
 
   Status fail_start() {
@@ -205,6 +222,7 @@ class GstSource final : public CountingSource {
   GstSample* sample_ = nullptr;
   GstMapInfo map_{};
   bool mapped_ = false, live_ = false;
+  GstClockTime end_ns_ = 0;  // the end of the newest frame's presentation [ns]
   ClockSource clock_ = ClockSource::kUnknown;
 };
 

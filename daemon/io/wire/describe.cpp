@@ -31,9 +31,11 @@ struct Describe {
     return b;
   }
   std::string operator()(const VideoFrame& v) const {
-    char b[160];
-    std::snprintf(b, sizeof b, "frame %lld, %ux%u, format %d, %zu bytes", static_cast<long long>(v.index), v.width, v.height,
-                  static_cast<int>(v.pixel_format), v.data.size());
+    char b[256];
+    std::snprintf(b, sizeof b, "frame %lld, %ux%u, format %d, %zu bytes, device frame %lld, dropped %llu at the source / %llu by capture",
+                  static_cast<long long>(v.index), v.width, v.height, static_cast<int>(v.pixel_format), v.data.size(),
+                  static_cast<long long>(v.device_frame_id), static_cast<unsigned long long>(v.source_dropped),
+                  static_cast<unsigned long long>(v.capture_dropped));
     return b;
   }
   std::string operator()(const SyncEvent& s) const {
