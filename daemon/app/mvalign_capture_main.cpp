@@ -7,12 +7,10 @@
 
 #include "app/capture/capture_config.hpp"
 #include "app/capture/capture_session.hpp"
+#include "app/stop_signals.hpp"
 #include "formats/settings_file.hpp"
 
 namespace {
-
-std::atomic<bool> g_stop{false};
-void on_signal(int) { g_stop = true; }
 
 void usage(std::FILE* out) {
   std::fputs(
@@ -83,11 +81,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "mvalign-capture: %s\n", config.status().message().c_str());
     return 2;
   }
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigaction(SIGTERM, &sa, nullptr);
-  sigaction(SIGINT, &sa, nullptr);
-  Result<capture_app::CaptureReport> report = capture_app::run_capture(*config, g_stop);
+  const std::atomic<bool>& stop = stop_on_signals();
+  Result<capture_app::CaptureReport> report = capture_app::run_capture(*config, stop);
   if (!report) {
     std::fprintf(stderr, "mvalign-capture: %s\n", report.status().message().c_str());
     return 1;

@@ -6,12 +6,10 @@
 #include <vector>
 
 #include "app/daemon/daemon.hpp"
+#include "app/stop_signals.hpp"
 #include "app/daemon/daemon_config.hpp"
 
 namespace {
-
-std::atomic<bool> g_stop{false};
-void on_signal(int) { g_stop = true; }
 
 void usage(std::FILE* out) {
   std::fputs(
@@ -75,15 +73,11 @@ int main(int argc, char** argv) {
     std::printf("mvalignd: configuration is valid\n");
     return 0;
   }
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigaction(SIGTERM, &sa, nullptr);
-  sigaction(SIGINT, &sa, nullptr);
-  std::signal(SIGPIPE, SIG_IGN);
+  const std::atomic<bool>& stop = stop_on_signals();
   std::fprintf(stderr, "mvalignd: subscribing to %zu input(s); results on %s, status on %s, control on %s\n",
                config->input_endpoints.size(), config->results_endpoint.c_str(), config->status_endpoint.c_str(),
                config->control_endpoint.c_str());
-  Status st = (*d)->run(g_stop);
+  Status st = (*d)->run(stop);
   if (!st) {
     std::fprintf(stderr, "mvalignd: %s\n", st.message().c_str());
     return 1;
