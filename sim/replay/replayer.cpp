@@ -77,18 +77,16 @@ Result<ReplayReport> replay(const MessageSource& next, const ReplayOptions& o) {
     auto send = [&](const recording::RecordedMessage& m) -> Status {
       const std::span<const std::uint8_t> bytes(reinterpret_cast<const std::uint8_t*>(m.envelope.data()), m.envelope.size());
       // Timed, a full queue loses the message, as a live source would; as fast as possible, it waits.
-      for (const auto give_up = Clock::now() + std::chrono::duration<double>(o.receiver_timeout_s);;) {
-        if (pub.send(m.topic, bytes, o.speed > 0 ? 0.0 : 0.1)) {
-          ++report.sent[m.topic];
-          return Status::ok();
-        }
-        if (o.speed > 0) {
-          ++report.not_taken;
-          return Status::ok();
-        }
-        if (Clock::now() > give_up || (o.stop && *o.stop))
-          return Status(ErrorCode::kFailedPrecondition, o.endpoint + ": the receiver took nothing for " + std::to_string(o.receiver_timeout_s) + " s");
+      if (pub.send(m.topic, bytes, o.speed > 0 ? 0.0 : o.receiver_timeout_s, o.stop)) {
+        ++report.sent[m.topic];
+        return Status::ok();
       }
+      if (o.speed > 0) {
+        ++report.not_taken;
+        return Status::ok();
+      }
+      if (o.stop && *o.stop) return Status::ok();
+      return Status(ErrorCode::kFailedPrecondition, o.endpoint + ": the receiver took nothing for " + std::to_string(o.receiver_timeout_s) + " s");
     };
 
     for (;;) {

@@ -12,7 +12,6 @@
 #include "io/recording/session_recording.hpp"
 #include "io/transport/publisher.hpp"
 #include "io/transport/stream_monitor.hpp"
-#include "io/wire/envelope_codec.hpp"
 
 namespace mvalign::capture_app {
 namespace {
@@ -249,9 +248,8 @@ class CaptureSession {
       v.full_width = f.width;
       v.full_height = f.height;
     }
-    const std::string bytes = wire::encode_video({video_seq_++, monotonic_ns(), ClockSource::kHostMonotonic, config_.camera_id}, v, image.bytes);
-    const bool sent = pub.send(transport::kVideoTopic, std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()), keep_all_ ? 30.0 : 0.0);
-    if (!sent && keep_all_) return Status(ErrorCode::kFailedPrecondition, config_.publish + ": the subscriber took nothing for 30 s");
+    const std::string bytes = pub.publish_video(v, image.bytes, monotonic_ns(), ClockSource::kHostMonotonic, keep_all_ ? 30.0 : 0.0);
+    if (bytes.empty()) return Status(ErrorCode::kFailedPrecondition, config_.publish + ": the subscriber took nothing for 30 s");
     ++published_;
     if (recorder_) {
       Status st = recorder_->record(transport::kVideoTopic, static_cast<std::uint64_t>(transport::realtime_ns()), std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()));
@@ -321,7 +319,7 @@ class CaptureSession {
   SourceState state_;
   std::optional<recording::Recorder> recorder_;
   transport::LatencySummary encode_ms_;
-  std::uint64_t published_ = 0, published_at_status_ = 0, video_seq_ = 0;
+  std::uint64_t published_ = 0, published_at_status_ = 0;
   std::int64_t started_ns_ = 0;
 };
 

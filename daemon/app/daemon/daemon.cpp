@@ -78,7 +78,7 @@ class DaemonImpl final : public Daemon {
     MVALIGN_RETURN_IF_ERROR(bind_output(&preview_, config_.preview_endpoint, 2));  // latest-frame semantics: a slow viewer skips
     zmq::socket_t control(ctx, zmq::socket_type::router);
     control.set(zmq::sockopt::linger, 0);
-    secure(control);
+    transport::make_curve_server(control, curve_secret_);  // as the outputs: only clients with its public key
     control.bind(config_.control_endpoint);
     if (config_.record) MVALIGN_RETURN_IF_ERROR(open_recording(config_.recording_path));
 
@@ -133,14 +133,6 @@ class DaemonImpl final : public Daemon {
     control.close();
     close_outputs();
     return Status::ok();
-  }
-
-  // With a CURVE secret key, an output socket is a CURVE server: only clients that know the
-  // daemon's public key connect, and everything is encrypted.
-  void secure(zmq::socket_t& s) const {
-    if (curve_secret_.empty()) return;
-    s.set(zmq::sockopt::curve_server, true);
-    s.set(zmq::sockopt::curve_secretkey, zmq::buffer(curve_secret_.data(), curve_secret_.size()));
   }
 
   Status bind_output(transport::Publisher* out, const std::string& endpoint, int hwm) {

@@ -112,8 +112,9 @@ class AravisSource final : public CountingSource {
     requeue();
     if (camera_ && stream_) arv_camera_stop_acquisition(camera_, nullptr);
     if (stream_) {
-      read_counters();
-      base_ = counters_;
+      const SourceCounters now = counters();  // this stream's packet counts carry over a reopen
+      counters_.resent_packets = now.resent_packets;
+      counters_.missing_packets = now.missing_packets;
       g_object_unref(stream_);
     }
     if (camera_) {
@@ -125,9 +126,15 @@ class AravisSource final : public CountingSource {
     lost_handler_ = 0;
   }
 
+  // With the open stream's packet counts added to those of the streams before a reopen. (Failed
+  // and missed buffers leave gaps in the frame ids: delivered() counts them as lost frames.)
   SourceCounters counters() const override {
-    const_cast<AravisSource*>(this)->read_counters();
-    return counters_;
+    SourceCounters c = counters_;
+    guint64 resent = 0, missing = 0;
+    if (stream_ && ARV_IS_GV_STREAM(stream_)) arv_gv_stream_get_statistics(ARV_GV_STREAM(stream_), &resent, &missing);
+    c.resent_packets += resent;
+    c.missing_packets += missing;
+    return c;
   }
   bool live() const override { return true; }
   std::string describe() const override { return "aravis: " + name_ + (settings_.empty() ? "" : " (" + settings_ + ")"); }
@@ -218,16 +225,6 @@ class AravisSource final : public CountingSource {
     buffer_ = nullptr;
   }
 
-  // The stream's packet counts, added to those of the streams before a reopen. (Failed and missed
-  // buffers leave gaps in the frame ids: delivered() counts them as lost frames.)
-  void read_counters() {
-    if (!stream_) return;
-    guint64 resent = 0, missing = 0;
-    if (ARV_IS_GV_STREAM(stream_)) arv_gv_stream_get_statistics(ARV_GV_STREAM(stream_), &resent, &missing);
-    counters_.resent_packets = base_.resent_packets + resent;
-    counters_.missing_packets = base_.missing_packets + missing;
-  }
-
   std::string name_, settings_;
   SourceOptions options_;
   ArvCamera* camera_ = nullptr;
@@ -235,7 +232,6 @@ class AravisSource final : public CountingSource {
   ArvBuffer* buffer_ = nullptr;
   gulong lost_handler_ = 0;
   std::atomic<bool> lost_{false};
-  SourceCounters base_;  // the packet counts of the streams before a reopen
 };
 
 }  // namespace

@@ -4,8 +4,9 @@
 #include <opencv2/imgproc.hpp>
 
 namespace mvalign::capture {
-
+namespace {
 Status convert_to_bgr(const CapturedFrame& f, cv::Mat* out);
+}  // namespace
 
 Status EncodeOptions::check() const {
   if (encoding != "raw" && encoding != "jpeg") return invalid_argument("capture.encoding must be raw or jpeg, not '" + encoding + "'");
@@ -22,6 +23,7 @@ Status to_bgr(const CapturedFrame& f, cv::Mat* out) {
   }
 }
 
+namespace {
 Status convert_to_bgr(const CapturedFrame& f, cv::Mat* out) {
   const int w = static_cast<int>(f.width), h = static_cast<int>(f.height);
   if (f.format == PixelFormat::kJpeg) {
@@ -54,6 +56,8 @@ Status convert_to_bgr(const CapturedFrame& f, cv::Mat* out) {
   }
   return Status::ok();
 }
+
+}  // namespace
 
 Result<EncodedImage> FrameEncoder::encode(const CapturedFrame& f) {
   const bool scaled = options_.scale < 1, jpeg = options_.encoding == "jpeg";

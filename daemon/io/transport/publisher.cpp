@@ -14,6 +14,12 @@ std::int64_t realtime_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
+void make_curve_server(zmq::socket_t& s, const std::string& secret) {
+  if (secret.empty()) return;
+  s.set(zmq::sockopt::curve_server, true);
+  s.set(zmq::sockopt::curve_secretkey, zmq::buffer(secret.data(), secret.size()));
+}
+
 Status PublisherOptions::check() const {
   if (endpoint.empty()) return invalid_argument("publisher endpoint is empty");
   if (send_hwm < 1) return invalid_argument(endpoint + ": send high-water mark must be >= 1");
@@ -31,10 +37,7 @@ Result<Publisher> Publisher::open(zmq::context_t& ctx, const PublisherOptions& o
     if (o.keep_all) p.socket_.set(zmq::sockopt::xpub_nodrop, 1);
     p.socket_.set(zmq::sockopt::sndhwm, o.send_hwm);
     p.socket_.set(zmq::sockopt::linger, o.linger_ms);
-    if (!o.curve_secret.empty()) {
-      p.socket_.set(zmq::sockopt::curve_server, true);
-      p.socket_.set(zmq::sockopt::curve_secretkey, zmq::buffer(o.curve_secret.data(), o.curve_secret.size()));
-    }
+    make_curve_server(p.socket_, o.curve_secret);
     if (o.bind) p.socket_.bind(o.endpoint);
     else p.socket_.connect(o.endpoint);
   } catch (const zmq::error_t& e) {
@@ -45,12 +48,21 @@ Result<Publisher> Publisher::open(zmq::context_t& ctx, const PublisherOptions& o
 
 std::string Publisher::publish(const Payload& payload, std::int64_t t_ns, ClockSource clock, double wait_s) {
   std::uint64_t& seq = next_seq_[payload.index()];
-  std::string bytes = wire::encode(Message{{seq++, t_ns, clock, source_}, payload});
-  if (!send(topic_of(payload), std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()), wait_s)) bytes.clear();
+  return sent_or_empty(wire::encode(Message{{seq++, t_ns, clock, source_}, payload}), topic_of(payload), wait_s);
+}
+
+std::string Publisher::publish_video(const VideoFrame& frame, std::span<const std::uint8_t> pixels, std::int64_t t_ns, ClockSource clock, double wait_s) {
+  static const std::size_t kVideo = Payload(std::in_place_type<VideoFrame>).index();
+  std::uint64_t& seq = next_seq_[kVideo];
+  return sent_or_empty(wire::encode_video({seq++, t_ns, clock, source_}, frame, pixels), kVideoTopic, wait_s);
+}
+
+std::string Publisher::sent_or_empty(std::string bytes, std::string_view topic, double wait_s) {
+  if (!send(topic, std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()), wait_s)) bytes.clear();
   return bytes;
 }
 
-bool Publisher::send(std::string_view topic, std::span<const std::uint8_t> envelope, double wait_s) {
+bool Publisher::send(std::string_view topic, std::span<const std::uint8_t> envelope, double wait_s, const std::atomic<bool>* stop) {
   const auto give_up = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_s);
   for (;;) {
     // A multipart message is queued whole or not at all, so the second part cannot fail here.
@@ -59,7 +71,7 @@ bool Publisher::send(std::string_view topic, std::span<const std::uint8_t> envel
       ++sent_;
       return true;
     }
-    if (!options_.keep_all || std::chrono::steady_clock::now() >= give_up) break;
+    if (!options_.keep_all || std::chrono::steady_clock::now() >= give_up || (stop && *stop)) break;
     drain_subscriptions();
     zmq::pollitem_t item{socket_.handle(), 0, ZMQ_POLLOUT, 0};
     zmq::poll(&item, 1, std::chrono::milliseconds(20));

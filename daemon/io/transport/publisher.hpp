@@ -41,8 +41,11 @@ class Publisher {
   // Sends `payload` as an Envelope from this publisher's source, sent at `t_ns` on `clock`.
   // Returns the encoded Envelope (for a recording); empty when it was dropped (counted).
   std::string publish(const Payload& payload, std::int64_t t_ns, ClockSource clock, double wait_s = 0);
-  // An encoded Envelope on `topic` (a replay). With keep_all, waits up to `wait_s` for room.
-  bool send(std::string_view topic, std::span<const std::uint8_t> envelope, double wait_s = 0);
+  // A VideoFrame whose pixels are `pixels` (frame.data is not read), numbered like publish()'s.
+  std::string publish_video(const VideoFrame& frame, std::span<const std::uint8_t> pixels, std::int64_t t_ns, ClockSource clock, double wait_s = 0);
+  // An encoded Envelope on `topic` (a replay). With keep_all, waits up to `wait_s` for room, or
+  // until `stop` is set.
+  bool send(std::string_view topic, std::span<const std::uint8_t> envelope, double wait_s = 0, const std::atomic<bool>* stop = nullptr);
   // XPUB (keep_all) only: waits for a first subscription; ZeroMQ drops what nobody subscribed to.
   bool wait_for_subscriber(double seconds, const std::atomic<bool>* stop = nullptr);
 
@@ -53,12 +56,17 @@ class Publisher {
 
  private:
   void drain_subscriptions();
+  std::string sent_or_empty(std::string bytes, std::string_view topic, double wait_s);
   PublisherOptions options_;
   std::string source_;
   zmq::socket_t socket_;
   std::map<std::size_t, std::uint64_t> next_seq_;  // per payload kind (variant index)
   std::uint64_t sent_ = 0, dropped_ = 0;
 };
+
+// With a 32-byte secret key the socket becomes a CURVE server: only clients that know its public
+// key connect, and the traffic is encrypted. An empty key: plain.
+void make_curve_server(zmq::socket_t& socket, const std::string& secret_key);
 
 // CLOCK_MONOTONIC and CLOCK_REALTIME of this host [ns].
 std::int64_t monotonic_ns();
