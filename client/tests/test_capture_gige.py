@@ -1,6 +1,10 @@
 """GigE Vision through mvalign-capture, on Aravis' loopback fake camera: 60 s at 30 fps through
 `aravis:` (GenICam directly) and through `gst:aravissrc`, every frame counted and in order; and a
-camera that dies mid-stream, reported in Status, reopened when it returns, nothing recorded lost."""
+camera that dies mid-stream, reported in Status, reopened when it returns, nothing recorded lost.
+
+GigE Vision is UDP: on a loaded 2-core host a frame can be lost even over loopback (CI saw one in
+1800). What must hold is the accounting: a lost frame is a gap in the camera's frame ids, counted
+in the next frame's dropped_before and in the report's source_dropped, never silent."""
 
 import numpy as np
 
@@ -8,6 +12,15 @@ import mvalign
 from capture_tools import FAKE_CAMERA, Capture, FakeGigECamera, without_net_raw
 
 SECONDS, RATE = 60, 30
+
+
+MAX_LOST = 3  # frames of 1800 (0.17%) the loopback UDP link may lose under load
+
+
+def frame_id_steps(ids):
+    steps = np.diff(ids)
+    steps[ids[1:] < ids[:-1]] = ids[1:][ids[1:] < ids[:-1]] + 65535 - ids[:-1][ids[1:] < ids[:-1]]  # block ids wrap from 65535 to 1
+    return steps
 
 
 def check_stream(frames, expected, device_clock, frame_ids=True):
@@ -18,17 +31,21 @@ def check_stream(frames, expected, device_clock, frame_ids=True):
     assert [f.index for f in frames] == list(range(first, expected)), "every frame, once, in order"
     ids = np.array([f.device_frame_id for f in frames])
     if frame_ids:
-        steps = np.diff(ids)
-        steps[(ids[:-1] == 65535) & (ids[1:] == 1)] = 1   # GigE Vision block ids wrap from 65535 to 1
-        assert (steps == 1).all(), f"the camera's frame ids run without a gap: {ids[1:][steps != 1][:5]}"
+        steps = frame_id_steps(ids)
+        lost = np.array([f.dropped_before for f in frames[1:]])
+        assert (steps == 1 + lost).all(), f"every gap in the camera's frame ids is counted: {ids[1:][steps != 1 + lost][:5]}"
+        assert lost.sum() <= MAX_LOST, f"{lost.sum()} frames lost"
     else:
         assert (ids == -1).all(), "no frame ids where the source gives none"
+        assert all(f.dropped_before == 0 for f in frames)
     t = np.array([f.exposure_start_t_ns for f in frames], dtype=np.int64)
     assert (np.diff(t) > 0).all(), "exposure timestamps strictly increase"
     step_s = np.median(np.diff(t)) * 1e-9
     assert abs(step_s - 1 / RATE) < 0.002, f"median frame step {step_s * 1e3:.2f} ms at {RATE} fps"
     assert all(f.clock == device_clock for f in frames)
-    assert all(f.source_dropped == 0 and f.dropped_before == 0 for f in frames)
+    running_total = np.cumsum([f.dropped_before for f in frames])
+    assert (np.array([f.source_dropped for f in frames]) - running_total == frames[0].source_dropped - frames[0].dropped_before).all(), \
+        "source_dropped is the running total of dropped_before"
 
 
 def test_aravis_source_sixty_seconds(tmp_path):
@@ -40,14 +57,15 @@ def test_aravis_source_sixty_seconds(tmp_path):
         report, err = cap.finish()
     finally:
         camera.close()
-    assert report["published"] == SECONDS * RATE and report["source_dropped"] == 0 and report["capture_dropped"] == 0, report
+    assert report["published"] == SECONDS * RATE and report["capture_dropped"] == 0 and report["source_dropped"] <= MAX_LOST, report
     # The features it was given, read back from the camera.
     assert "320x240" in report["source"] and "AcquisitionFrameRate=30" in report["source"], report["source"]
     check_stream(cap.frames, SECONDS * RATE, "device")
     assert all((f.width, f.height, f.pixel_format, f.data) == (320, 240, "gray8", 320 * 240) for f in cap.frames)
     assert cap.statuses and FAKE_CAMERA in cap.statuses[-1].message
-    recorded = [r.message.payload.index for r in mvalign.Recording(tmp_path / "capture.mcap").records(("/video",))]
-    assert recorded == list(range(SECONDS * RATE)), "the recording has every frame from the first"
+    recorded = [r.message.payload for r in mvalign.Recording(tmp_path / "capture.mcap").records(("/video",))]
+    assert [f.index for f in recorded] == list(range(SECONDS * RATE)), "the recording has every frame from the first"
+    assert sum(f.dropped_before for f in recorded) == report["source_dropped"], "the report counts the frames the camera lost"
 
 
 def test_gst_aravissrc_sixty_seconds():
