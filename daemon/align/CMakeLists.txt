@@ -17,6 +17,7 @@ add_library(mvalign_align STATIC
   pipeline/frame_joints.cpp
   pipeline/frame_offsets.cpp
   pipeline/offline_aligner.cpp
+  pipeline/pairing.cpp
   pipeline/start_candidates.cpp
   pipeline/subframe_refine.cpp
   pipeline/subframe_shift.cpp
@@ -28,5 +29,6 @@ add_library(mvalign_align STATIC
   temporal/dtw.cpp
   temporal/dtw_kernels.cpp
   temporal/global_offset.cpp
+  temporal/robust_line.cpp
   triangulate.cpp)
 target_link_libraries(mvalign_align PUBLIC mvalign_core PRIVATE opencv_core opencv_calib3d mvalign_warnings)

@@ -75,6 +75,11 @@ void bind_offline_options(SettingsTable* t, const std::string& p, OfflineAlignOp
   t->add(p + ".offset_camera_rounds", &o->offset_camera_rounds, "camera refits under the per-frame offsets; 0: off");
   t->add(p + ".refine_window_s", &o->refine_window_s, "sub-frame warp shift per window of this; 0: off", "s");
   t->add(p + ".refine_shift_frames", &o->refine_shift_frames, "largest sub-frame shift tried", "video frames");
+  t->add(p + ".pairing", &o->pairing, "together (one performance, two recordings: the warp is a line), apart, or auto (decided from the data)");
+  t->add(p + ".together_tolerance_frames", &o->together_tolerance_frames, "time-warp rows this close to the line lie on it", "video frames");
+  t->add(p + ".together_min_share", &o->together_min_share, "auto: together needs at least this share of the warp on the line");
+  t->add(p + ".together_max_rate_error", &o->together_max_rate_error, "auto: together needs |line rate - 1| at most this");
+  t->add(p + ".together_max_cost_ratio", &o->together_max_cost_ratio, "auto: together needs the line to fit at most this x the warp's distance");
   bind_clean(t, p + ".clean", &o->clean);
   bind_temporal(t, p + ".temporal", &o->temporal);
   bind_mcmc(t, p + ".mcmc", &o->camera);

@@ -1,5 +1,5 @@
 # The CLI's commands (align, eval, inspect, overlay, sample: also used by the tests) and the `mvalign` program.
-add_library(mvalign_app STATIC align_command.cpp alignment_output.cpp inspect.cpp overlay_video.cpp plots.cpp sample_session.cpp)
+add_library(mvalign_app STATIC align_command.cpp alignment_output.cpp inspect.cpp overlay_video.cpp plots.cpp sample_session.cpp triangulate_command.cpp)
 target_link_libraries(mvalign_app PUBLIC mvalign_formats mvalign_align mvalign_io mvalign_sim PRIVATE opencv_imgproc opencv_imgcodecs opencv_videoio mvalign_warnings)
 
 add_executable(mvalign mvalign_main.cpp)

@@ -16,6 +16,7 @@
 #include "formats/keypoints_csv.hpp"
 #include "formats/load.hpp"
 #include "formats/settings_file.hpp"
+#include "formats/time_map.hpp"
 #include "formats/text/json.hpp"
 
 namespace mvalign::app {
@@ -35,10 +36,17 @@ constexpr const char* kAlignUsage =
     "  --camera FILE         intrinsics (and a starting pose): .yml, .toml, .qca.txt, Panoptic .json;\n"
     "                        without it the focal length is estimated too\n"
     "  --camera-name NAME    which camera of a multi-camera calibration (default: the first)\n"
+    "  --intrinsics-only     take only the intrinsics from --camera: its pose does not start the search\n"
     "  --rate HZ             video frame rate (default: from the keypoints file)\n"
     "  --image-size WxH      image size when there is no camera file\n"
     "  --layout NAME         keypoint layout (default: from the data)\n"
     "  --units U, --up AXIS, --joint NAME=SOURCE   as for mvalign inspect\n"
+    "  --pairing P           together (one performance recorded by both: the warp is a line, offset + drift),\n"
+    "                        apart (another take or performer) or auto (the default: decided from the data)\n"
+    "  known timing (only the camera and the per-frame offsets are fitted; clips of a second are enough):\n"
+    "  --sync                video frame i is at mocap time T0 + i / rate (T0: the mocap's first frame,\n"
+    "                        plus --sync-offset S); a sync box or both recordings started by one trigger\n"
+    "  --time-map FILE       CSV with video_frame and mocap_time_s columns (an alignment.csv is one)\n"
     "  --video FILE          the video itself: writes DIR/overlay.mp4 (H.264: projected skeleton and detections)\n"
     "  --out DIR             writes alignment.csv, alignment.json, report.md (with PNG plots), detected.csv\n"
     "  --config FILE         the method's options as TOML ([offline], [offline.clean], ...)\n"
@@ -48,9 +56,9 @@ constexpr const char* kAlignUsage =
 }  // namespace
 
 int run_align(const std::vector<std::string>& argv) {
-  const Args a = parse_args(argv, {"mocap", "keypoints", "camera", "camera-name", "rate", "image-size", "layout", "units", "up", "joint", "out", "video",
-                                   "config", "set"},
-                             {"print-config"});
+  Args a = parse_args(argv, {"mocap", "keypoints", "camera", "camera-name", "rate", "image-size", "layout", "units", "up", "joint", "out", "video",
+                                   "config", "set", "pairing", "sync-offset", "time-map"},
+                             {"print-config", "sync", "intrinsics-only"});
   if (a.has("help")) {
     std::fputs(kAlignUsage, stdout);
     return 0;
@@ -62,6 +70,7 @@ int run_align(const std::vector<std::string>& argv) {
     const auto set = a.options.find("set");
     const Status st = apply_settings(settings, a.get("config") ? *a.get("config") : "", set == a.options.end() ? std::vector<std::string>{} : set->second);
     if (!st) return fail(st.message());
+    if (const auto* p = a.get("pairing")) options.pairing = *p;
     if (const Status valid = options.check(); !valid) return fail(valid.message());
     if (a.has("print-config")) {
       std::fputs(settings.describe("mvalign align options").c_str(), stdout);
@@ -111,8 +120,25 @@ int run_align(const std::vector<std::string>& argv) {
     if (!(kp->rate_hz > 0)) kp->rate_hz = *fps;
   }
 
+  std::vector<double> known_times;
+  if (a.has("sync") && a.get("time-map")) return fail("--sync and --time-map both give the timing: choose one");
+  if (a.get("sync-offset") && !a.has("sync")) return fail("--sync-offset goes with --sync");
+  if (a.has("sync")) {
+    const double offset_s = a.number("sync-offset", -1e7, 1e7).value_or(0);
+    if (!a.error.empty()) return fail(a.error);
+    if (!(kp->rate_hz > 0)) return fail("--sync needs the video frame rate: give --rate");
+    known_times = times_from_sync(*kp, kp->rate_hz, mocap->start_time_s + offset_s);
+  } else if (const auto* m = a.get("time-map")) {
+    Result<TimeMap> map = read_time_map(*m);
+    if (!map) return fail(map.status().message());
+    Result<std::vector<double>> t = times_from_map(*map, *kp, *m);
+    if (!t) return fail(t.status().message());
+    known_times = std::move(*t);
+  }
+
   AlignInput in;
   in.mocap = &*mocap;
+  if (!known_times.empty()) in.known_mocap_time_s = &known_times;
   in.keypoints = &*kp;
   in.video_rate_hz = kp->rate_hz;
   if (!(in.video_rate_hz > 0)) return fail(*a.get("keypoints") + " does not state the video frame rate: give --rate");
@@ -129,7 +155,7 @@ int run_align(const std::vector<std::string>& argv) {
     in.intrinsics = cam->intrinsics;
     // A pose from another world frame would mislead; the mocap world is only shared when the
     // calibration came with the mocap, so the pose is a starting point, not a constraint.
-    if (cam->has_pose) in.initial_cam_from_world = cam->cam_from_world;
+    if (cam->has_pose && !a.has("intrinsics-only")) in.initial_cam_from_world = cam->cam_from_world;
   }
   if (a.get("image-size")) {
     in.intrinsics.width_px = ko.image_width_px;
@@ -173,9 +199,22 @@ int run_align(const std::vector<std::string>& argv) {
     if (!frames) return fail(frames.status().message());
     std::printf("wrote %s (%d frames)\n", (out / "overlay.mp4").string().c_str(), *frames);
   }
-  std::printf("aligned %zu video frames: mocap time = %.6f x video time + %.3f s (confidence %.2f), %zu rounds%s\n",
-              rec->frames.size(), rec->global.scale, rec->global.offset_s, rec->global.confidence, rec->history.size(),
-              rec->converged ? "" : " (not converged)");
+  const PairingResult& pairing = rec->pairing;
+  if (in.known_mocap_time_s) {
+    std::printf("aligned %zu video frames with the known timing (%s): mocap time = %.6f x video time %+.4f s\n", rec->frames.size(),
+                a.has("sync") ? "--sync" : "--time-map", rec->global.scale, rec->global.offset_s);
+  } else if (pairing.together) {
+    std::printf("aligned %zu video frames, recorded together (%s): mocap time = %.6f x video time %+.4f s (drift %.0f ppm)\n", rec->frames.size(),
+                pairing.asked == "together" ? "as asked" : "decided from the data", pairing.line.scale, pairing.line.offset_s, pairing.line.drift_ppm);
+    if (pairing.rows_before_mocap + pairing.rows_after_mocap > 0)
+      std::printf("  %d video frames before the mocap starts, %d after it ends (no mocap to show there)\n", pairing.rows_before_mocap,
+                  pairing.rows_after_mocap);
+  } else {
+    std::printf("aligned %zu video frames, recorded apart (%s): time warp by CTW from mocap time = %.6f x video time %+.3f s (confidence %.2f), %zu rounds%s\n",
+                rec->frames.size(), pairing.asked == "apart" ? "as asked" : "decided from the data",
+                rec->global.scale, rec->global.offset_s, rec->global.confidence, rec->history.size(), rec->converged ? "" : " (not converged)");
+  }
+  if (!pairing.reason.empty()) std::printf("  pairing: %s\n", pairing.reason.c_str());
   for (const auto& w : rec->warnings) std::printf("warning: %s\n", w.c_str());
   std::printf("wrote %s/{alignment.csv, alignment.json, report.md, detected.csv, warp.png, residual_over_time.png, within_d.png, per_joint.png}\n",
               out.string().c_str());

@@ -10,5 +10,6 @@ int run_align(const std::vector<std::string>& args);
 int run_eval(const std::vector<std::string>& args);
 int run_sample(const std::vector<std::string>& args);
 int run_overlay(const std::vector<std::string>& args);
+int run_triangulate(const std::vector<std::string>& args);  // triangulate_command.cpp
 
 }  // namespace mvalign::app

@@ -24,6 +24,8 @@ void usage(std::FILE* out) {
       "  eval --truth FILE DIR  errors of an alignment against ground truth (paper Table 1 layout)\n"
       "  overlay --alignment DIR --video FILE --out FILE\n"
       "                         draw an alignment (offline or a live session's) on its video\n"
+      "  triangulate --calibration FILE --view CAMERA=PATH ... --rate HZ --out FILE.trc\n"
+      "                         3D joints from the 2D joints of synchronised calibrated cameras\n"
       "  sample DIR             write the built-in sample session (with ground truth)\n"
       "  help                   this text\n",
       out);
@@ -47,6 +49,7 @@ int main(int argc, char** argv) {
   if (cmd == "eval") return mvalign::app::run_eval(args);
   if (cmd == "sample") return mvalign::app::run_sample(args);
   if (cmd == "overlay") return mvalign::app::run_overlay(args);
+  if (cmd == "triangulate") return mvalign::app::run_triangulate(args);
   std::fprintf(stderr, "mvalign: unknown command '%s'\n\n", cmd.c_str());
   usage(stderr);
   return 2;

@@ -18,6 +18,7 @@ add_library(mvalign_formats STATIC
   plugin_gait.cpp
   point_csv.cpp
   settings_file.cpp
+  time_map.cpp
   trc.cpp
   units.cpp)
 # The text formats through Debian's libraries: JSON by nlohmann::json (header-only, one file),

@@ -55,6 +55,7 @@ SessionOptions session_options_from(Args* a) {
   if (auto v = a->number("drop", 0, 0.49)) o.clock.drop_probability = *v;
   if (auto v = a->number("duplicate", 0, 0.49)) o.clock.duplicate_probability = *v;
   if (auto v = a->number("video-start", 0, 3600)) o.video_start_s = *v;
+  if (auto v = a->number("mocap-start", 0, 3600)) o.mocap_start_s = *v;
   if (auto v = a->number("amplitude", 0.3, 1.3)) o.mocap.amplitude = *v;
   if (auto v = a->number("stature", 0.8, 2.4)) o.mocap.body.stature_m = *v;
   if (auto v = a->number("tempo", 0.25, 4)) o.mocap.tempo = *v;

@@ -1,5 +1,8 @@
 #include "sim/session/session.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "formats/load.hpp"
 #include "sim/performer/clip_chain.hpp"
 
@@ -30,6 +33,8 @@ Status SessionOptions::check() const {
   MVALIGN_RETURN_IF_ERROR(detector.check());
   if (pairing == Pairing::kSimultaneous && (video || mistake_by_video || !video_files.empty()))
     return invalid_argument("a simultaneous session has one performance: no separate video performer or video mistake");
+  if (mocap_start_s != 0 && pairing != Pairing::kSimultaneous) return invalid_argument("--mocap-start needs a simultaneous session");
+  if (!(mocap_start_s >= 0)) return invalid_argument("--mocap-start must be >= 0 s");
   if (sync_box && pairing != Pairing::kSimultaneous) return invalid_argument("a sync box needs a simultaneous session (camera and mocap recording together)");
   if (!mocap_files.empty() && mistake != Mistake::kNone) return invalid_argument("mistakes are made in the Taiji score, not in mocap files");
   if (!mocap_files.empty() && pairing != Pairing::kSimultaneous && video_files.size() != mocap_files.size())
@@ -72,6 +77,17 @@ Result<Performance> from_files(const std::vector<std::string>& files) {
     clips.push_back(std::move(*m));
   }
   return chain_clips(clips);
+}
+
+// The recording of a mocap system started `from_s` into the performance (whole frames).
+MocapSequence mocap_from(const MocapSequence& m, double from_s) {
+  const int first = std::min(m.frame_count, static_cast<int>(std::ceil(from_s * m.rate_hz - 1e-9)));
+  MocapSequence out = m;
+  out.resize(m.frame_count - first);
+  const auto begin = static_cast<std::ptrdiff_t>(MocapSequence::at(first, Joint::kHead) - static_cast<std::size_t>(index(Joint::kHead)));
+  std::copy(m.joint_in_world_m.begin() + begin, m.joint_in_world_m.end(), out.joint_in_world_m.begin());
+  std::copy(m.valid.begin() + begin, m.valid.end(), out.valid.begin());
+  return out;
 }
 
 }  // namespace
@@ -125,13 +141,18 @@ Result<Session> observe_performances(Session s, double stature) {
   const double end_s = s.video.mocap.duration_s() - 1.0;
   if (clock.start_s >= end_s) return invalid_argument("the video starts after the performance ends");
   s.frames = deliver_frames(clock, end_s, o.seed * 7919u + 1);
+  const double mocap_from_s = o.mocap_start_s > 0 ? clock.start_s + o.mocap_start_s : 0;  // on the performance's timeline
+  if (mocap_from_s > 0) {
+    if (mocap_from_s >= end_s - 1) return invalid_argument("the mocap starts after the video ends");
+    s.mocap.mocap = mocap_from(s.mocap.mocap, mocap_from_s);
+  }
 
   std::vector<FrameScene> scenes(s.frames.size());
   for (std::size_t i = 0; i < s.frames.size(); ++i) {
     const double t = s.frames[i].true_time_s;
     joints_at(s.video.mocap, t, &scenes[i].joint_in_world);
     scenes[i].camera = s.rig.at(t - clock.start_s);
-    s.true_mocap_time_s.push_back(o.pairing == Pairing::kSimultaneous ? t : matching_time(s.video, t, s.mocap));
+    s.true_mocap_time_s.push_back(o.pairing == Pairing::kSimultaneous ? t - mocap_from_s : matching_time(s.video, t, s.mocap));
   }
   s.seen = observe_scenes(scenes, clock.rate_hz, stature, o.detector, o.seed * 104729u + 3);
   for (std::size_t i = 0; i < s.frames.size(); ++i) {

@@ -33,6 +33,9 @@ struct SessionOptions {
   CameraRigOptions camera;
   VideoClockOptions clock;
   std::optional<double> video_start_s;  // default: 3 s into the mocap (simultaneous), 1 s otherwise
+  // Simultaneous only: the mocap system started this long after the video's first frame [s]
+  // (its file begins then; earlier video frames show moments it did not record).
+  double mocap_start_s = 0;
   DetectorModel detector = DetectorModel::cpm_like();
   // Simultaneous only: a sync box timestamps every camera exposure (channel 0, its counter the
   // frame number the detector's frames carry) and every mocap frame (channel 1, counter = frame

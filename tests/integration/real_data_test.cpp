@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <numeric>
 
+#include "align/pipeline/offline_aligner.hpp"
 #include "align/triangulate.hpp"
 #include "formats/bvh.hpp"
 #include "formats/c3d.hpp"
@@ -184,6 +185,52 @@ TEST(RealQualisys, TriangulatedJointsReprojectOntoTheFourthCamera) {
   std::printf("  camera 4 reprojection: median %.1f px over %zu joints\n", median, err_px.size());
   RecordProperty("median_px", std::to_string(median));
   EXPECT_LT(median, 20.0);
+}
+
+// The hardware-synchronised clip is 1.7 s: too short for head height, fine for known timing.
+// Mocap: joints triangulated from cameras 1-3; video: camera 4's OpenPose joints, aligned with
+// frame i at mocap time i / 60 s and camera 4's intrinsics only (its pose unknown). The camera
+// found is compared with the Qualisys calibration's, the projected joints with camera 4's
+// detections.
+TEST(RealQualisys, KnownTimingFindsTheFourthCameraOnAOneAndAHalfSecondClip) {
+  REQUIRE_DATA("video/pose2sim_single");
+  Result<CalibrationSet> calib = read_calibration(path / "Calib.qca.txt");
+  ASSERT_TRUE(calib) << calib.status().message();
+  std::vector<KeypointSequence> views;
+  for (int cam = 1; cam <= 4; ++cam) {
+    Result<KeypointSequence> k = load_keypoints(path / "openpose_body25b" / ("cam0" + std::to_string(cam)));
+    ASSERT_TRUE(k) << k.status().message();
+    views.push_back(std::move(*k));
+  }
+  Result<MocapSequence> mocap = triangulate_views({&views[0], &views[1], &views[2]}, {&calib->cameras[0], &calib->cameras[1], &calib->cameras[2]}, 60);
+  ASSERT_TRUE(mocap) << mocap.status().message();
+  std::vector<double> times;
+  for (std::int64_t f : views[3].frame_index) times.push_back(static_cast<double>(f) / 60);
+  AlignInput in;
+  in.mocap = &*mocap;
+  in.keypoints = &views[3];
+  in.video_rate_hz = 60;
+  in.intrinsics = calib->cameras[3].intrinsics;
+  in.known_mocap_time_s = &times;
+  Result<AlignmentRecord> rec = align_offline(in);
+  ASSERT_TRUE(rec) << rec.status().message();
+  const CameraCalibration& truth = calib->cameras[3];
+  const double rotation_deg = rec->camera.camera.cam_from_world.rotation.angularDistance(truth.cam_from_world.rotation) * 180 / M_PI;
+  const double centre_m = (rec->camera.camera.centre_in_world() - truth.centre_in_world()).norm();
+  std::vector<double> residual;
+  for (const FrameAlignment& f : rec->frames)
+    for (float r : f.residual_px)
+      if (r >= 0) residual.push_back(r);
+  ASSERT_GT(residual.size(), 1000u);
+  std::nth_element(residual.begin(), residual.begin() + static_cast<long>(residual.size() / 2), residual.end());
+  const double median_px = residual[residual.size() / 2];
+  std::printf("  camera 4 from 100 frames with known timing: rotation %.2f deg and centre %.3f m from the Qualisys calibration; "
+              "projected joints a median %.1f px from its OpenPose detections (%zu joints)\n", rotation_deg, centre_m, median_px, residual.size());
+  RecordProperty("rotation_deg", std::to_string(rotation_deg));
+  EXPECT_LT(rotation_deg, 3.0);
+  EXPECT_LT(centre_m, 0.25);
+  EXPECT_LT(median_px, 20.0);
+  EXPECT_EQ(rec->frames.size(), 100u);
 }
 
 TEST(RealPanoptic, CalibrationHasEveryCamera) {

@@ -5,32 +5,9 @@
 #include <vector>
 
 #include "align/pipeline/warp_tools.hpp"
+#include "align/temporal/robust_line.hpp"
 
 namespace mvalign {
-
-namespace {
-
-struct Line {
-  double a = 0, b = 1;  // y = a + b x
-};
-
-// Least squares over the points with keep[k] (the slope stays 1 when x does not vary).
-Line fit_line(const std::vector<double>& x, const std::vector<double>& y, const std::vector<char>& keep) {
-  double n = 0, sx = 0, sy = 0;
-  for (std::size_t k = 0; k < x.size(); ++k)
-    if (keep[k]) { n += 1; sx += x[k]; sy += y[k]; }
-  Line l;
-  if (n < 2) return l;
-  const double mx = sx / n, my = sy / n;
-  double sxx = 0, sxy = 0;
-  for (std::size_t k = 0; k < x.size(); ++k)
-    if (keep[k]) { sxx += (x[k] - mx) * (x[k] - mx); sxy += (x[k] - mx) * (y[k] - my); }
-  if (sxx > 0) l.b = sxy / sxx;
-  l.a = my - l.b * mx;
-  return l;
-}
-
-}  // namespace
 
 Status LinearWarpLockOptions::check() const {
   if (!(min_span_s > 0 && fit_s >= min_span_s)) return invalid_argument("warp lock: fit_s >= min_span_s > 0");
@@ -65,22 +42,13 @@ void LinearWarpLock::refit() {
     x.push_back(static_cast<double>(index - i0) / rate_hz);
     y.push_back(t - t0);
   }
-  std::vector<char> keep(x.size(), 1);
-  std::vector<double> r(x.size());
-  Line l;
-  double sd = 0;
   // Least squares, then again on the points within 3 robust sd (at least outlier_s) of it.
-  for (int pass = 0; pass < 3; ++pass) {
-    l = fit_line(x, y, keep);
-    for (std::size_t k = 0; k < x.size(); ++k) r[k] = y[k] - (l.a + l.b * x[k]);
-    std::vector<double> kept;
-    for (std::size_t k = 0; k < x.size(); ++k)
-      if (keep[k]) kept.push_back(std::abs(r[k]));
-    sd = 1.4826 * median_of(std::move(kept));
-    const double cut = std::max(3 * sd, options_.outlier_s);
-    for (std::size_t k = 0; k < x.size(); ++k) keep[k] = std::abs(r[k]) <= cut;
-  }
-  const double share = static_cast<double>(std::count(keep.begin(), keep.end(), 1)) / static_cast<double>(keep.size());
+  RobustLineOptions fit;
+  fit.passes = 2;
+  fit.min_cut = options_.outlier_s;
+  fit.robust_start = false;  // the evidence is the DTW's well-determined frames
+  const RobustLine l = fit_robust_line(x, y, fit);
+  const double sd = l.sd, share = l.inlier_share;
   const double span_s = x.back();
   i0_ = i0;
   t0_ = t0 + l.a;

@@ -14,7 +14,8 @@ FramePairing pair_frames(const AlignContext& c, const CameraCalibration& camera,
   out.projected.resize(rows);
   out.pairs.resize(rows);
   for (std::size_t r = 0; r < rows; ++r) {
-    out.projected[r] = project_at(c.mocap, camera, warp[r]);
+    // A row the warp puts outside the mocap (a line warp, or known timing) has no projection.
+    if (warp[r] >= 0 && warp[r] <= c.mocap.frame_count - 1) out.projected[r] = project_at(c.mocap, camera, warp[r]);
     const FrameDetections d = c.detections(static_cast<int>(r));
     for (std::size_t k = 0; k < static_cast<std::size_t>(kJointCount); ++k) {
       out.pairs[r].projected_px[k] = out.projected[r].px[k];

@@ -1,6 +1,8 @@
 // The offline method as its stages in order (offline_stages.hpp says what each does).
 #include "align/pipeline/offline_aligner.hpp"
 
+#include <algorithm>
+
 #include "align/pipeline/offline_stages.hpp"
 
 namespace mvalign {
@@ -13,6 +15,22 @@ Result<LinearTimeMap> global_map(const AlignContext& c, const AlignInput& in) {
       estimate_global_offset(mocap_head_height(c.mocap), video_head_height(c.keypoints(), c.video_rate_hz), c.options->temporal);
   if (!global) return global.status().with_context("global temporal alignment");
   return global;
+}
+
+// Known timing that puts video frames outside the mocap: said, and none of them fitted; refused
+// when nothing is left.
+Status check_known_warp(const AlignContext& c, const Warp& warp, std::vector<std::string>* warnings) {
+  std::vector<char> outside(warp.size());
+  for (std::size_t r = 0; r < warp.size(); ++r) outside[r] = warp[r] < 0 || warp[r] > c.mocap.frame_count - 1;
+  const auto n = std::count(outside.begin(), outside.end(), 1);
+  const std::string span = "the mocap's " + std::to_string(c.mocap.start_time_s) + "-" +
+                           std::to_string(c.mocap.start_time_s + (c.mocap.frame_count - 1) / c.mocap.rate_hz) + " s";
+  if (n == static_cast<long>(warp.size()))
+    return Status(ErrorCode::kFailedPrecondition, "the known timing puts every video frame outside " + span + ": nothing to align");
+  if (n > 0)
+    warnings->push_back("the known timing puts " + std::to_string(n) + " video frames outside " + span + " (frames " + frame_ranges(c, outside) +
+                        "): no mocap to show there");
+  return Status::ok();
 }
 
 // Steps 3-5 from each finalist start; the best final fit wins.
@@ -42,6 +60,40 @@ Result<Rounds> best_rounds(const AlignContext& c, std::vector<StartCandidate>& c
   return std::move(*best);
 }
 
+// Step 8: the line when the recordings are one performance (or the option says so), moved
+// sub-frame, with the camera refitted on it; nothing when they are apart.
+std::optional<RobustLine> together_line(const AlignContext& c, const Warp& warp, AlignmentRecord* rec) {
+  const PairingCheck check = check_pairing(c, rec->camera.camera, warp);
+  PairingResult& p = rec->pairing;
+  p.line_share = check.share;
+  p.line_px = check.line_px;
+  p.warp_px = check.warp_px;
+  p.together = c.options->pairing == "together" || check.together;
+  p.reason = (c.options->pairing == "together" ? "asked for; " : "") + check.reason;
+  if (!p.together) return std::nullopt;
+  if (!check.together)
+    rec->warnings.push_back("pairing together was asked for, but the data disagree: " + check.reason +
+                            (check.off_line.empty() ? "" : "; video frames off the line: " + check.off_line));
+  const RobustLine line = refine_line(c, rec->camera.camera, check.line);
+  const CameraCalibration& cam = rec->camera.camera;
+  Result<CameraPoseEstimate> est = estimate_camera_mcmc(camera_correspondences(c, line_warp(c, line)), cam.intrinsics, {cam.cam_from_world},
+                                                        warm_start(c.camera, 1));
+  if (est && est->mean_distance_px <= rec->camera.mean_distance_px) rec->camera = *est;
+  return line;
+}
+
+// The line as a time map [s], and the video frames it puts outside the mocap.
+void record_line(const AlignContext& c, const RobustLine& line, const Warp& warp, PairingResult* p) {
+  p->line.scale = line.b / c.mocap.rate_hz;
+  p->line.offset_s = c.mocap.start_time_s + line.a / c.mocap.rate_hz;
+  p->line.drift_ppm = (p->line.scale - 1) * 1e6;
+  p->line.confidence = p->line_share;
+  for (double f : warp) {
+    p->rows_before_mocap += f < 0;
+    p->rows_after_mocap += f > c.mocap.frame_count - 1;
+  }
+}
+
 }  // namespace
 
 // Messages name the settings keys (align/options_table.cpp).
@@ -64,6 +116,11 @@ Status OfflineAlignOptions::check() const {
     return invalid_argument("offline.warp_smoothing_s must be in [0, 10] s and offline.warp_cliff_s > 0");
   if (!(mocap_max_gap_s >= 0 && coarse_rate_hz >= 0)) return invalid_argument("offline.mocap_max_gap_s and offline.coarse_rate_hz must be >= 0");
   if (!(min_detection_confidence >= 0 && min_detection_confidence <= 1)) return invalid_argument("offline.min_detection_confidence must be in [0, 1]");
+  if (pairing != "auto" && pairing != "together" && pairing != "apart")
+    return invalid_argument("offline.pairing must be auto, together or apart, not '" + pairing + "'");
+  if (!(together_tolerance_frames > 0 && together_min_share > 0 && together_min_share <= 1 && together_max_rate_error > 0 &&
+        together_max_cost_ratio >= 1))
+    return invalid_argument("offline.together_tolerance_frames > 0, together_min_share in (0, 1], together_max_rate_error > 0, together_max_cost_ratio >= 1");
   return Status::ok();
 }
 
@@ -83,6 +140,7 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
     rec.warnings.push_back("global temporal alignment is ambiguous (confidence " + std::to_string(rec.global.confidence) + ")");
   if (c.focal_guessed) rec.warnings.push_back("focal length estimated (no camera intrinsics given)");
   const Warp first = c.known_warp ? known_warp(c, *in.known_mocap_time_s) : linear_warp(c, rec.global.scale, rec.global.offset_s);
+  if (c.known_warp) MVALIGN_RETURN_IF_ERROR(check_known_warp(c, first, &rec.warnings));
 
   std::vector<StartCandidate> candidates = start_candidates(c, rec.global, first);
   c.progress("choosing between " + std::to_string(candidates.size()) + " starting warps", 0.07);
@@ -97,10 +155,21 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
   if (winner != 0) rec.warnings.push_back("the head-height map was not the best start; used " + candidates[winner].name);
   if (!rec.converged) rec.warnings.push_back("the warp had not settled after " + std::to_string(o.max_iterations) + " rounds");
 
-  c.progress("camera under frame offsets", 0.95);
-  rec.camera = refit_under_offsets(c, rounds->warp, rec.camera);
   Warp warp = std::move(rounds->warp);
-  if (!c.known_warp && o.refine_window_s > 0 && o.refine_shift_frames > 0) {
+  rec.pairing.asked = c.known_warp ? "known" : o.pairing;
+  std::optional<RobustLine> line;
+  if (!c.known_warp && o.pairing != "apart") {
+    c.progress("recorded together?", 0.93);
+    line = together_line(c, warp, &rec);
+    if (line) warp = line_warp(c, *line);
+  }
+  c.progress("camera under frame offsets", 0.95);
+  rec.camera = refit_under_offsets(c, warp, rec.camera);
+  if (line) {
+    line = refine_line(c, rec.camera.camera, *line);
+    warp = line_warp(c, *line);
+    record_line(c, *line, warp, &rec.pairing);
+  } else if (!c.known_warp && o.refine_window_s > 0 && o.refine_shift_frames > 0) {
     c.progress("sub-frame warp", 0.97);
     warp = refine_subframe(c, rec.camera.camera, std::move(warp));
   }

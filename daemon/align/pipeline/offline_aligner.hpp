@@ -7,7 +7,9 @@
 //      the current warp;
 //   5. re-estimate the camera with the new warp; repeat 4-5 until the warp stops changing;
 //   6. a per-frame 2D offset (the median residual), the camera refitted under the offsets;
-//   7. sub-frame refinement of the warp.
+//   7. sub-frame refinement of the warp;
+//   8. recorded together (one performance, two recordings: pairing.cpp): the warp is a line,
+//      offset + clock drift, fitted robustly to the CTW warp and refined sub-frame instead of 7.
 // Each stage is a function of its own: offline_stages.hpp.
 #pragma once
 
@@ -61,6 +63,13 @@ struct OfflineAlignOptions {
   int offset_camera_rounds = 8;           // camera refits under the per-frame offsets; 0: off
   double refine_window_s = 10;            // step 7: sub-frame warp shift per window [s]; 0: off
   double refine_shift_frames = 1.5;       // largest shift tried [video frames]
+  // Step 8. "together": the mocap and the video record one performance; "apart": another take or
+  // performer; "auto": decided from the data (the CTW warp on a line of rate ~1 that fits as well).
+  std::string pairing = "auto";
+  double together_tolerance_frames = 1.5; // warp rows this close to the line lie on it [video frames]
+  double together_min_share = 0.8;        // auto: at least this share of the rows must
+  double together_max_rate_error = 0.01;  // auto: |line rate - 1| at most this [mocap s per video s]
+  double together_max_cost_ratio = 1.03;  // auto: the line's fit after offsets at most this x the warp's
   // Called at the start of each stage with a short name and the share of the work done (0..1).
   std::function<void(const std::string& stage, double done)> progress;
   Status check() const;
@@ -94,6 +103,17 @@ struct IterationLog {
   int ctw_iterations = 0;
 };
 
+// Step 8's decision and its line.
+struct PairingResult {
+  std::string asked = "auto";         // the option ("known" with known timing: no pairing to decide)
+  bool together = false;              // what was used
+  std::string reason;                 // why (auto), or how well the data agree (together)
+  double line_share = 0;              // share of CTW warp rows on the line
+  double line_px = 0, warp_px = 0;    // mean clamped distance after offsets under the line, the CTW warp [px]
+  LinearTimeMap line;                 // together: mocap time = scale x video time + offset_s
+  int rows_before_mocap = 0, rows_after_mocap = 0;  // together: video frames outside the mocap's span
+};
+
 struct AlignmentRecord {
   std::vector<FrameAlignment> frames;
   CameraPoseEstimate camera;
@@ -102,6 +122,7 @@ struct AlignmentRecord {
   std::vector<IterationLog> history;
   bool converged = false;
   std::string start;                  // which first warp won (head-height offset or coarse CTW)
+  PairingResult pairing;
   std::vector<std::string> warnings;  // anything that lowers trust in the result
 };
 

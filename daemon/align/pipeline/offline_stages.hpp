@@ -9,6 +9,8 @@
 //   run_rounds            camera and warp alternately until the warp settles (steps 3-5)
 //   refit_under_offsets   per-frame offsets, the camera refitted under them (step 6)
 //   refine_subframe       sub-frame shifts of the warp in windows (step 7)
+//   check_pairing         recorded together? the CTW warp against a robust line (step 8)
+//   refine_line           the line's offset and drift sub-frame (step 8)
 //   assemble_frames       the per-frame output
 //
 // A warp here is the mocap frame (fractional) of every keypoint row.
@@ -21,6 +23,7 @@
 #include "align/pipeline/frame_joints.hpp"
 #include "align/pipeline/offline_aligner.hpp"
 #include "align/spatial/frame_offset.hpp"
+#include "align/temporal/robust_line.hpp"
 
 namespace mvalign {
 
@@ -57,6 +60,9 @@ Warp known_warp(const AlignContext& c, const std::vector<double>& mocap_time_s);
 LinearTimeMap fit_time_map(const AlignContext& c, const std::vector<double>& mocap_time_s);
 // Video rows the warp sends outside the mocap.
 int frames_outside(const AlignContext& c, const Warp& warp);
+// "120-300, 900-950": the video frame numbers of the runs of rows with marked[row], at most
+// `max_runs` of them ("and 3 more").
+std::string frame_ranges(const AlignContext& c, const std::vector<char>& marked, int max_runs = 5);
 // A camera fit's mean clamped distance, with rows outside the mocap counted at the clamp, so
 // that a start cannot win by fitting a few frames well [px].
 double start_score(const AlignContext& c, const Warp& warp, double mean_distance_px);
@@ -118,6 +124,30 @@ CameraPoseEstimate refit_under_offsets(const AlignContext& c, const Warp& warp, 
 // Step 7: in windows of refine_window_s, the shift of up to refine_shift_frames that fits best,
 // interpolated between window centres.
 Warp refine_subframe(const AlignContext& c, const CameraCalibration& camera, Warp warp);
+// The shifts step 7 finds: per window of refine_window_s (half overlapping), its centre row and
+// the shift of the warp that fits best there [mocap frames]; windows with no row inside the
+// mocap are left out.
+struct WindowShift {
+  double centre_row = 0;
+  double shift_frames = 0;
+};
+std::vector<WindowShift> window_shifts(const AlignContext& c, const CameraCalibration& camera, const Warp& warp);
+
+// Step 8. A line warp: mocap frame = a + b x video time [s] (robust_line.hpp), unclamped: video
+// frames before or after the mocap get times outside it.
+Warp line_warp(const AlignContext& c, const RobustLine& line);
+struct PairingCheck {
+  RobustLine line;                  // through the warp
+  double share = 0;                 // rows within together_tolerance_frames of it
+  double rate = 1;                  // mocap s per video s
+  double line_px = 0, warp_px = 0;  // corrected_distance under the line, under the warp
+  bool together = false;            // what auto decides
+  std::string reason;
+  std::string off_line;             // the video frames the warp leaves the line by more (ranges)
+};
+PairingCheck check_pairing(const AlignContext& c, const CameraCalibration& camera, const Warp& warp);
+// The line moved to where the joints fit best: window shifts about it, a robust line through them.
+RobustLine refine_line(const AlignContext& c, const CameraCalibration& camera, const RobustLine& line);
 
 std::vector<FrameAlignment> assemble_frames(const AlignContext& c, const Warp& warp, const FramePairing& pairing);
 
