@@ -13,6 +13,7 @@ void bind_clean(SettingsTable* t, const std::string& p, KeypointCleanerOptions* 
   t->add(p + ".reinit_after_rejections", &o->reinit_after_rejections, "consecutive rejections that restart a joint's track");
   t->add(p + ".swap_margin", &o->swap_margin, "a left/right swap must be this much cheaper (chi-square units)");
   t->add(p + ".smooth", &o->smooth, "RTS smoothing after the filter");
+  t->add(p + ".symmetric_gate", &o->symmetric_gate, "with smoothing: outliers decided again against the smoothed track, then filtered and smoothed again");
 }
 
 void bind_temporal(SettingsTable* t, const std::string& p, GlobalTemporalOptions* o) {

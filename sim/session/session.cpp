@@ -79,9 +79,8 @@ Result<Performance> from_files(const std::vector<std::string>& files) {
   return chain_clips(clips);
 }
 
-// The recording of a mocap system started `from_s` into the performance (whole frames).
-MocapSequence mocap_from(const MocapSequence& m, double from_s) {
-  const int first = std::min(m.frame_count, static_cast<int>(std::ceil(from_s * m.rate_hz - 1e-9)));
+// The recording of a mocap system that started at frame `first` of the performance.
+MocapSequence mocap_from(const MocapSequence& m, int first) {
   MocapSequence out = m;
   out.resize(m.frame_count - first);
   const auto begin = static_cast<std::ptrdiff_t>(MocapSequence::at(first, Joint::kHead) - static_cast<std::size_t>(index(Joint::kHead)));
@@ -141,10 +140,15 @@ Result<Session> observe_performances(Session s, double stature) {
   const double end_s = s.video.mocap.duration_s() - 1.0;
   if (clock.start_s >= end_s) return invalid_argument("the video starts after the performance ends");
   s.frames = deliver_frames(clock, end_s, o.seed * 7919u + 1);
-  const double mocap_from_s = o.mocap_start_s > 0 ? clock.start_s + o.mocap_start_s : 0;  // on the performance's timeline
-  if (mocap_from_s > 0) {
+  // The mocap's first frame: the first whole frame from mocap_start_s after the video's first
+  // (a file's rate may be 30.0003 Hz: 1 / 0.033333 s), and its time on the performance's timeline.
+  double mocap_from_s = 0;
+  if (o.mocap_start_s > 0) {
+    const MocapSequence& m = s.mocap.mocap;
+    const int first = static_cast<int>(std::ceil((clock.start_s + o.mocap_start_s) * m.rate_hz - 1e-3));
+    mocap_from_s = first / m.rate_hz;
     if (mocap_from_s >= end_s - 1) return invalid_argument("the mocap starts after the video ends");
-    s.mocap.mocap = mocap_from(s.mocap.mocap, mocap_from_s);
+    s.mocap.mocap = mocap_from(m, first);
   }
 
   std::vector<FrameScene> scenes(s.frames.size());

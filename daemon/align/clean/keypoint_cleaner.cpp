@@ -206,6 +206,74 @@ void write_cleaned(const std::vector<Step>& steps, const KeypointSequence& in, c
     }
 }
 
+// The forward filter over every row, filling `steps`. First pass (keep == nullptr): the swap
+// test and the gate decide, and `z` receives the measurements after the swaps. Second pass: `z`
+// as the first left it, `keep` says which measurements count, and tracks restart where the
+// first pass's did (`restarts`).
+void forward_pass(const KeypointSequence& in, const Filter& filter, std::vector<Keypoint2>* z, const std::vector<std::uint8_t>* keep,
+                  const std::vector<Step>* restarts, std::vector<Step>* steps, CleanedKeypoints* out) {
+  const KeypointCleanerOptions& o = filter.o;
+  const int rows = in.frame_count();
+  std::array<Track, kJointCount> tracks{};
+  for (int r = 0; r < rows; ++r) {
+    // Frames skipped in the index are predicted through as missing measurements.
+    const std::int64_t skipped = r == 0 ? 0 : in.frame_index[static_cast<std::size_t>(r)] - in.frame_index[static_cast<std::size_t>(r - 1)] - 1;
+    std::array<Keypoint2, kJointCount> row;
+    for (int j = 0; j < kJointCount; ++j) {
+      Track& t = tracks[static_cast<std::size_t>(j)];
+      if (t.alive) {
+        for (std::int64_t s = 0; s < std::min<std::int64_t>(skipped, o.max_gap_frames + 1); ++s) Filter::predict(t, filter);
+        t.gap += static_cast<int>(std::min<std::int64_t>(skipped, 1 << 20));
+        if (t.gap > o.max_gap_frames) t.alive = false;
+      }
+      if (t.alive) Filter::predict(t, filter);
+      row[static_cast<std::size_t>(j)] = (*z)[KeypointSequence::at(r, joint_at(j))];
+    }
+    if (!keep) swap_mirrored(tracks, row, filter, r, out);
+    for (int j = 0; j < kJointCount; ++j) {
+      const std::size_t at = KeypointSequence::at(r, joint_at(j));
+      Track& t = tracks[static_cast<std::size_t>(j)];
+      bool segment_start = false;
+      if (!keep) {
+        segment_start = assimilate(t, row[static_cast<std::size_t>(j)], filter, out->flags[at], &out->rejected);
+        (*z)[at] = row[static_cast<std::size_t>(j)];
+      } else {
+        Keypoint2 m = row[static_cast<std::size_t>(j)];
+        if (m.confidence > 0 && !(*keep)[at]) {
+          out->flags[at] |= kRejected;
+          ++out->rejected;
+          m.confidence = 0;
+        }
+        if (m.confidence > 0 && (!t.alive || (*restarts)[at].segment_start)) {
+          filter.init(t, m);
+          out->flags[at] |= kMeasured;
+          segment_start = true;
+        } else if (m.confidence > 0) {
+          filter.update(t, m);
+          t.gap = 0;
+          out->flags[at] |= kMeasured;
+        } else if (t.alive && ++t.gap > o.max_gap_frames) {
+          t.alive = false;
+        }
+      }
+      (*steps)[at] = {t.x, t.y, t.vx, t.vy, t.p, t.c, t.v, t.alive, segment_start};
+    }
+  }
+}
+
+// Which measurements lie within the gate of the smoothed track (a measurement where the track
+// is not alive starts one).
+std::vector<std::uint8_t> keep_by_smoothed(const std::vector<Step>& steps, const std::vector<Keypoint2>& z, const Filter& filter) {
+  std::vector<std::uint8_t> keep(z.size(), 1);
+  for (std::size_t i = 0; i < z.size(); ++i) {
+    const Step& s = steps[i];
+    if (z[i].confidence <= 0 || !s.alive) continue;
+    const double dx = z[i].x_px - s.xf, dy = z[i].y_px - s.yf;
+    keep[i] = (dx * dx + dy * dy) / (s.pf + filter.meas_var(z[i].confidence)) <= filter.o.gate_chi2;
+  }
+  return keep;
+}
+
 }  // namespace
 
 Result<CleanedKeypoints> clean_keypoints(const KeypointSequence& in, const KeypointCleanerOptions& o) {
@@ -219,37 +287,23 @@ Result<CleanedKeypoints> clean_keypoints(const KeypointSequence& in, const Keypo
   CleanedKeypoints out;
   out.keypoints = in;
   out.flags.assign(in.keypoints.size(), 0);
-  std::array<Track, kJointCount> tracks{};
+  std::vector<Keypoint2> z(in.keypoints);
+  for (Keypoint2& m : z)
+    if (m.confidence < o.min_confidence || !std::isfinite(m.x_px) || !std::isfinite(m.y_px)) m.confidence = 0;
   std::vector<Step> steps(static_cast<std::size_t>(rows) * kJointCount);
-
-  auto measurement = [&](int r, Joint j) {
-    Keypoint2 z = in.keypoints[KeypointSequence::at(r, j)];
-    if (z.confidence < o.min_confidence || !std::isfinite(z.x_px) || !std::isfinite(z.y_px)) z.confidence = 0;
-    return z;
-  };
-
-  for (int r = 0; r < rows; ++r) {
-    // Frames skipped in the index are predicted through as missing measurements.
-    const std::int64_t skipped = r == 0 ? 0 : in.frame_index[static_cast<std::size_t>(r)] - in.frame_index[static_cast<std::size_t>(r - 1)] - 1;
-    std::array<Keypoint2, kJointCount> z;
-    for (int j = 0; j < kJointCount; ++j) {
-      Track& t = tracks[static_cast<std::size_t>(j)];
-      if (t.alive) {
-        for (std::int64_t s = 0; s < std::min<std::int64_t>(skipped, o.max_gap_frames + 1); ++s) Filter::predict(t, filter);
-        t.gap += static_cast<int>(std::min<std::int64_t>(skipped, 1 << 20));
-        if (t.gap > o.max_gap_frames) t.alive = false;
-      }
-      if (t.alive) Filter::predict(t, filter);
-      z[static_cast<std::size_t>(j)] = measurement(r, joint_at(j));
-    }
-    swap_mirrored(tracks, z, filter, r, &out);
-    for (int j = 0; j < kJointCount; ++j) {
-      Track& t = tracks[static_cast<std::size_t>(j)];
-      const bool segment_start = assimilate(t, z[static_cast<std::size_t>(j)], filter, out.flags[KeypointSequence::at(r, joint_at(j))], &out.rejected);
-      steps[static_cast<std::size_t>(r) * kJointCount + static_cast<std::size_t>(j)] = {t.x, t.y, t.vx, t.vy, t.p, t.c, t.v, t.alive, segment_start};
+  forward_pass(in, filter, &z, nullptr, nullptr, &steps, &out);
+  if (o.smooth) {
+    rts_smooth(steps, in.frame_index, filter);
+    if (o.symmetric_gate) {
+      const std::vector<std::uint8_t> keep = keep_by_smoothed(steps, z, filter);
+      const std::vector<Step> first = std::move(steps);
+      steps.assign(first.size(), Step{});
+      for (std::uint8_t& f : out.flags) f &= kSwapped;  // the swaps stand; the rest is decided again
+      out.rejected = 0;
+      forward_pass(in, filter, &z, &keep, &first, &steps, &out);
+      rts_smooth(steps, in.frame_index, filter);
     }
   }
-  if (o.smooth) rts_smooth(steps, in.frame_index, filter);
   write_cleaned(steps, in, o, &out);
   return out;
 }

@@ -1,6 +1,7 @@
 // Cleaning of detected 2D joints (paper section 3.1.2; step 1 of the offline method): a
 // constant-velocity Kalman filter per joint with Mahalanobis gating of outliers, a left/right
-// swap test, short-gap filling, confidence-weighted measurement noise, and RTS smoothing.
+// swap test, short-gap filling, confidence-weighted measurement noise, and RTS smoothing (with
+// the outliers decided again against the smoothed track).
 //
 // The x and y axes share one 2x2 covariance: with isotropic measurement noise and separable
 // process noise their covariances are identical, so each step costs a few dozen flops.
@@ -25,6 +26,11 @@ struct KeypointCleanerOptions {
   int reinit_after_rejections = 4;    // consecutive rejections that restart the track there
   double swap_margin = 2.0;           // mirrored assignment must be this much cheaper (chi-square units)
   bool smooth = true;                 // RTS smoothing (offline); false: filter only (causal)
+  // With smoothing: decide the outliers again against the smoothed track, then filter and smooth
+  // once more with those decisions. The forward gate rejects more of what lies ahead of a lagging
+  // prediction in fast motion than of what lies behind, which biases the cleaned joints late
+  // (3-4 ms on the simulated CPM-like detections); the smoothed track has no such side.
+  bool symmetric_gate = true;
   Status check() const;
 };
 

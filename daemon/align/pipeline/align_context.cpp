@@ -69,6 +69,7 @@ Result<AlignContext> make_align_context(const AlignInput& in, const OfflineAlign
   }
   c.head_height_m = mean_head_height_m(c.mocap);
   c.initial_cam_from_world = in.initial_cam_from_world;
+  c.raw = in.keypoints;
   c.known_warp = in.known_mocap_time_s != nullptr;
   return c;
 }
@@ -79,6 +80,13 @@ double AlignContext::video_time_s(int row) const {
 
 FrameDetections AlignContext::detections(int row) const {
   return usable_detections(keypoints(), row, options->min_detection_confidence, &cleaned.flags);
+}
+
+FrameDetections AlignContext::measured(int row) const {
+  if (!raw) return detections(row);
+  FrameDetections d = usable_detections(*raw, row, options->min_detection_confidence, nullptr);
+  for (int j = 0; j < kJointCount; ++j) d.usable[static_cast<std::size_t>(j)] = d.usable[static_cast<std::size_t>(j)] && d.px[static_cast<std::size_t>(j)].allFinite();
+  return d;
 }
 
 void AlignContext::progress(const std::string& stage, double done) const {

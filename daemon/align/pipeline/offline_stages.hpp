@@ -45,7 +45,11 @@ struct AlignContext {
   const KeypointSequence& keypoints() const { return cleaned.keypoints; }
   int rows() const { return cleaned.keypoints.frame_count(); }
   double video_time_s(int row) const;
+  const KeypointSequence* raw = nullptr;  // the detections as given
   FrameDetections detections(int row) const;  // usable: confident and measured
+  // The detector's own positions of the joints the cleaner accepted (its left/right swaps undone):
+  // for sub-frame timing, where the smoother's lag behind fast motion would show.
+  FrameDetections measured(int row) const;
   void progress(const std::string& stage, double done) const;
 };
 

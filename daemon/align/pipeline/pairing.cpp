@@ -111,7 +111,7 @@ RobustLine refine_line(const AlignContext& c, const CameraCalibration& camera, c
       std::vector<double> curve(2 * kSteps + 1, 0.0);
       int used = 0;
       for (int r = start; r < end; ++r) {
-        const FrameDetections d = c.detections(r);
+        const FrameDetections d = c.measured(r);
         const double f0 = out.at(c.video_time_s(r));
         if (f0 < 0 || f0 > c.mocap.frame_count - 1) continue;
         ++used;

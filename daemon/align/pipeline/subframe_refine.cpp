@@ -13,7 +13,7 @@ std::vector<WindowShift> window_shifts(const AlignContext& c, const CameraCalibr
   const double mocap_per_video = c.mocap.rate_hz / c.video_rate_hz;
   const int window = std::max(10, static_cast<int>(o.refine_window_s * c.video_rate_hz));
   std::vector<FrameDetections> detections(static_cast<std::size_t>(rows));
-  for (int r = 0; r < rows; ++r) detections[static_cast<std::size_t>(r)] = c.detections(r);
+  for (int r = 0; r < rows; ++r) detections[static_cast<std::size_t>(r)] = c.measured(r);
   // Cost of row r at mocap frame f: clamped residuals after the frame's median offset.
   auto frame_cost = [&](int r, double f) { return frame_fit(detections[static_cast<std::size_t>(r)], project_at(c.mocap, camera, f), c.camera.clamp_px).cost_px; };
   const auto inside = [&](double f) { return f >= 0 && f <= c.mocap.frame_count - 1; };
