@@ -14,6 +14,7 @@ add_library(mvalign_align STATIC
   online/sync_clock.cpp
   pipeline/align_context.cpp
   pipeline/camera_warp_rounds.cpp
+  pipeline/credibility.cpp
   pipeline/frame_joints.cpp
   pipeline/frame_offsets.cpp
   pipeline/offline_aligner.cpp

@@ -80,6 +80,11 @@ void bind_offline_options(SettingsTable* t, const std::string& p, OfflineAlignOp
   t->add(p + ".together_tolerance_frames", &o->together_tolerance_frames, "time-warp rows this close to the line lie on it", "video frames");
   t->add(p + ".together_min_share", &o->together_min_share, "auto: together needs at least this share of the warp on the line");
   t->add(p + ".together_max_rate_error", &o->together_max_rate_error, "auto: together needs |line rate - 1| at most this");
+  t->add(p + ".credible_max_residual_share", &o->credible_max_residual_share, "credible: median residual after offsets at most this share of the body's size in the image");
+  t->add(p + ".credible_max_time_contrast", &o->credible_max_time_contrast, "credible: the fit at most this x the fit with the mocap moved elsewhere in time");
+  t->add(p + ".credible_min_camera_inliers", &o->credible_min_camera_inliers, "credible: at least this share of the camera's correspondences within clamp / 4");
+  t->add(p + ".together_stretch_s", &o->together_stretch_s, "auto: together needs no stretch this long off the line ...", "s");
+  t->add(p + ".together_max_stretch_ratio", &o->together_max_stretch_ratio, "... to fit worse than this x the warp there");
   t->add(p + ".together_max_cost_ratio", &o->together_max_cost_ratio, "auto: together needs the line to fit at most this x the warp's distance");
   bind_clean(t, p + ".clean", &o->clean);
   bind_temporal(t, p + ".temporal", &o->temporal);

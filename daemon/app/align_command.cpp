@@ -29,6 +29,8 @@ int fail(const std::string& what) {
   return 1;
 }
 
+constexpr int kNotCredible = 3;  // exit status: written, but not to be believed
+
 constexpr const char* kAlignUsage =
     "usage: mvalign align --mocap FILE --keypoints DIR|FILE --out DIR [options]\n"
     "  --mocap FILE          reference performance: C3D, BVH, TRC or CSV\n"
@@ -51,7 +53,9 @@ constexpr const char* kAlignUsage =
     "  --out DIR             writes alignment.csv, alignment.json, report.md (with PNG plots), detected.csv\n"
     "  --config FILE         the method's options as TOML ([offline], [offline.clean], ...)\n"
     "  --set KEY=VALUE       one option, e.g. --set offline.band_s=2 (repeatable; after --config)\n"
-    "  --print-config        print every option with its meaning, unit and value as TOML, and exit\n";
+    "  --print-config        print every option with its meaning, unit and value as TOML, and exit\n"
+    "exit status: 0 aligned; 1 an error (named); 2 a usage error; 3 aligned and written, but not credible\n"
+    "(the joints, the time or the camera do not hold up: report.md says which)\n";
 
 }  // namespace
 
@@ -216,8 +220,17 @@ int run_align(const std::vector<std::string>& argv) {
   }
   if (!pairing.reason.empty()) std::printf("  pairing: %s\n", pairing.reason.c_str());
   for (const auto& w : rec->warnings) std::printf("warning: %s\n", w.c_str());
+  for (const CredibilityPart& p : rec->credibility.parts)
+    std::printf("  %s %-7s %s\n", p.ok ? "ok " : "NOT", p.name.c_str(), p.detail.c_str());
   std::printf("wrote %s/{alignment.csv, alignment.json, report.md, detected.csv, warp.png, residual_over_time.png, within_d.png, per_joint.png}\n",
               out.string().c_str());
+  if (!rec->credibility.credible) {
+    std::string failed;
+    for (const CredibilityPart& p : rec->credibility.parts)
+      if (!p.ok) failed += (failed.empty() ? "" : ", ") + p.name;
+    std::fprintf(stderr, "mvalign: NOT CREDIBLE: the %s do not hold up (see above and report.md): is the video of the mocap's routine?\n", failed.c_str());
+    return kNotCredible;
+  }
   return 0;
 }
 

@@ -50,6 +50,26 @@ std::string alignment_json(const AlignmentRecord& rec, const std::string& inputs
   o += "  \"global_temporal\": {\"scale\": " + num(g.scale) + ", \"offset_s\": " + num(g.offset_s) + ", \"confidence\": " +
        num(g.confidence) + ", \"peak_ratio\": " + num(g.peak_ratio) + ", \"peak_correlation\": " + num(g.peak_correlation) +
        ", \"drift_ppm\": " + num(g.drift_ppm) + "},\n";
+  const PairingResult& p = rec.pairing;
+  o += "  \"pairing\": {\"asked\": ";
+  json::append_quoted(&o, p.asked);
+  o += ", \"together\": " + std::string(p.together ? "true" : "false") + ", \"reason\": ";
+  json::append_quoted(&o, p.reason);
+  o += ", \"line_share\": " + num(p.line_share) + ", \"line_px\": " + num(p.line_px) + ", \"warp_px\": " + num(p.warp_px);
+  if (p.together)
+    o += ", \"line\": {\"scale\": " + fmt("%.9f", p.line.scale) + ", \"offset_s\": " + fmt("%.6f", p.line.offset_s) + ", \"drift_ppm\": " +
+         num(p.line.drift_ppm) + "}, \"frames_before_mocap\": " + std::to_string(p.rows_before_mocap) + ", \"frames_after_mocap\": " +
+         std::to_string(p.rows_after_mocap);
+  o += "},\n  \"credibility\": {\"credible\": " + std::string(rec.credibility.credible ? "true" : "false") + ", \"residual_share\": " +
+       num(rec.credibility.residual_share) + ", \"time_contrast\": " + num(rec.credibility.time_contrast) + ", \"camera_inliers\": " +
+       num(rec.credibility.camera_inliers) + ", \"parts\": [";
+  for (std::size_t i = 0; i < rec.credibility.parts.size(); ++i) {
+    const CredibilityPart& part = rec.credibility.parts[i];
+    o += std::string(i ? ", " : "") + "{\"name\": \"" + part.name + "\", \"ok\": " + (part.ok ? "true" : "false") + ", \"detail\": ";
+    json::append_quoted(&o, part.detail);
+    o += "}";
+  }
+  o += "]},\n";
   o += "  \"converged\": " + std::string(rec.converged ? "true" : "false") + ",\n  \"history\": [";
   for (std::size_t i = 0; i < rec.history.size(); ++i)
     o += std::string(i ? ", " : "") + "{\"warp_change_frames\": " + num(rec.history[i].warp_change_frames) +
@@ -82,6 +102,13 @@ std::string alignment_json(const AlignmentRecord& rec, const std::string& inputs
 
 std::string alignment_report(const AlignmentRecord& rec, const std::string& title) {
   std::string r = "# " + title + "\n\n";
+  if (!rec.credibility.credible) {
+    r += "**Not credible**: this alignment is the method's best fit, but its ";
+    std::string failed;
+    for (const CredibilityPart& p : rec.credibility.parts)
+      if (!p.ok) failed += (failed.empty() ? "" : ", ") + p.name;
+    r += failed + " do not hold up (below). Are the mocap and the video of the same routine?\n\n";
+  }
   const CameraCalibration& c = rec.camera.camera;
   const Eigen::Vector3d centre = c.centre_in_world();
   r += "| | |\n|---|---|\n";
@@ -93,6 +120,17 @@ std::string alignment_report(const AlignmentRecord& rec, const std::string& titl
        fmt("%.4f", rec.camera.position_sd_m) + " m |\n";
   r += "| reprojection | mean clamped distance " + fmt("%.2f", rec.camera.mean_distance_px) + " px, inliers " +
        fmt("%.1f", 100 * rec.camera.inlier_fraction) + "% |\n";
+  if (rec.pairing.asked == "known") {
+    r += "| timing | known (given): only the camera and the per-frame offsets were fitted |\n";
+  } else if (rec.pairing.together) {
+    r += "| pairing | recorded together (" + std::string(rec.pairing.asked == "together" ? "as asked" : "decided from the data") +
+         "): mocap time = " + fmt("%.6f", rec.pairing.line.scale) + " x video time + " + fmt("%.4f", rec.pairing.line.offset_s) + " s, drift " +
+         fmt("%.0f", rec.pairing.line.drift_ppm) + " ppm; " + std::to_string(rec.pairing.rows_before_mocap) + " video frames before the mocap, " +
+         std::to_string(rec.pairing.rows_after_mocap) + " after |\n";
+  } else {
+    r += "| pairing | recorded apart (" + std::string(rec.pairing.asked == "apart" ? "as asked" : "decided from the data") + "): the CTW time warp |\n";
+  }
+  if (!rec.pairing.reason.empty()) r += "| why | " + rec.pairing.reason + " |\n";
   r += "| rounds | " + std::to_string(rec.history.size()) + (rec.converged ? " (converged)" : " (not converged)") + " |\n";
   r += "| cleaning | " + std::to_string(rec.cleaned.rejected) + " detections rejected, " + std::to_string(rec.cleaned.swapped) +
        " left/right swaps, " + std::to_string(rec.cleaned.filled) + " joints filled |\n\n";
@@ -101,6 +139,9 @@ std::string alignment_report(const AlignmentRecord& rec, const std::string& titl
     for (const auto& w : rec.warnings) r += "- " + w + "\n";
     r += "\n";
   }
+  r += "## Credibility: " + std::string(rec.credibility.credible ? "credible" : "**not credible**") + "\n\n| part | | figure |\n|---|---|---|\n";
+  for (const CredibilityPart& p : rec.credibility.parts) r += "| " + p.name + " | " + (p.ok ? "ok" : "**no**") + " | " + p.detail + " |\n";
+  r += "\n";
   r += "## Residuals: detected joints against the aligned mocap [px]\n\n| joint | mean +- sd | median | % detected |\n|---|---|---|---|\n";
   std::array<std::vector<double>, kJointCount> res;
   for (const FrameAlignment& f : rec.frames)

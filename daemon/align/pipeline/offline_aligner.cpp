@@ -119,8 +119,10 @@ Status OfflineAlignOptions::check() const {
   if (pairing != "auto" && pairing != "together" && pairing != "apart")
     return invalid_argument("offline.pairing must be auto, together or apart, not '" + pairing + "'");
   if (!(together_tolerance_frames > 0 && together_min_share > 0 && together_min_share <= 1 && together_max_rate_error > 0 &&
-        together_max_cost_ratio >= 1))
+        together_max_cost_ratio >= 1 && together_stretch_s > 0 && together_max_stretch_ratio >= 1))
     return invalid_argument("offline.together_tolerance_frames > 0, together_min_share in (0, 1], together_max_rate_error > 0, together_max_cost_ratio >= 1");
+  if (!(credible_max_residual_share > 0 && credible_max_time_contrast > 0 && credible_min_camera_inliers >= 0 && credible_min_camera_inliers <= 1))
+    return invalid_argument("offline.credible_max_residual_share and credible_max_time_contrast must be > 0, credible_min_camera_inliers in [0, 1]");
   return Status::ok();
 }
 
@@ -173,7 +175,9 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
     c.progress("sub-frame warp", 0.97);
     warp = refine_subframe(c, rec.camera.camera, std::move(warp));
   }
-  rec.frames = assemble_frames(c, warp, pair_frames(c, rec.camera.camera, warp));
+  const FramePairing pairing = pair_frames(c, rec.camera.camera, warp);
+  rec.credibility = assess_credibility(c, rec.camera, warp, pairing);
+  rec.frames = assemble_frames(c, warp, pairing);
   rec.cleaned = std::move(context->cleaned);
   c.progress("done", 1.0);
   return rec;

@@ -70,6 +70,12 @@ struct OfflineAlignOptions {
   double together_min_share = 0.8;        // auto: at least this share of the rows must
   double together_max_rate_error = 0.01;  // auto: |line rate - 1| at most this [mocap s per video s]
   double together_max_cost_ratio = 1.03;  // auto: the line's fit after offsets at most this x the warp's
+  double together_stretch_s = 1.0;        // auto: and on no stretch this long off the line ...
+  double together_max_stretch_ratio = 1.15; // ... worse than this x the warp's there
+  // Credibility (credibility.cpp): an alignment failing any of these is reported as not credible.
+  double credible_max_residual_share = 0.08;  // median residual after offsets / the body's size in the image
+  double credible_max_time_contrast = 0.8;    // fit here / fit with the mocap moved elsewhere in time
+  double credible_min_camera_inliers = 0.3;   // share of the camera's correspondences within clamp / 4
   // Called at the start of each stage with a short name and the share of the work done (0..1).
   std::function<void(const std::string& stage, double done)> progress;
   Status check() const;
@@ -114,6 +120,20 @@ struct PairingResult {
   int rows_before_mocap = 0, rows_after_mocap = 0;  // together: video frames outside the mocap's span
 };
 
+// Whether the result can be believed, and which parts.
+struct CredibilityPart {
+  std::string name;                   // "joints", "time", "camera"
+  bool ok = true;
+  std::string detail;                 // the figure and its bound
+};
+struct Credibility {
+  bool credible = true;
+  std::vector<CredibilityPart> parts;
+  double residual_share = 0;          // median residual after offsets over the body's size in the image
+  double time_contrast = 0;           // fit under the warp / fit with the mocap moved elsewhere in time
+  double camera_inliers = 0;
+};
+
 struct AlignmentRecord {
   std::vector<FrameAlignment> frames;
   CameraPoseEstimate camera;
@@ -123,6 +143,7 @@ struct AlignmentRecord {
   bool converged = false;
   std::string start;                  // which first warp won (head-height offset or coarse CTW)
   PairingResult pairing;
+  Credibility credibility;
   std::vector<std::string> warnings;  // anything that lowers trust in the result
 };
 

@@ -11,6 +11,7 @@
 //   refine_subframe       sub-frame shifts of the warp in windows (step 7)
 //   check_pairing         recorded together? the CTW warp against a robust line (step 8)
 //   refine_line           the line's offset and drift sub-frame (step 8)
+//   assess_credibility    can it be believed? joints, time, camera
 //   assemble_frames       the per-frame output
 //
 // A warp here is the mocap frame (fractional) of every keypoint row.
@@ -152,6 +153,9 @@ struct PairingCheck {
 PairingCheck check_pairing(const AlignContext& c, const CameraCalibration& camera, const Warp& warp);
 // The line moved to where the joints fit best: window shifts about it, a robust line through them.
 RobustLine refine_line(const AlignContext& c, const CameraCalibration& camera, const RobustLine& line);
+
+// Whether the alignment can be believed: joints, time and camera (credibility.cpp).
+Credibility assess_credibility(const AlignContext& c, const CameraPoseEstimate& camera, const Warp& warp, const FramePairing& pairing);
 
 std::vector<FrameAlignment> assemble_frames(const AlignContext& c, const Warp& warp, const FramePairing& pairing);
 

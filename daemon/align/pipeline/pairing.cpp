@@ -27,6 +27,47 @@ std::string fixed(double v, int digits) {
   return b;
 }
 
+// Per row: the sum of clamped distances after the corrections, and how many joints.
+void row_distances(const FramePairing& p, double clamp_px, std::vector<double>* sum, std::vector<int>* count) {
+  sum->assign(p.pairs.size(), 0.0);
+  count->assign(p.pairs.size(), 0);
+  for (std::size_t r = 0; r < p.pairs.size(); ++r)
+    for (std::size_t k = 0; k < static_cast<std::size_t>(kJointCount); ++k)
+      if (p.pairs[r].usable[k]) {
+        (*sum)[r] += std::min((p.pairs[r].detected_px[k] - p.corrections[r].apply(p.pairs[r].projected_px[k])).norm(), clamp_px);
+        ++(*count)[r];
+      }
+}
+
+// The worst stretch of at least `min_rows` rows off the line: how much worse the line fits there
+// than the warp (ratio of mean distances), and where. A recording of one performance leaves the
+// line only where any moment fits (the performer still): there the line fits as well.
+struct Stretch {
+  double ratio = 1;
+  std::size_t first = 0, last = 0;
+};
+Stretch worst_off_line_stretch(const std::vector<char>& off, const FramePairing& line, const FramePairing& warp, double clamp_px, int min_rows) {
+  std::vector<double> ls, ws;
+  std::vector<int> ln, wn;
+  row_distances(line, clamp_px, &ls, &ln);
+  row_distances(warp, clamp_px, &ws, &wn);
+  Stretch worst;
+  for (std::size_t r = 0; r < off.size();) {
+    if (!off[r]) { ++r; continue; }
+    std::size_t e = r;
+    while (e + 1 < off.size() && off[e + 1]) ++e;
+    if (static_cast<int>(e - r + 1) >= min_rows) {
+      double a = 0, b = 0;
+      int na = 0, nb = 0;
+      for (std::size_t k = r; k <= e; ++k) a += ls[k], na += ln[k], b += ws[k], nb += wn[k];
+      const double ratio = na > 0 && nb > 0 && b > 0 ? (a / na) / (b / nb) : 1.0;
+      if (ratio > worst.ratio) worst = {ratio, r, e};
+    }
+    r = e + 1;
+  }
+  return worst;
+}
+
 }  // namespace
 
 std::string frame_ranges(const AlignContext& c, const std::vector<char>& off, int max_runs) {
@@ -80,14 +121,20 @@ PairingCheck check_pairing(const AlignContext& c, const CameraCalibration& camer
   }
   out.share = counted ? static_cast<double>(on) / counted : 0;
   out.off_line = frame_ranges(c, off);
-  out.line_px = corrected_distance(pair_frames(c, camera, line), c.camera.clamp_px);
-  out.warp_px = corrected_distance(pair_frames(c, camera, warp), c.camera.clamp_px);
+  const FramePairing on_the_line = pair_frames(c, camera, line), on_the_warp = pair_frames(c, camera, warp);
+  out.line_px = corrected_distance(on_the_line, c.camera.clamp_px);
+  out.warp_px = corrected_distance(on_the_warp, c.camera.clamp_px);
+  const Stretch stretch = worst_off_line_stretch(off, on_the_line, on_the_warp, c.camera.clamp_px,
+                                                 std::max(2, static_cast<int>(std::lround(o.together_stretch_s * c.video_rate_hz))));
   const bool on_line = out.share >= o.together_min_share, rate_ok = std::abs(out.rate - 1) <= o.together_max_rate_error,
-             fits = out.line_px <= o.together_max_cost_ratio * out.warp_px;
-  out.together = on_line && rate_ok && fits;
+             fits = out.line_px <= o.together_max_cost_ratio * out.warp_px, nowhere_worse = stretch.ratio <= o.together_max_stretch_ratio;
+  out.together = on_line && rate_ok && fits && nowhere_worse;
   out.reason = percent(out.share) + " of the time warp within " + fixed(o.together_tolerance_frames, 1) + " frames of a line of rate " +
-               fixed(out.rate, 6) + " (needed " + percent(o.together_min_share) + ", |rate - 1| <= " + fixed(o.together_max_rate_error, 3) +
+               fixed(out.rate, 6) + " (together needs " + percent(o.together_min_share) + " and a rate within 1 +- " + fixed(o.together_max_rate_error, 3) +
                "); the line fits " + fixed(out.line_px, 2) + " px against the warp's " + fixed(out.warp_px, 2) + " px";
+  if (!nowhere_worse)
+    out.reason += "; where the warp leaves it (video frames " + std::to_string(c.keypoints().frame_index[stretch.first]) + "-" +
+                  std::to_string(c.keypoints().frame_index[stretch.last]) + ") the line fits " + fixed(stretch.ratio, 2) + " x worse";
   return out;
 }
 
