@@ -19,6 +19,7 @@ add_executable(mvalign_unit_tests
   unit/keypoints_test.cpp
   unit/offline_aligner_test.cpp
   unit/offline_stages_test.cpp
+  unit/pairing_test.cpp
   unit/online_aligner_test.cpp
   unit/online_parts_test.cpp
   unit/performer_test.cpp

@@ -83,6 +83,7 @@ void bind_offline_options(SettingsTable* t, const std::string& p, OfflineAlignOp
   t->add(p + ".credible_max_residual_share", &o->credible_max_residual_share, "credible: median residual after offsets at most this share of the body's size in the image");
   t->add(p + ".credible_max_time_contrast", &o->credible_max_time_contrast, "credible: the fit at most this x the fit with the mocap moved elsewhere in time");
   t->add(p + ".credible_min_camera_inliers", &o->credible_min_camera_inliers, "credible: at least this share of the camera's correspondences within clamp / 4");
+  t->add(p + ".together_drift_chi2", &o->together_drift_chi2, "together: a clock drift only where it gains this deviance over rate 1 (chi-square(1) 0.999: 10.83)");
   t->add(p + ".together_stretch_s", &o->together_stretch_s, "auto: together needs no stretch this long off the line ...", "s");
   t->add(p + ".together_max_stretch_ratio", &o->together_max_stretch_ratio, "... to fit worse than this x the warp there");
   t->add(p + ".together_max_cost_ratio", &o->together_max_cost_ratio, "auto: together needs the line to fit at most this x the warp's distance");

@@ -51,7 +51,7 @@ inline Errors evaluate(const Scene& s, const AlignmentRecord& rec) {
     dt.push_back(std::abs(rec.frames[r].mocap_time_s - s.true_mocap_time[r]) * 1e3);
     for (int j = 0; j < kJointCount; ++j) {
       const Keypoint2& t = s.truth.keypoints[KeypointSequence::at(static_cast<int>(r), joint_at(j))];
-      if (t.confidence <= 0) continue;
+      if (t.confidence <= 0 || !rec.frames[r].projected_px[static_cast<std::size_t>(j)].allFinite()) continue;
       dx.push_back((rec.frames[r].projected_px[static_cast<std::size_t>(j)] - Eigen::Vector2d(t.x_px, t.y_px)).norm());
     }
   }

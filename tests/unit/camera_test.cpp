@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "align/triangulate.hpp"
@@ -68,6 +69,46 @@ TEST(Triangulate, RecoversPointsFromThreeDistortedViews) {
   Eigen::Vector3d got;
   std::vector<Observation2> one = {{&cams[0], {1, 1}, 1}};
   EXPECT_FALSE(triangulate_dlt(one, &got));
+}
+
+// Sequences of joints from three views, one of which has the wrong joint in some frames (a
+// detector's swap): that view is dropped there, the point comes from the two that agree; a joint
+// only one view sees is left missing; frames are matched by number, not by row.
+TEST(Triangulate, SequencesFromViewsThatDisagreeInPlaces) {
+  const std::vector<CameraCalibration> cams = {make_camera({4, 0, 1.5}, {0, 0, 1}), make_camera({0, 4, 2.0}, {0, 0, 1}),
+                                               make_camera({-3, -3, 1.0}, {0, 0, 1})};
+  const int frames = 20;
+  auto truth = [](int f, int j) { return Eigen::Vector3d(0.3 * std::sin(0.2 * f + j), 0.02 * j, 0.2 + 0.1 * j); };
+  std::vector<KeypointSequence> views(3);
+  for (std::size_t v = 0; v < 3; ++v) {
+    KeypointSequence& k = views[v];
+    for (int f = 0; f < frames; ++f) {
+      if (v == 2 && f == 5) continue;  // view 3 skips frame 5: its rows are not the others'
+      k.frame_index.push_back(f);
+      k.person_count.push_back(1);
+      for (int j = 0; j < kJointCount; ++j) {
+        Eigen::Vector2d px;
+        ASSERT_TRUE(project(cams[v], truth(f, j), &px));
+        if (v == 0 && f % 4 == 0 && j == 0) {
+          ASSERT_TRUE(project(cams[v], truth(f, 5), &px));  // the wrong joint
+        }
+        const bool seen = !(j == kJointCount - 1 && v > 0);                                  // the last joint: view 1 only
+        k.keypoints.push_back({static_cast<float>(px.x()), static_cast<float>(px.y()), seen ? 0.9f : 0.0f});
+      }
+    }
+  }
+  Result<MocapSequence> m = triangulate_views({&views[0], &views[1], &views[2]}, {&cams[0], &cams[1], &cams[2]}, 30);
+  ASSERT_TRUE(m) << m.status().message();
+  ASSERT_EQ(m->frame_count, frames);
+  EXPECT_DOUBLE_EQ(m->rate_hz, 30);
+  for (int f = 0; f < frames; ++f)
+    for (int j = 0; j < kJointCount - 1; ++j) {
+      ASSERT_TRUE(m->has(f, joint_at(j))) << "frame " << f << " joint " << j;
+      EXPECT_LT((m->pos(f, joint_at(j)) - truth(f, j)).norm(), 1e-3) << "frame " << f << " joint " << j;
+    }
+  for (int f = 0; f < frames; ++f) EXPECT_FALSE(m->has(f, joint_at(kJointCount - 1))) << "one view is not enough";
+  EXPECT_FALSE(triangulate_views({&views[0]}, {&cams[0]}, 30)) << "one view";
+  EXPECT_FALSE(triangulate_views({&views[0], &views[1]}, {&cams[0], &cams[1]}, 0)) << "no rate";
 }
 
 }  // namespace

@@ -70,6 +70,7 @@ struct OfflineAlignOptions {
   double together_min_share = 0.8;        // auto: at least this share of the rows must
   double together_max_rate_error = 0.01;  // auto: |line rate - 1| at most this [mocap s per video s]
   double together_max_cost_ratio = 1.03;  // auto: the line's fit after offsets at most this x the warp's
+  double together_drift_chi2 = 10.83;     // a clock drift is fitted only where it gains this deviance (chi-square(1), p = 0.001)
   double together_stretch_s = 1.0;        // auto: and on no stretch this long off the line ...
   double together_max_stretch_ratio = 1.15; // ... worse than this x the warp's there
   // Credibility (credibility.cpp): an alignment failing any of these is reported as not credible.

@@ -8,7 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
+#include <limits>
 
 #include "align/pipeline/offline_stages.hpp"
 
@@ -138,66 +138,121 @@ PairingCheck check_pairing(const AlignContext& c, const CameraCalibration& camer
   return out;
 }
 
-// The line is moved by s0 video frames at the first video frame and s1 at the last (linear
-// between). Each window of rows gets the curve of its fit cost over shifts on a grid, once; the
-// summed curves score every (s0, s1) on the grid, and a parabola through the best and its
-// neighbours places each sub-step. Windows where motion is too slow to tell have flat curves and
-// weigh nothing: no threshold decides which count.
-RobustLine refine_line(const AlignContext& c, const CameraCalibration& camera, const RobustLine& line) {
-  constexpr int kSteps = 16;                       // grid points each side
-  constexpr double kStepFrames = 1.0 / 8;          // [video frames]: +- 2 frames
+namespace {
+
+constexpr int kSteps = 16;               // grid points each side of the line
+constexpr double kStepFrames = 1.0 / 8;  // grid step [video frames]: +- 2 frames
+
+// Each window's fit cost (2 s of rows) over the grid of shifts of a line, once: the summed curves
+// then score any line near it.
+struct ShiftCurves {
+  std::vector<std::vector<double>> cost;  // per window, 2 kSteps + 1 shifts
+  std::vector<double> where;              // window centre as a share of the video's span
+  long joints = 0;                        // joint costs summed into each shift's total
+};
+
+ShiftCurves shift_curves(const AlignContext& c, const CameraCalibration& camera, const RobustLine& line, double t_first, double t_span) {
   const double mocap_per_video = c.mocap.rate_hz / c.video_rate_hz;
   const int rows = c.rows(), window = std::max(10, static_cast<int>(std::lround(2 * c.video_rate_hz)));
-  const double t_first = c.video_time_s(0), t_span = std::max(1e-9, c.video_time_s(rows - 1) - t_first);
-  RobustLine out = line;
-  for (int pass = 0; pass < 2; ++pass) {
-    std::vector<std::vector<double>> curves;
-    std::vector<double> where;  // window centre as a share of the span
-    for (int start = 0; start < rows; start += window) {
-      const int end = std::min(rows, start + window);
-      std::vector<double> curve(2 * kSteps + 1, 0.0);
-      int used = 0;
-      for (int r = start; r < end; ++r) {
-        const FrameDetections d = c.measured(r);
-        const double f0 = out.at(c.video_time_s(r));
-        if (f0 < 0 || f0 > c.mocap.frame_count - 1) continue;
-        ++used;
-        for (int i = 0; i <= 2 * kSteps; ++i) {
-          const double f = std::clamp(f0 + (i - kSteps) * kStepFrames * mocap_per_video, 0.0, c.mocap.frame_count - 1.0);
-          curve[static_cast<std::size_t>(i)] += frame_fit(d, project_at(c.mocap, camera, f), c.camera.clamp_px).cost_px;
-        }
+  ShiftCurves out;
+  for (int start = 0; start < rows; start += window) {
+    const int end = std::min(rows, start + window);
+    std::vector<double> curve(2 * kSteps + 1, 0.0);
+    int used = 0;
+    for (int r = start; r < end; ++r) {
+      const FrameDetections d = c.measured(r);
+      const double f0 = line.at(c.video_time_s(r));
+      if (f0 < 0 || f0 > c.mocap.frame_count - 1) continue;
+      ++used;
+      out.joints += std::count(d.usable.begin(), d.usable.end(), true);
+      for (int i = 0; i <= 2 * kSteps; ++i) {
+        const double f = std::clamp(f0 + (i - kSteps) * kStepFrames * mocap_per_video, 0.0, c.mocap.frame_count - 1.0);
+        curve[static_cast<std::size_t>(i)] += frame_fit(d, project_at(c.mocap, camera, f), c.camera.clamp_px).cost_px;
       }
-      if (used == 0) continue;
-      curves.push_back(std::move(curve));
-      where.push_back((c.video_time_s((start + end - 1) / 2) - t_first) / t_span);
     }
-    if (curves.empty()) return out;
-    // Summed cost of the line shifted by (s0, s1) grid steps: each window read off its curve.
-    const auto total = [&](double s0, double s1) {
-      double sum = 0;
-      for (std::size_t k = 0; k < curves.size(); ++k) {
-        const double at = std::clamp(s0 + (s1 - s0) * where[k] + kSteps, 0.0, 2.0 * kSteps);
-        const auto lo = static_cast<std::size_t>(std::min(at, 2.0 * kSteps - 1));
-        const double u = at - static_cast<double>(lo);
-        sum += (1 - u) * curves[k][lo] + u * curves[k][lo + 1];
-      }
-      return sum;
-    };
-    int b0 = 0, b1 = 0;
-    double best = total(0, 0);
-    for (int s0 = -kSteps; s0 <= kSteps; ++s0)
-      for (int s1 = -kSteps; s1 <= kSteps; ++s1)
-        if (const double v = total(s0, s1); v < best) best = v, b0 = s0, b1 = s1;
-    const auto vertex = [&](double lo, double mid, double hi) { return lo + hi - 2 * mid > 0 ? 0.5 * (lo - hi) / (lo + hi - 2 * mid) : 0.0; };
-    const double d0 = std::abs(b0) < kSteps ? vertex(total(b0 - 1, b1), best, total(b0 + 1, b1)) : 0.0;
-    const double d1 = std::abs(b1) < kSteps ? vertex(total(b0, b1 - 1), best, total(b0, b1 + 1)) : 0.0;
-    const double s0 = (b0 + d0) * kStepFrames * mocap_per_video, s1 = (b1 + d1) * kStepFrames * mocap_per_video;  // [mocap frames]
-    // The shifted line through (t_first, line + s0) and (t_last, line + s1).
-    out.b += (s1 - s0) / t_span;
-    out.a += s0 - (s1 - s0) / t_span * t_first;
-    if (std::abs(b0) < kSteps && std::abs(b1) < kSteps) break;  // inside the grid: done; at its edge, once more from there
+    if (used == 0) continue;
+    out.cost.push_back(std::move(curve));
+    out.where.push_back((c.video_time_s((start + end - 1) / 2) - t_first) / t_span);
   }
   return out;
+}
+
+// The summed cost of the line shifted by s0 grid steps at the first video frame and s1 at the
+// last (linear between), each window read off its curve.
+double total_cost(const ShiftCurves& curves, double s0, double s1) {
+  double sum = 0;
+  for (std::size_t k = 0; k < curves.cost.size(); ++k) {
+    const double at = std::clamp(s0 + (s1 - s0) * curves.where[k] + kSteps, 0.0, 2.0 * kSteps);
+    const auto lo = static_cast<std::size_t>(std::min(at, 2.0 * kSteps - 1));
+    const double u = at - static_cast<double>(lo);
+    sum += (1 - u) * curves.cost[k][lo] + u * curves.cost[k][lo + 1];
+  }
+  return sum;
+}
+
+struct GridBest {
+  double s0 = 0, s1 = 0;  // [grid steps], sub-step
+  double cost = 0;
+  bool inside = true;     // not at the grid's edge
+};
+
+// The best (s0, s1) on the grid, a parabola through its neighbours placing each sub-step; with
+// `level`, s0 = s1 only (the line's rate kept).
+GridBest best_on_grid(const ShiftCurves& curves, bool level) {
+  GridBest b;
+  int b0 = 0, b1 = 0;
+  b.cost = total_cost(curves, 0, 0);
+  for (int s0 = -kSteps; s0 <= kSteps; ++s0)
+    for (int s1 = level ? s0 : -kSteps; s1 <= (level ? s0 : kSteps); ++s1)
+      if (const double v = total_cost(curves, s0, s1); v < b.cost) b.cost = v, b0 = s0, b1 = s1;
+  const auto vertex = [](double lo, double mid, double hi) { return lo + hi - 2 * mid > 0 ? 0.5 * (lo - hi) / (lo + hi - 2 * mid) : 0.0; };
+  b.inside = std::abs(b0) < kSteps && std::abs(b1) < kSteps;
+  if (level) {
+    const double d = b.inside ? vertex(total_cost(curves, b0 - 1, b0 - 1), b.cost, total_cost(curves, b0 + 1, b0 + 1)) : 0.0;
+    b.s0 = b.s1 = b0 + d;
+  } else {
+    b.s0 = b0 + (std::abs(b0) < kSteps ? vertex(total_cost(curves, b0 - 1, b1), b.cost, total_cost(curves, b0 + 1, b1)) : 0.0);
+    b.s1 = b1 + (std::abs(b1) < kSteps ? vertex(total_cost(curves, b0, b1 - 1), b.cost, total_cost(curves, b0, b1 + 1)) : 0.0);
+  }
+  return b;
+}
+
+}  // namespace
+
+// Sub-frame: the line is moved to where the summed fit of every window is best. Its rate moves
+// only where the data ask for it: the cost is a sum of clamped distances (a Laplace likelihood
+// with scale b = the mean distance), so 2 (level - free) / b is a deviance of one degree of
+// freedom, and a drift must beat together_drift_chi2 (windows where motion is too slow to tell
+// have flat curves and weigh nothing). The CTW warp's own rate is often hundreds of ppm off on
+// driftless clocks: the search starts from the level line (rate 1) through it, and from the
+// CTW line too where the two part by more than a frame (a real drift, a wrong stated frame rate).
+RobustLine refine_line(const AlignContext& c, const CameraCalibration& camera, const RobustLine& line) {
+  const double mocap_per_video = c.mocap.rate_hz / c.video_rate_hz;
+  const double t_first = c.video_time_s(0), t_span = std::max(1e-9, c.video_time_s(c.rows() - 1) - t_first);
+  RobustLine level = line;
+  level.b = c.mocap.rate_hz;
+  level.a = line.at(t_first + t_span / 2) - level.b * (t_first + t_span / 2);
+  std::vector<RobustLine> starts = {level};
+  if (std::abs(line.b - level.b) * t_span / 2 > mocap_per_video) starts.push_back(line);
+  RobustLine best = line;
+  double best_cost = std::numeric_limits<double>::infinity();
+  for (RobustLine out : starts) {
+    double cost = best_cost;
+    for (int pass = 0; pass < 3; ++pass) {
+      const ShiftCurves curves = shift_curves(c, camera, out, t_first, t_span);
+      if (curves.cost.empty() || curves.joints == 0) break;
+      const GridBest same = best_on_grid(curves, true), free = best_on_grid(curves, false);
+      const double scale_px = std::max(1e-6, free.cost / static_cast<double>(curves.joints));
+      const GridBest& take = 2 * (same.cost - free.cost) / scale_px > c.options->together_drift_chi2 ? free : same;
+      const double s0 = take.s0 * kStepFrames * mocap_per_video, s1 = take.s1 * kStepFrames * mocap_per_video;  // [mocap frames]
+      out.b += (s1 - s0) / t_span;
+      out.a += s0 - (s1 - s0) / t_span * t_first;
+      cost = take.cost;
+      if (take.inside) break;  // at the grid's edge: once more from there
+    }
+    if (cost < best_cost) best_cost = cost, best = out;
+  }
+  return best;
 }
 
 }  // namespace mvalign
