@@ -76,6 +76,20 @@ class Daemon:
                 _, buf = self.status.recv_multipart()
                 self.statuses.append(mvalign.decode(buf).payload)
 
+    def settle(self, timeout=30.0):
+        """Pumps until the daemon has digested its input: no new results over half a second and its
+        two newest statuses count the same input. (A loaded machine digests a 20 x replay seconds
+        after it ends, and statuses published meanwhile arrive late.)"""
+        end = time.time() + timeout
+        counts = lambda s: [(x["name"], x["received"], x["rejected"]) for x in s.streams]
+        while time.time() < end:
+            results, statuses = len(self.by_frame), len(self.statuses)
+            self.pump(0.5)
+            if (len(self.by_frame) == results and len(self.statuses) >= statuses + 1 and len(self.statuses) >= 2
+                    and counts(self.statuses[-1]) == counts(self.statuses[-2])):
+                return
+        raise AssertionError(f"the daemon did not settle within {timeout} s")
+
     def ask(self, command, argument=""):
         self.control.send(mvalign.encode_control_request(1, time.time_ns(), "test", 7, command, argument))
         assert self.control.poll(5000), "the daemon answers its control channel"

@@ -35,7 +35,7 @@ def test_simultaneous_session_live(simultaneous, tmp_path, request):
     request.addfinalizer(lambda: d.__exit__())
     d.pump(1.0)
     report = replay(simultaneous / "session.mcap", d.input, "--speed", "20")
-    d.pump(3.0)
+    d.settle()
     frames = report["sent"]["/keypoints"]
     assert len(d.by_frame) == frames, "an AlignmentResult for every video frame"
     spatial, temporal_ms, _ = errors(d.by_frame, simultaneous / "truth.csv")
@@ -72,7 +72,7 @@ def test_sync_box_gives_the_warp(tmp_path, request):
     request.addfinalizer(lambda: d.__exit__())
     d.pump(1.0)
     report = replay(session / "session.mcap", d.input, "--speed", "20", topics="/mocap,/keypoints,/sync")
-    d.pump(3.0)
+    d.settle()
     assert len(d.by_frame) == report["sent"]["/keypoints"]
     spatial, temporal_ms, _ = errors(d.by_frame, session / "truth.csv")
     print(f"live with a sync box: spatial mean {spatial:.2f} px, temporal median {temporal_ms:.2f} ms")
@@ -89,7 +89,7 @@ def test_online_matches_offline(simultaneous, tmp_path, request):
     request.addfinalizer(lambda: d.__exit__())
     d.pump(1.0)
     replay(simultaneous / "session.mcap", d.input, "--speed", "20")
-    d.pump(3.0)
+    d.settle()
     d.stop()
     spatial_online, _, t_online = errors(d.by_frame, simultaneous / "truth.csv")
     within = np.abs(t_online - offline_warp[np.array(sorted(d.by_frame))]) <= 2 / 30
@@ -111,7 +111,7 @@ def test_faults_are_survived_and_reported(simultaneous, tmp_path, request):
                     "--fault", "drop=0.01", "--fault", "malformed=0.01", "--fault", "truncate=0.005",
                     "--fault", "duplicate=0.01", "--fault", "reorder=0.01", "--fault", "restart=40",
                     "--fault", "clockjump=60:2.5", "--fault", "stall=/keypoints:70:1.5")
-    d.pump(3.0)
+    d.settle()
     assert d.proc.poll() is None, "the daemon is still running"
     f = report["faults"]
     assert f["dropped"] > 0 and f["malformed"] > 0 and f["restarts"] == 1 and f["stalled"] > 0

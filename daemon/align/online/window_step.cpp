@@ -146,14 +146,15 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
 namespace {
 
 // The sub-frame shift of a window's warp (`rows`: Y row per window row) that fits its last
-// refine_rows rows best, projections between Y rows interpolated linearly.
-double refine_shift(const WindowJob& job, const CleanedKeypoints& cleaned, const std::vector<double>& rows) {
+// refine_rows rows best, projections between Y rows interpolated linearly. On the detector's own
+// measurements, as offline (AlignContext::measured): the cleaner's choices lag fast motion.
+double refine_shift(const WindowJob& job, const std::vector<double>& rows) {
   const int n = static_cast<int>(rows.size()), m = static_cast<int>(job.Y.rows());
   const int first = std::max(0, n - job.refine_rows);
   auto frame_cost = [&](int i, double y) {
     const int y0 = std::min(static_cast<int>(y), m - 2);
     const double u = y - y0;
-    const FrameDetections d = usable_detections(cleaned.keypoints, i, job.min_detection_confidence, &cleaned.flags);
+    const FrameDetections d = usable_detections(job.rows, i, job.min_detection_confidence, nullptr);
     Projected p;
     for (int j = 0; j < kJointCount; ++j) {
       const auto k = static_cast<std::size_t>(j);
@@ -204,7 +205,7 @@ WindowSolution OnlineAligner::solve_window(const WindowJob& job) {
   if (!w) return out;
   std::vector<double> rows = smooth_warp(warp_centre(w->path, n), job.smoothing_frames, job.cliff_rows);
   if (job.refine_rows > 0) {
-    double shift = refine_shift(job, *cleaned, rows);
+    double shift = refine_shift(job, rows);
     // At the edge of the range the warp is off by more than a frame or so: that is for the DTW
     // of later steps to correct. Taken, it ratchets: the monotone floor keeps the forward shifts
     // and holds the backward ones (another performer's tempo: the warp ran seconds ahead).
