@@ -150,6 +150,7 @@ Result<Session> observe_performances(Session s, double stature) {
     if (mocap_from_s >= end_s - 1) return invalid_argument("the mocap starts after the video ends");
     s.mocap.mocap = mocap_from(m, first);
   }
+  s.mocap_from_s = mocap_from_s;
 
   std::vector<FrameScene> scenes(s.frames.size());
   for (std::size_t i = 0; i < s.frames.size(); ++i) {

@@ -58,6 +58,7 @@ struct Session {
   std::vector<CameraCalibration> camera_per_frame;
   Observation seen;                     // detections and true 2D joints, one row per delivered frame
   double video_stature_m = 1.70;        // sizes the body's capsules (detector visibility, rendering)
+  double mocap_from_s = 0;              // the mocap file's first frame on the performance's timeline (mocap_start_s) [s]
 };
 
 Result<Session> synthesize_session(const SessionOptions& options);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <tuple>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
@@ -33,6 +34,21 @@ std::array<Keypoint2, kJointCount> row_keypoints(const KeypointSequence& k, int 
 recording::RecordedMessage envelope(const char* topic, std::int64_t log_ns, std::uint64_t seq, const char* source, Payload payload) {
   Message m{{seq, log_ns, ClockSource::kSimulated, source}, std::move(payload)};
   return {topic, static_cast<std::uint64_t>(log_ns), wire::encode(m)};
+}
+
+// Where each phase of the score (a Taiji form, a clip of a chain) starts and ends for each
+// performer: mocap on the mocap file's clock, video on the video performer's (truth_frames.csv's
+// video_time_s), so that an evaluation can score the warp at motion boundaries.
+std::string phases_csv(const Session& s) {
+  std::string out = "performer,phase,key,form,repetition,start_s,end_s\n";
+  char b[160];
+  for (const auto& [name, perf, shift] : {std::tuple{"mocap", &s.mocap, s.mocap_from_s}, std::tuple{"video", &s.video, 0.0}})
+    for (std::size_t p = 0; p < perf->score.size(); ++p) {
+      std::snprintf(b, sizeof b, "%s,%zu,%d,%d,%d,%.6f,%.6f\n", name, p, perf->score[p].key, perf->score[p].form, perf->score[p].repetition,
+                    perf->phase_start_s[p] - shift, perf->phase_start_s[p + 1] - shift);
+      out += b;
+    }
+  return out;
 }
 
 std::string truth_frames_csv(const Session& s) {
@@ -177,6 +193,7 @@ Result<std::vector<std::filesystem::path>> write_session_files(const Session& s,
       {dir / "camera.yml", write_opencv_calibration(s.rig.nominal)},
       {dir / "truth.csv", joint_table_csv(joint_table(s.seen.truth, s.true_mocap_time_s))},
       {dir / "truth_frames.csv", truth_frames_csv(s)},
+      {dir / "phases.csv", phases_csv(s)},
   };
   std::filesystem::create_directories(dir / "oracle", ec);
   if (ec) return Status(ErrorCode::kIo, (dir / "oracle").string() + ": cannot create: " + ec.message());

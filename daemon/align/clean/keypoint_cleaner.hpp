@@ -29,8 +29,11 @@ struct KeypointCleanerOptions {
   // With smoothing: decide the outliers again against the smoothed track, then filter and smooth
   // once more with those decisions. The forward gate rejects more of what lies ahead of a lagging
   // prediction in fast motion than of what lies behind, which biases the cleaned joints late
-  // (3-4 ms on the simulated CPM-like detections); the smoothed track has no such side.
-  bool symmetric_gate = true;
+  // (3-4 ms on the simulated CPM-like detections); the smoothed track has no such side. Off by
+  // default: the sub-frame timing now reads the detector's own measurements (no lag there), and
+  // on the style pairs of tests/eval/time_table.py it sent one of ten 4.3 s further off (it helped
+  // the repeated motion: max 845 ms against 2446).
+  bool symmetric_gate = false;
   Status check() const;
 };
 
