@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "align/clean/keypoint_cleaner.hpp"
@@ -66,6 +67,51 @@ TEST(KeypointCleaner, SmoothingReducesDetectorNoise) {
   EXPECT_LT(rts, f);
   // At a 99% gate, clean data loses at most about 1% of its detections.
   EXPECT_LT(smooth->rejected, 600 * kJointCount / 100);
+}
+
+// Fast motion under more noise than the filter assumes: the forward gate rejects what lies ahead
+// of its lagging prediction more than what lies behind. Decided again against the smoothed track
+// (symmetric_gate), fewer good detections are rejected and the cleaned joints lag less.
+TEST(KeypointCleaner, TheSymmetricGateRejectsLessAndLagsLess) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0, 7.0);
+  KeypointSequence truth, detected;
+  const int frames = 900;
+  for (KeypointSequence* k : {&truth, &detected}) {
+    k->rate_hz = 30;
+    for (int r = 0; r < frames; ++r) k->frame_index.push_back(r), k->person_count.push_back(1);
+    k->keypoints.resize(static_cast<std::size_t>(frames) * kJointCount);
+  }
+  auto x_at = [](int r, int j) { return 640 + 150 * std::sin(2 * M_PI * r / 45.0 + j); };  // 1.5 s swings, up to 21 px a frame
+  for (int r = 0; r < frames; ++r)
+    for (int j = 0; j < kJointCount; ++j) {
+      const float x = static_cast<float>(x_at(r, j)), y = static_cast<float>(100 + 40 * j);
+      truth.keypoints[KeypointSequence::at(r, joint_at(j))] = {x, y, 1.0f};
+      detected.keypoints[KeypointSequence::at(r, joint_at(j))] = {static_cast<float>(x + n(rng)), static_cast<float>(y + n(rng)), 0.9f};
+    }
+  // Lag in frames: the least-squares tau of cleaned(t) = truth(t - tau), from the velocity.
+  auto lag = [&](const CleanedKeypoints& c) {
+    double num = 0, den = 0;
+    for (int r = 1; r + 1 < frames; ++r)
+      for (int j = 0; j < kJointCount; ++j) {
+        const std::size_t k = KeypointSequence::at(r, joint_at(j));
+        if (!(c.flags[k] & kMeasured)) continue;
+        const double v = 0.5 * (x_at(r + 1, j) - x_at(r - 1, j));
+        num += (truth.keypoints[k].x_px - c.keypoints.keypoints[k].x_px) * v;
+        den += v * v;
+      }
+    return num / den;
+  };
+  KeypointCleanerOptions o;
+  o.symmetric_gate = false;
+  Result<CleanedKeypoints> forward = clean_keypoints(detected, o);
+  o.symmetric_gate = true;
+  Result<CleanedKeypoints> symmetric = clean_keypoints(detected, o);
+  ASSERT_TRUE(forward && symmetric);
+  std::printf("  forward gate: %d rejected, lag %.3f frames; symmetric: %d rejected, lag %.3f frames\n", forward->rejected, lag(*forward),
+              symmetric->rejected, lag(*symmetric));
+  EXPECT_LT(symmetric->rejected, forward->rejected);
+  EXPECT_LT(std::abs(lag(*symmetric)), std::abs(lag(*forward)));
 }
 
 TEST(KeypointCleaner, GatesOutliers) {
