@@ -60,14 +60,21 @@ def score(d):
     err = np.array([ours[v] - truth[v] for v in frames])
     video_time = {int(r["video_frame"]): float(r["video_time_s"]) for r in read_rows(d / "truth_frames.csv")}
     vt = np.array([video_time[v] for v in frames])
-    starts = [float(p["start_s"]) for p in read_rows(d / "phases.csv") if p["performer"] == "video" and int(p["key"]) >= 0]
+    phases = [p for p in read_rows(d / "phases.csv") if p["performer"] == "video"]
+    starts = [float(p["start_s"]) for p in phases if int(p["key"]) >= 0]
     at = [int(np.argmin(np.abs(vt - t))) for t in starts if vt[0] < t < vt[-1]]
     boundary = np.abs(err[at]) if at else np.array([np.nan])
+    # A motion the video performs twice (phases outside the score): the error at the boundary
+    # that follows it, where the warp must be back.
+    extra = [i for i, p in enumerate(phases) if int(p["key"]) < 0]
+    after_repeat = None
+    if extra and extra[-1] + 1 < len(phases):
+        after_repeat = abs(err[int(np.argmin(np.abs(vt - float(phases[extra[-1] + 1]["start_s"]))))]) * 1e3
     report = json.loads((d / "out" / "alignment.json").read_text())
     pairing = ("together" if report["pairing"]["together"] else "apart") if "pairing" in report else "-"
     return {"median_ms": np.median(np.abs(err)) * 1e3, "mean_ms": err.mean() * 1e3, "max_ms": np.abs(err).max() * 1e3,
             "within_half_s": np.mean(np.abs(err) <= 0.5), "boundary_median_ms": np.median(boundary) * 1e3, "boundaries": len(at),
-            "pairing": pairing, "credible": report["credibility"]["credible"] if "credibility" in report else None}
+            "after_repeat_ms": after_repeat, "pairing": pairing, "credible": report["credibility"]["credible"] if "credibility" in report else None}
 
 
 def main():
@@ -97,8 +104,9 @@ def main():
             print(f"| {name} | failed: {r.stderr.strip().splitlines()[-1]} | | | | |")
             continue
         s = score(d)
+        after = "" if s["after_repeat_ms"] is None else f"; at the boundary after the repeat {s['after_repeat_ms']:.0f}"
         print(f"| {name} | {s['pairing']} | {s['median_ms']:.1f} / {s['mean_ms']:.1f} / {s['max_ms']:.0f} | {100 * s['within_half_s']:.0f}% | "
-              f"{s['boundary_median_ms']:.0f} ({s['boundaries']}) | {'-' if s['credible'] is None else 'yes' if s['credible'] else '**no**'} |", flush=True)
+              f"{s['boundary_median_ms']:.0f} ({s['boundaries']}){after} | {'-' if s['credible'] is None else 'yes' if s['credible'] else '**no**'} |", flush=True)
     print(f"\nsessions in {out}")
 
 

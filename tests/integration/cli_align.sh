@@ -30,6 +30,30 @@ assert ours_located == 100.0, ours_located
 assert median_ms < 33.4, median_ms
 print("cli_align: ok")
 PY
+# Recorded together, decided from the data, said on the terminal and in the report.
+grep -q "recorded together (decided from the data)" "$work/align.log" || { echo "the built-in session is not decided together"; cat "$work/align.log"; exit 1; }
+grep -q '"together": true' "$work/aligned/alignment.json"
+grep -q "^## Credibility: credible" "$work/aligned/report.md"
+# Known timing: the built-in video starts 3 s into the mocap; the first 10 s with --sync, then
+# with the truth as a time map (an alignment.csv layout), each to the millisecond.
+head -302 "$work/session/keypoints.csv" > "$work/first10.csv"
+"$cli" align --mocap "$work/session/mocap.c3d" --keypoints "$work/first10.csv" --camera "$work/session/camera.yml" \
+  --sync --sync-offset 3 --out "$work/synced" > "$work/sync.log" 2>&1
+grep -q "with the known timing (--sync)" "$work/sync.log" || { echo "no known timing"; cat "$work/sync.log"; exit 1; }
+"$cli" eval --truth "$work/session/truth.csv" "$work/synced" | grep -q "median |error| 0.0," || { echo "--sync is not the truth"; exit 1; }
+"$cli" align --mocap "$work/session/mocap.c3d" --keypoints "$work/first10.csv" --camera "$work/session/camera.yml" \
+  --time-map "$work/session/truth.csv" --out "$work/mapped" > /dev/null 2>&1
+"$cli" eval --truth "$work/session/truth.csv" "$work/mapped" | grep -q "median |error| 0.0," || { echo "--time-map is not the truth"; exit 1; }
+# A time map that goes back in time: refused, naming the file and line.
+printf 'video_frame,mocap_time_s\n0,3.0\n1,2.9\n' > "$work/back.csv"
+if "$cli" align --mocap "$work/session/mocap.c3d" --keypoints "$work/first10.csv" --camera "$work/session/camera.yml" \
+  --time-map "$work/back.csv" --out "$work/x" 2> "$work/err.txt"; then echo "align accepted a time map that goes back"; exit 1; fi
+grep -q "back.csv:3: mocap time" "$work/err.txt" || { cat "$work/err.txt"; exit 1; }
+if "$cli" align --mocap "$work/session/mocap.c3d" --keypoints "$work/first10.csv" --pairing both --out "$work/x" 2> "$work/err.txt"; then
+  echo "align accepted --pairing both"; exit 1
+fi
+grep -q "offline.pairing must be auto, together or apart" "$work/err.txt" || { cat "$work/err.txt"; exit 1; }
+echo "cli_align timing: ok"
 # The same detections as MediaPipe Pose landmarks (JSON Lines, normalised to the 1920x1080
 # image) align as well as the keypoints CSV does.
 python3 - "$work/session/keypoints.csv" "$work/pose.jsonl" <<'PY'

@@ -120,7 +120,8 @@ Status OfflineAlignOptions::check() const {
     return invalid_argument("offline.pairing must be auto, together or apart, not '" + pairing + "'");
   if (!(together_tolerance_frames > 0 && together_min_share > 0 && together_min_share <= 1 && together_max_rate_error > 0 &&
         together_max_cost_ratio >= 1 && together_stretch_s > 0 && together_max_stretch_ratio >= 1 && together_drift_chi2 >= 0))
-    return invalid_argument("offline.together_tolerance_frames > 0, together_min_share in (0, 1], together_max_rate_error > 0, together_max_cost_ratio >= 1");
+    return invalid_argument("offline.together_*: tolerance_frames, max_rate_error and stretch_s must be > 0, min_share in (0, 1], "
+                            "max_cost_ratio and max_stretch_ratio >= 1, drift_chi2 >= 0");
   if (!(credible_max_residual_share > 0 && credible_max_time_contrast > 0 && credible_min_camera_inliers >= 0 && credible_min_camera_inliers <= 1))
     return invalid_argument("offline.credible_max_residual_share and credible_max_time_contrast must be > 0, credible_min_camera_inliers in [0, 1]");
   return Status::ok();
