@@ -27,16 +27,25 @@ FramePairing pair_frames(const AlignContext& c, const CameraCalibration& camera,
   return out;
 }
 
-double corrected_distance(const FramePairing& p, double clamp_px) {
-  double sum = 0;
-  int n = 0;
+void row_distances(const FramePairing& p, double clamp_px, std::vector<double>* sum, std::vector<int>* count) {
+  sum->assign(p.pairs.size(), 0.0);
+  count->assign(p.pairs.size(), 0);
   for (std::size_t r = 0; r < p.pairs.size(); ++r)
     for (std::size_t k = 0; k < static_cast<std::size_t>(kJointCount); ++k)
       if (p.pairs[r].usable[k]) {
-        sum += std::min((p.pairs[r].detected_px[k] - p.corrections[r].apply(p.pairs[r].projected_px[k])).norm(), clamp_px);
-        ++n;
+        (*sum)[r] += std::min((p.pairs[r].detected_px[k] - p.corrections[r].apply(p.pairs[r].projected_px[k])).norm(), clamp_px);
+        ++(*count)[r];
       }
-  return n ? sum / n : 0.0;
+}
+
+double corrected_distance(const FramePairing& p, double clamp_px) {
+  std::vector<double> sums;
+  std::vector<int> counts;
+  row_distances(p, clamp_px, &sums, &counts);
+  double sum = 0;
+  long n = 0;
+  for (std::size_t r = 0; r < sums.size(); ++r) sum += sums[r], n += counts[r];
+  return n ? sum / static_cast<double>(n) : 0.0;
 }
 
 CameraPoseEstimate refit_under_offsets(const AlignContext& c, const Warp& warp, CameraPoseEstimate camera) {

@@ -122,6 +122,8 @@ struct FramePairing {
 FramePairing pair_frames(const AlignContext& c, const CameraCalibration& camera, const Warp& warp);
 // Mean clamped distance after the per-frame corrections: what the output will show [px].
 double corrected_distance(const FramePairing& p, double clamp_px);
+// The same per row: the sum of the clamped distances, and how many joints (step 8 compares stretches).
+void row_distances(const FramePairing& p, double clamp_px, std::vector<double>* sum, std::vector<int>* count);
 // The video performer may stand elsewhere than the mocap performer did (another take, person):
 // the camera refitted under the per-frame offsets while the output fits clearly better.
 CameraPoseEstimate refit_under_offsets(const AlignContext& c, const Warp& warp, CameraPoseEstimate camera);

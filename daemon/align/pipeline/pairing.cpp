@@ -27,18 +27,6 @@ std::string fixed(double v, int digits) {
   return b;
 }
 
-// Per row: the sum of clamped distances after the corrections, and how many joints.
-void row_distances(const FramePairing& p, double clamp_px, std::vector<double>* sum, std::vector<int>* count) {
-  sum->assign(p.pairs.size(), 0.0);
-  count->assign(p.pairs.size(), 0);
-  for (std::size_t r = 0; r < p.pairs.size(); ++r)
-    for (std::size_t k = 0; k < static_cast<std::size_t>(kJointCount); ++k)
-      if (p.pairs[r].usable[k]) {
-        (*sum)[r] += std::min((p.pairs[r].detected_px[k] - p.corrections[r].apply(p.pairs[r].projected_px[k])).norm(), clamp_px);
-        ++(*count)[r];
-      }
-}
-
 // The worst stretch of at least `min_rows` rows off the line: how much worse the line fits there
 // than the warp (ratio of mean distances), and where. A recording of one performance leaves the
 // line only where any moment fits (the performer still): there the line fits as well.
