@@ -205,22 +205,24 @@ def test_dashboard_in_a_headless_browser(daemon, session, request):
         return browser.execute_script(f"return {expr};")
 
     time.sleep(0.5)
-    replaying = threading.Thread(target=replay, args=(session / "session.mcap", daemon.input, "--speed", "4"),
+    # At 2 x the first alignment (after 20 s of video, a few seconds of search) leaves seconds of
+    # tracking to watch the warp grow, even on a loaded machine; at 4 x it arrived with the last frames.
+    replaying = threading.Thread(target=replay, args=(session / "session.mcap", daemon.input, "--speed", "2"),
                                  kwargs={"topics": "/mocap,/keypoints,/video"})
     replaying.start()
     seen_frames, seen_images, warp_points = set(), set(), []
-    deadline = time.monotonic() + 25
-    def warp_sizes():
-        return {p for p in warp_points if p and p != "0"}
+    deadline = time.monotonic() + 40
+    def warp_reach():  # the plot is thinned to at most 1200 points, so its reach is what grows
+        return {p for p in warp_points if p}
 
-    while time.monotonic() < deadline and (len(seen_frames) < 5 or len(seen_images) < 2 or len(warp_sizes()) < 3):
+    while time.monotonic() < deadline and (len(seen_frames) < 5 or len(seen_images) < 2 or len(warp_reach()) < 3):
         label = js("document.getElementById('frame-label').textContent")
         if label.startswith("frame "):
             seen_frames.add(label)
         image = js("document.body.dataset.imageFrame")
         if image:
             seen_images.add(image)
-        warp_points.append(js("document.getElementById('warp').dataset.points"))
+        warp_points.append(js("document.getElementById('warp').dataset.lastX"))
         time.sleep(0.3)
     ARTIFACTS.mkdir(parents=True, exist_ok=True)
     shot = ARTIFACTS / "dashboard.png"
@@ -228,7 +230,7 @@ def test_dashboard_in_a_headless_browser(daemon, session, request):
     replaying.join(timeout=60)
     assert len(seen_frames) >= 5, f"the frame on show moves on: {sorted(seen_frames)}"
     assert len(seen_images) >= 2, "preview images arrive and are drawn"
-    assert len(warp_sizes()) >= 3, f"the warp plot grows: {warp_points[-5:]}"
+    assert len(warp_reach()) >= 3, f"the warp plot reaches further: {warp_points[-5:]}"
     health = js("document.getElementById('health').textContent")
     assert "keypoints" in health and "latency" in health
     assert shot.stat().st_size > 10000

@@ -11,6 +11,7 @@ function linePlot(canvas, points, opts = {}) {
   ctx.clearRect(0, 0, w, h);
   const pts = points.filter((p) => p[1] !== null);
   canvas.dataset.points = String(pts.length);
+  canvas.dataset.lastX = pts.length ? String(pts[pts.length - 1][0]) : "";  // how far the plot reaches
   if (pts.length < 2) { ctx.fillStyle = "#999"; ctx.fillText("waiting for results", pad, h / 2); return; }
   let x0 = pts[0][0], x1 = pts[pts.length - 1][0], y0 = Infinity, y1 = -Infinity;
   for (const p of pts) { y0 = Math.min(y0, p[1]); y1 = Math.max(y1, p[1]); }
