@@ -39,6 +39,7 @@ find_program(FLATC flatc REQUIRED)
 enable_testing()
 
 add_subdirectory(proto)
+add_subdirectory(firmware)
 add_subdirectory(daemon)
 add_subdirectory(sim)
 if(MVALIGN_TESTS)
