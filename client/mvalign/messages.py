@@ -129,7 +129,11 @@ class SyncEvent:
     channel: int
     rising: bool
     counter: int
-    t_ns: int
+    t_ns: int                       # the sync box's clock [ns]
+    host_t_ns: int = 0              # the same instant on host_clock [ns]
+    host_uncertainty_ns: int = -1   # of host_t_ns; -1: no clock model yet
+    host_clock: str = "Unknown"
+    box_id: int = 0
 
 
 @dataclass
@@ -291,7 +295,8 @@ def _video(t) -> VideoFrame:
 def _sync(t) -> SyncEvent:
     f = _SyncEvent.SyncEvent()
     f.Init(t.Bytes, t.Pos)
-    return SyncEvent(f.Channel(), f.Edge() == 0, f.Counter(), f.TNs())
+    return SyncEvent(f.Channel(), f.Edge() == 0, f.Counter(), f.TNs(), f.HostTNs(), f.HostUncertaintyNs(),
+                     _name(CLOCK_SOURCES, f.HostClock()), f.BoxId())
 
 
 def _camera(cam):

@@ -92,7 +92,11 @@ struct SyncEvent {
   std::uint8_t channel = 0;
   bool rising = true;
   std::uint64_t counter = 0;
-  std::int64_t t_ns = 0;
+  std::int64_t t_ns = 0;                  // the box's clock [ns]
+  std::int64_t host_t_ns = 0;             // the same instant on host_clock [ns]
+  std::int64_t host_uncertainty_ns = -1;  // of host_t_ns; -1: no clock model yet
+  ClockSource host_clock = ClockSource::kUnknown;
+  std::uint32_t box_id = 0;
 };
 
 enum JointFlags : std::uint8_t { kMeasured = 1, kFilled = 2, kSwapped = 4, kRejected = 8 };

@@ -27,3 +27,10 @@ if(MVALIGN_WITH_ARAVIS)
   target_link_libraries(mvalign_capture PRIVATE PkgConfig::ARAVIS)
 endif()
 target_compile_definitions(mvalign_capture PRIVATE MVALIGN_WITH_GST=$<BOOL:${MVALIGN_WITH_GST}> MVALIGN_WITH_ARAVIS=$<BOOL:${MVALIGN_WITH_ARAVIS}>)
+
+# The sync box's host side: its protocol decoder, clock model and link (any byte transport:
+# libusb, serial, sockets). The protocol and framing are the firmware's own C (one source).
+pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
+add_library(mvalign_syncbox STATIC syncbox/box_clock_model.cpp syncbox/syncbox_decoder.cpp syncbox/syncbox_link.cpp
+  syncbox/stream_transport.cpp syncbox/usb_transport.cpp)
+target_link_libraries(mvalign_syncbox PUBLIC mvalign_core syncbox_core PRIVATE PkgConfig::LIBUSB mvalign_warnings)

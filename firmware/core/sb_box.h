@@ -15,6 +15,10 @@
 #include "sb_edge_queue.h"
 #include "sb_trigger.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define SB_MAX_OUTPUTS 4
 #define SB_REPLY_BYTES 512 /* replies (acks, pongs, status) waiting for the host */
 
@@ -60,4 +64,7 @@ void sb_box_rx(sb_box* box, const uint8_t* bytes, size_t n, uint64_t now);
 /* Main loop: whole frames for the host into `out` (at most `cap` bytes); returns the size.
  * Replies first, then edges (a full frame, or any once the oldest has waited flush_ticks). */
 size_t sb_box_poll(sb_box* box, uint64_t now, uint8_t* out, size_t cap);
+#ifdef __cplusplus
+}
+#endif
 #endif

@@ -10,6 +10,10 @@
 #define SB_EDGE_QUEUE_SIZE 256 /* a power of two */
 #define SB_MAX_CHANNELS 8      /* inputs and outputs each */
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct {
   sb_edge ring[SB_EDGE_QUEUE_SIZE];
   volatile uint32_t head, tail; /* head: next to write (interrupt), tail: next to read (main) */
@@ -24,4 +28,7 @@ uint32_t sb_edge_queue_push(sb_edge_queue* q, uint8_t channel, uint8_t flags, ui
 uint32_t sb_edge_queue_count(const sb_edge_queue* q);
 /* Up to `max` of the oldest edges out; returns how many. */
 uint32_t sb_edge_queue_pop(sb_edge_queue* q, sb_edge* out, uint32_t max);
+#ifdef __cplusplus
+}
+#endif
 #endif

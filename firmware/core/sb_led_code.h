@@ -9,6 +9,10 @@
 #define SB_LED_CODE_BITS 15
 #define SB_LED_CODE_PERIOD 32767u
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* The bit shown at pulse `index` (0 = the first pulse after start). */
 int sb_led_code_bit(uint32_t index);
 /* The state after `index` steps; step with sb_led_code_step for the bits in order. */
@@ -16,4 +20,7 @@ uint16_t sb_led_code_state(uint32_t index);
 uint16_t sb_led_code_step(uint16_t state);
 /* The bit a state shows. */
 static inline int sb_led_code_bit_of_state(uint16_t state) { return state & 1u; }
+#ifdef __cplusplus
+}
+#endif
 #endif

@@ -14,6 +14,10 @@
 
 #define SB_LOCK_EDGES 8 /* edges accepted in a row before the output is locked */
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct {
   sb_output_config config;
   /* the input's line: t(n) = anchor + (n - anchor_n) x period */
@@ -43,4 +47,7 @@ int sb_trigger_next(sb_trigger* t, uint64_t earliest, uint64_t* due, uint32_t* m
 int sb_trigger_due(const sb_trigger* t, uint64_t* due);
 /* The pulse sb_trigger_next gave has fired. */
 void sb_trigger_fired(sb_trigger* t);
+#ifdef __cplusplus
+}
+#endif
 #endif

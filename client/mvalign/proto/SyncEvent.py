@@ -56,7 +56,35 @@ class SyncEvent(object):
             return self._tab.Get(flatbuffers.number_types.Int64Flags, o + self._tab.Pos)
         return 0
 
-def SyncEventStart(builder): builder.StartObject(4)
+    # SyncEvent
+    def HostTNs(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(12))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Int64Flags, o + self._tab.Pos)
+        return 0
+
+    # SyncEvent
+    def HostUncertaintyNs(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(14))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Int64Flags, o + self._tab.Pos)
+        return 0
+
+    # SyncEvent
+    def HostClock(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(16))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Uint8Flags, o + self._tab.Pos)
+        return 0
+
+    # SyncEvent
+    def BoxId(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(18))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Uint32Flags, o + self._tab.Pos)
+        return 0
+
+def SyncEventStart(builder): builder.StartObject(8)
 def Start(builder):
     return SyncEventStart(builder)
 def SyncEventAddChannel(builder, channel): builder.PrependUint8Slot(0, channel, 0)
@@ -71,6 +99,18 @@ def AddCounter(builder, counter):
 def SyncEventAddTNs(builder, tNs): builder.PrependInt64Slot(3, tNs, 0)
 def AddTNs(builder, tNs):
     return SyncEventAddTNs(builder, tNs)
+def SyncEventAddHostTNs(builder, hostTNs): builder.PrependInt64Slot(4, hostTNs, 0)
+def AddHostTNs(builder, hostTNs):
+    return SyncEventAddHostTNs(builder, hostTNs)
+def SyncEventAddHostUncertaintyNs(builder, hostUncertaintyNs): builder.PrependInt64Slot(5, hostUncertaintyNs, 0)
+def AddHostUncertaintyNs(builder, hostUncertaintyNs):
+    return SyncEventAddHostUncertaintyNs(builder, hostUncertaintyNs)
+def SyncEventAddHostClock(builder, hostClock): builder.PrependUint8Slot(6, hostClock, 0)
+def AddHostClock(builder, hostClock):
+    return SyncEventAddHostClock(builder, hostClock)
+def SyncEventAddBoxId(builder, boxId): builder.PrependUint32Slot(7, boxId, 0)
+def AddBoxId(builder, boxId):
+    return SyncEventAddBoxId(builder, boxId)
 def SyncEventEnd(builder): return builder.EndObject()
 def End(builder):
     return SyncEventEnd(builder)

@@ -85,7 +85,8 @@ struct Encoder {
   }
 
   std::pair<w::Payload, Offset<void>> operator()(const SyncEvent& s) {
-    auto off = w::CreateSyncEvent(b, s.channel, s.rising ? w::SyncEdge::Rising : w::SyncEdge::Falling, s.counter, s.t_ns);
+    auto off = w::CreateSyncEvent(b, s.channel, s.rising ? w::SyncEdge::Rising : w::SyncEdge::Falling, s.counter, s.t_ns,
+                                  s.host_t_ns, s.host_uncertainty_ns, cast_enum<w::ClockSource>(s.host_clock), s.box_id);
     return {w::Payload::SyncEvent, off.Union()};
   }
 
@@ -358,7 +359,8 @@ Result<Message> decode(std::span<const std::uint8_t> bytes) {
     case w::Payload::VideoFrame: payload = decode_video(*env->payload_as_VideoFrame()); break;
     case w::Payload::SyncEvent: {
       const w::SyncEvent* s = env->payload_as_SyncEvent();
-      payload = Payload(SyncEvent{s->channel(), s->edge() == w::SyncEdge::Rising, s->counter(), s->t_ns()});
+      payload = Payload(SyncEvent{s->channel(), s->edge() == w::SyncEdge::Rising, s->counter(), s->t_ns(), s->host_t_ns(),
+                                  s->host_uncertainty_ns(), cast_enum<ClockSource>(s->host_clock()), s->box_id()});
       break;
     }
     case w::Payload::AlignmentResult: payload = decode_result(*env->payload_as_AlignmentResult()); break;

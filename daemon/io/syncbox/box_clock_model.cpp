@@ -1,0 +1,81 @@
+#include "io/syncbox/box_clock_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace mvalign {
+
+bool BoxClockModel::add(const PingSample& s) {
+  const std::int64_t round_trip = s.host_received_ns - s.host_sent_ns, held = s.box_sent_ns - s.box_received_ns;
+  if (round_trip < 0 || held < 0 || held > round_trip) return false;
+  const std::int64_t half_width = (round_trip - held) / 2;
+  if (half_width > static_cast<std::int64_t>(options_.max_half_width_s * 1e9)) return false;
+  const std::int64_t box_mid = s.box_received_ns + held / 2, host_mid = s.host_sent_ns + round_trip / 2;
+  if (!samples_.empty() && box_mid <= samples_.back().box_mid_ns) reset();  // the box restarted (its clock went back)
+  samples_.push_back({box_mid, host_mid, half_width});
+  const std::int64_t oldest = box_mid - static_cast<std::int64_t>(options_.window_s * 1e9);
+  while (samples_.size() > options_.max_samples || (samples_.size() > 2 && samples_.front().box_mid_ns < oldest)) samples_.pop_front();
+  refit();
+  return true;
+}
+
+void BoxClockModel::refit() {
+  std::int64_t best = samples_.front().half_width_ns;
+  for (const Sample& s : samples_) best = std::min(best, s.half_width_ns);
+  best_half_width_ns_ = best;
+  const double keep_below = std::max<double>(1000.0, options_.keep_slower_than_fastest * static_cast<double>(best));
+  // Means first, about the first kept sample (differences stay small: doubles keep ns exact).
+  const Sample* origin = nullptr;
+  double n = 0, mx = 0, my = 0;
+  for (const Sample& s : samples_) {
+    if (static_cast<double>(s.half_width_ns) > keep_below) continue;
+    if (!origin) origin = &s;
+    mx += static_cast<double>(s.box_mid_ns - origin->box_mid_ns);
+    my += static_cast<double>(s.host_mid_ns - origin->host_mid_ns);
+    ++n;
+  }
+  mx /= n;
+  my /= n;
+  double sxx = 0, sxy = 0;
+  for (const Sample& s : samples_) {
+    if (static_cast<double>(s.half_width_ns) > keep_below) continue;
+    const double dx = static_cast<double>(s.box_mid_ns - origin->box_mid_ns) - mx, dy = static_cast<double>(s.host_mid_ns - origin->host_mid_ns) - my;
+    sxx += dx * dx;
+    sxy += dx * dy;
+  }
+  box_ref_ns_ = origin->box_mid_ns + static_cast<std::int64_t>(std::llround(mx));
+  host_ref_ns_ = origin->host_mid_ns + static_cast<std::int64_t>(std::llround(my));
+  // One round trip gives the offset only; the rate needs the samples spread over time.
+  rate_ = (n >= 2 && sxx > 1e18 /* 1 s of spread, squared */) ? sxy / sxx : 1.0;
+  double ss = 0;
+  for (const Sample& s : samples_) {
+    if (static_cast<double>(s.half_width_ns) > keep_below) continue;
+    const double r = static_cast<double>(s.host_mid_ns - host_ref_ns_) - rate_ * static_cast<double>(s.box_mid_ns - box_ref_ns_);
+    ss += r * r;
+  }
+  residual_ns_ = n > 2 ? std::sqrt(ss / (n - 2)) : static_cast<double>(best);
+  sxx_ = sxx;
+  fitted_count_ = static_cast<std::size_t>(n);
+  fitted_ = true;
+}
+
+std::optional<HostTime> BoxClockModel::host_of(std::int64_t box_ns) const {
+  if (!fitted_) return std::nullopt;
+  const double dx = static_cast<double>(box_ns - box_ref_ns_);
+  const double n = static_cast<double>(fitted_count_);
+  double se = residual_ns_ * std::sqrt(1 / n + (sxx_ > 0 ? dx * dx / sxx_ : 0));
+  if (sxx_ <= 1e18) se += 100e-6 * std::abs(dx);  // no rate yet: a crystal's 100 ppm
+  se = std::max(se, static_cast<double>(best_half_width_ns_) / 2);
+  // in integers about the origin: host clocks count ~1e15 ns, past what a double holds to the ns
+  return HostTime{host_ref_ns_ + static_cast<std::int64_t>(std::llround(rate_ * dx)), static_cast<std::int64_t>(std::llround(se))};
+}
+
+void BoxClockModel::reset() {
+  samples_.clear();
+  fitted_ = false;
+  rate_ = 1;
+  residual_ns_ = sxx_ = 0;
+  fitted_count_ = 0;
+}
+
+}  // namespace mvalign

@@ -1,0 +1,256 @@
+// The sync box's host side: the clock model over a simulated hour, the decoder on the box's
+// own bytes, and the link against the firmware core itself behind a socket (a soft box).
+#include <gtest/gtest.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <thread>
+
+#include "core/sb_box.h"
+#include "io/syncbox/box_clock_model.hpp"
+#include "io/syncbox/syncbox_decoder.hpp"
+#include "io/syncbox/syncbox_link.hpp"
+#include "io/transport/publisher.hpp"
+
+namespace mvalign {
+namespace {
+
+double percentile(std::vector<double> v, double p) {
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(p * static_cast<double>(v.size() - 1))];
+}
+
+// The box's clock against the host's: 30 ppm fast, wandering +-2 ppm with a 20-minute period
+// (a crystal warming and cooling); host = box / (1 + drift) + offset.
+struct DriftingBox {
+  double offset_s = 1234.5;
+  double host_s(double box_s) const {
+    const double wander = 2e-6 * 1200 / (2 * M_PI) * (1 - std::cos(2 * M_PI * box_s / 1200));
+    return offset_s + box_s * (1 - 30e-6) - wander;
+  }
+};
+
+TEST(BoxClockModel, FollowsADriftingBoxOverAnHourToMicroseconds) {
+  const DriftingBox box;
+  BoxClockModel model;
+  std::mt19937 rng(7);
+  std::exponential_distribution<double> up(1 / 150e-6), down(1 / 400e-6);  // USB latencies each way [s]
+  std::uniform_real_distribution<double> held(5e-6, 40e-6), u(0, 1);
+  std::vector<double> errors_us, covered;
+  for (int second = 0; second < 3600; ++second) {
+    const double box_rx = second + 0.1;
+    const double d_up = 50e-6 + up(rng), d_down = 50e-6 + down(rng) + (u(rng) < 0.05 ? 0.005 : 0);  // 5 %: queued 5 ms
+    const double box_tx = box_rx + held(rng);
+    const double t0 = box.host_s(box_rx) - d_up, t3 = box.host_s(box_tx) + d_down;
+    auto ns = [](double s) { return static_cast<std::int64_t>(std::llround(s * 1e9)); };
+    ASSERT_TRUE(model.add({ns(t0), ns(t3), ns(box_rx), ns(box_tx)}));
+    if (second < 30) continue;
+    // an edge between this ping and the next: the model extrapolates up to a second
+    const double edge_box = second + 0.1 + u(rng);
+    const auto h = model.host_of(ns(edge_box));
+    ASSERT_TRUE(h);
+    const double error_ns = static_cast<double>(h->host_ns) - box.host_s(edge_box) * 1e9;
+    errors_us.push_back(std::abs(error_ns) / 1000);
+    covered.push_back(std::abs(error_ns) <= 3.0 * static_cast<double>(h->uncertainty_ns) ? 1 : 0);
+  }
+  const double p99 = percentile(errors_us, 0.99), worst = percentile(errors_us, 1.0);
+  const double coverage = std::accumulate(covered.begin(), covered.end(), 0.0) / static_cast<double>(covered.size());
+  std::printf("box clock model over an hour (30 ppm fast, +-2 ppm wander, pings 1/s, 5 %% queued): p99 %.1f us, max %.1f us, "
+              "within 3 sigma %.1f %%, drift %.2f ppm\n", p99, worst, 100 * coverage, model.drift_ppm());
+  EXPECT_LT(p99, 60.0);
+  EXPECT_LT(worst, 150.0);
+  EXPECT_GT(coverage, 0.95) << "the stated uncertainty covers the error";
+  EXPECT_NEAR(model.drift_ppm(), -30, 3);
+}
+
+TEST(BoxClockModel, RefusesImpossibleRoundTripsAndStartsAgainWhenTheBoxDoes) {
+  BoxClockModel model;
+  EXPECT_FALSE(model.add({2000, 1000, 0, 10}));         // came back before it left
+  EXPECT_FALSE(model.add({0, 1000, 10, 5}));            // the box sent before it received
+  EXPECT_FALSE(model.add({0, 200'000'000, 10, 20}));    // 100 ms half-width: useless
+  EXPECT_FALSE(model.ready());
+  EXPECT_TRUE(model.add({1'000'000, 1'400'000, 5'000'000'000, 5'000'010'000}));
+  ASSERT_TRUE(model.ready());
+  EXPECT_NEAR(static_cast<double>(model.host_of(5'000'005'000)->host_ns), 1'200'000, 1000);
+  EXPECT_TRUE(model.add({9'000'000, 9'400'000, 1'000'000, 1'010'000}));  // the box's clock went back: a restart
+  EXPECT_EQ(model.samples(), 1u);
+}
+
+// ---- the decoder on bytes from the firmware core ---------------------------------------------
+
+std::vector<std::uint8_t> frame(std::uint8_t type, std::uint16_t seq, const std::vector<std::uint8_t>& payload) {
+  std::vector<std::uint8_t> out(SB_MAX_FRAME);
+  out.resize(sb_frame_write(type, seq, payload.data(), static_cast<std::uint8_t>(payload.size()), out.data()));
+  return out;
+}
+
+std::vector<std::uint8_t> edges_frame(std::uint16_t seq, const std::vector<sb_edge>& edges, std::uint32_t dropped) {
+  std::vector<std::uint8_t> p(SB_MAX_PAYLOAD);
+  const sb_edges_header h{dropped, static_cast<std::uint8_t>(edges.size())};
+  p.resize(sb_pack_edges(&h, edges.data(), p.data()));
+  return frame(SB_EDGES, seq, p);
+}
+
+TEST(SyncBoxDecoder, ExtendsCountersAcrossWrapsAndCountsWhatIsLost) {
+  SyncBoxDecoder d;
+  d.set_timer_hz(72'000'000);  // a 72 MHz timer: ticks to ns not a whole number
+  std::vector<std::uint8_t> bytes;
+  auto add = [&](const std::vector<std::uint8_t>& f) { bytes.insert(bytes.end(), f.begin(), f.end()); };
+  add(edges_frame(0, {{1, SB_EDGE_RISING, 0xFFFFFFFEu, 72'000'000ull * 3600}, {1, SB_EDGE_RISING, 0xFFFFFFFFu, 72'000'000ull * 3600 + 720'000}}, 0));
+  add(edges_frame(1, {{1, SB_EDGE_RISING, 0x00000000u, 72'000'000ull * 3600 + 1'440'000}}, 0));
+  add(edges_frame(3, {{1, SB_EDGE_RISING, 0x00000003u, 1}}, 2));  // frame 2 lost; 2 edges missing, both dropped by the box
+  add({0x11, 0x22, 0x33, 0x00});                                     // garbage
+  std::vector<std::uint8_t> bad = edges_frame(4, {{0, 0, 5, 5}}, 2);
+  bad[5] ^= 0x40;
+  add(bad);
+  const auto messages = d.feed(bytes);
+  ASSERT_EQ(messages.size(), 3u);
+  EXPECT_EQ(messages[1].edges[0].counter, 0x100000000ull) << "the 32-bit counter wrapped";
+  EXPECT_EQ(messages[0].edges[0].box_ns, 3600'000'000'000LL);
+  EXPECT_EQ(messages[0].edges[1].box_ns, 3600'010'000'000LL);
+  EXPECT_EQ(messages[2].edges[0].counter, 0x100000003ull);
+  const DecoderCounters& c = d.counters();
+  EXPECT_EQ(c.seq_gaps, 1u);
+  EXPECT_EQ(c.frames_lost, 1u);
+  EXPECT_EQ(c.counter_gaps, 2u);
+  EXPECT_EQ(c.edges_dropped_by_box, 2u);
+  EXPECT_EQ(c.bad(), 2u) << c.describe();
+  EXPECT_NE(c.describe().find("frames lost"), std::string::npos);
+}
+
+// ---- the link against the firmware core in a thread behind a socket ---------------------------
+
+// The firmware core on a "board" that is this thread: a 1 MHz clock from CLOCK_MONOTONIC, a
+// 100 Hz mocap sync 40 ppm slow on input 0, trigger pulses fired when due, bytes over a socket.
+class SoftBox {
+ public:
+  explicit SoftBox(int fd) : fd_(fd) {
+    hal_ = {this, &SoftBox::schedule, &SoftBox::cancel, &SoftBox::led};
+    const sb_hello_reply id{0, 2, 2, 0, 1'000'000, 0x000100, 0x5B0C};
+    sb_box_init(&box_, &hal_, &id);
+    origin_ns_ = transport::monotonic_ns() - 5'000'000'000LL;  // the box has been up 5 s
+    thread_ = std::thread([this] { run(); });
+  }
+  ~SoftBox() {
+    stop_ = true;
+    thread_.join();
+    ::close(fd_);
+  }
+  // host [ns] of a box tick: exact, the test's truth
+  std::int64_t host_ns_of_tick(std::uint64_t tick) const { return origin_ns_ + static_cast<std::int64_t>(tick) * 1000; }
+  std::atomic<int> garbage_bursts{0};
+  std::atomic<bool> unplug{false};
+
+ private:
+  static void schedule(void* ctx, std::uint8_t output, std::uint64_t due, std::uint32_t) {
+    auto* self = static_cast<SoftBox*>(ctx);
+    self->due_[output] = due;
+    self->set_[output] = true;
+  }
+  static void cancel(void* ctx, std::uint8_t output) { static_cast<SoftBox*>(ctx)->set_[output] = false; }
+  static void led(void*, int) {}
+  std::uint64_t now_tick() const { return static_cast<std::uint64_t>((transport::monotonic_ns() - origin_ns_) / 1000); }
+
+  void run() {
+    std::uint8_t in[512], out[4096];
+    double next_edge = static_cast<double>(now_tick()) + 10'000;
+    while (!stop_) {
+      const std::uint64_t now = now_tick();
+      const ssize_t n = ::recv(fd_, in, sizeof in, MSG_DONTWAIT);
+      if (n > 0) sb_box_rx(&box_, in, static_cast<std::size_t>(n), now);
+      while (next_edge <= static_cast<double>(now)) {
+        for (int k = 0; k < 2; ++k)  // pulses due before this edge fire first
+          if (set_[k] && due_[k] <= static_cast<std::uint64_t>(next_edge)) { set_[k] = false; sb_box_on_fired(&box_, static_cast<std::uint8_t>(k), due_[k]); }
+        sb_box_on_input_edge(&box_, 0, 1, static_cast<std::uint64_t>(next_edge));
+        next_edge += 10'000 * (1 + 40e-6);
+      }
+      for (int k = 0; k < 2; ++k)
+        if (set_[k] && due_[k] <= now) { set_[k] = false; sb_box_on_fired(&box_, static_cast<std::uint8_t>(k), due_[k]); }
+      if (garbage_bursts > 0) {
+        const std::uint8_t junk[] = {0x42, 0x13, 0x37, 0x00, 0x05, 0x99, 0x00};
+        (void)!::send(fd_, junk, sizeof junk, MSG_NOSIGNAL);
+        --garbage_bursts;
+      }
+      const std::size_t m = sb_box_poll(&box_, now, out, sizeof out);
+      if (m) (void)!::send(fd_, out, m, MSG_NOSIGNAL);
+      if (unplug) {
+        ::shutdown(fd_, SHUT_RDWR);
+        return;
+      }
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+  }
+
+  int fd_;
+  sb_hal hal_{};
+  sb_box box_{};
+  std::int64_t origin_ns_ = 0;
+  std::uint64_t due_[SB_MAX_OUTPUTS] = {};
+  bool set_[SB_MAX_OUTPUTS] = {};
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+struct SocketPairTransport {
+  int host_fd = -1, box_fd = -1;
+  SocketPairTransport() {
+    int fds[2];
+    EXPECT_EQ(::socketpair(AF_UNIX, SOCK_STREAM, 0, fds), 0);
+    host_fd = fds[0];
+    box_fd = fds[1];
+  }
+};
+
+TEST(SyncBoxLink, TriggersTimestampsAndHostTimesFromTheFirmwareCore) {
+  SocketPairTransport pair;
+  const auto refused = open_byte_transport("bluetooth:box");
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.status().message().find("expected usb"), std::string::npos);
+  std::unique_ptr<ByteTransport> host = adopt_fd_transport(pair.host_fd, "socketpair");
+  SoftBox box(pair.box_fd);
+  SyncBoxLinkOptions options;
+  options.outputs.push_back({0, TriggerOutput::Mode::kFollow, 0, 3, 10, 0.001, 0.0005});  // 30 fps, 1 ms after the sync
+  options.led_output = 0;
+  options.ping_interval_s = 0.2;
+  SyncBoxLink link(host.get(), options, transport::monotonic_ns, ClockSource::kHostMonotonic);
+  ASSERT_TRUE(link.start().is_ok());
+  EXPECT_EQ(link.hello().box_id, 0x5B0Cu);
+  std::vector<SyncEvent> events;
+  const std::int64_t until = transport::monotonic_ns() + 3'000'000'000LL;
+  box.garbage_bursts = 3;
+  while (transport::monotonic_ns() < until) ASSERT_TRUE(link.poll(50, &events).is_ok());
+  std::vector<const SyncEvent*> sync, camera;
+  for (const SyncEvent& e : events) (e.channel == 0 ? sync : camera).push_back(&e);
+  EXPECT_NEAR(static_cast<double>(sync.size()), 300, 15);
+  EXPECT_NEAR(static_cast<double>(camera.size()), 90, 6);
+  ASSERT_GT(camera.size(), 30u);
+  for (std::size_t i = 1; i < sync.size(); ++i) EXPECT_EQ(sync[i]->counter, sync[i - 1]->counter + 1);
+  // the cameras at 3/10 of the sync's rate, 1 ms after an edge every 10/3 edges
+  const double camera_period_ns = static_cast<double>(camera.back()->t_ns - camera.front()->t_ns) / static_cast<double>(camera.back()->counter - camera.front()->counter);
+  EXPECT_NEAR(camera_period_ns, 1e9 / 30 * (1 + 40e-6), 20);
+  // host times: the box's clock is the host's, 5 s behind; the model knows it within its bound
+  double worst_us = 0;
+  for (const SyncEvent& e : events) {
+    ASSERT_EQ(e.host_clock, ClockSource::kHostMonotonic);
+    ASSERT_GE(e.host_uncertainty_ns, 0);
+    worst_us = std::max(worst_us, std::abs(static_cast<double>(e.host_t_ns - box.host_ns_of_tick(static_cast<std::uint64_t>(e.t_ns / 1000)))) / 1000);
+  }
+  std::printf("soft box: %zu sync edges, %zu camera pulses, host time error max %.0f us\n", sync.size(), camera.size(), worst_us);
+  EXPECT_LT(worst_us, 2000);
+  EXPECT_GE(link.counters().bad(), 3u) << link.counters().describe();
+  EXPECT_EQ(link.counters().seq_gaps, 0u);
+  ASSERT_TRUE(link.stop().is_ok());
+  box.unplug = true;
+  Status s;
+  for (int i = 0; i < 50 && s.is_ok(); ++i) s = link.poll(20, &events);
+  EXPECT_FALSE(s.is_ok()) << "an unplugged box ends the session";
+  EXPECT_NE(s.message().find("socketpair"), std::string::npos) << s.message();
+}
+
+}  // namespace
+}  // namespace mvalign
