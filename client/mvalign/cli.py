@@ -149,9 +149,12 @@ def cmd_record(a) -> int:
         poller.register(s.socket, zmq.POLLIN)
     topic_of = {topics.PREVIEW: topics.VIDEO}
     start = time.monotonic()
+    last_result_at = None
     with RecordingWriter(a.out, {"tool": "mvalign-client record", "daemon": e.results}) as w:
         try:
             while a.duration is None or time.monotonic() - start < a.duration:
+                if a.until_idle and last_result_at and time.monotonic() - last_result_at > a.until_idle:
+                    break
                 for sock, _ in poller.poll(100):
                     sub = next(s for s in subs if s.socket is sock)
                     while True:
@@ -163,6 +166,8 @@ def cmd_record(a) -> int:
                             continue
                         topic = parts[0].decode(errors="replace") if len(parts) == 2 else "/unknown"
                         w.write(topic_of.get(topic, topic), parts[-1])
+                        if topic == topics.RESULTS:
+                            last_result_at = time.monotonic()
         except KeyboardInterrupt:
             pass
         finally:
@@ -269,6 +274,7 @@ def main(argv=None) -> int:
     p.add_argument("out", type=pathlib.Path)
     p.add_argument("--with-preview", action="store_true", help="also the preview video frames")
     p.add_argument("--duration", type=float, help="stop after this many seconds")
+    p.add_argument("--until-idle", type=float, metavar="S", help="stop once results have come and then none for S seconds")
     p.set_defaults(run=cmd_record)
     p = sub.add_parser("plot", help="PNG plots of a recording or an `mvalign align` output folder")
     p.add_argument("source", type=pathlib.Path)

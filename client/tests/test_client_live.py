@@ -6,6 +6,7 @@ import asyncio
 import os
 import pathlib
 import shutil
+import signal
 import subprocess
 import sys
 import threading
@@ -148,13 +149,17 @@ def test_the_client_commands(daemon, session, tmp_path):
     status = client("status", *endpoint_args(daemon))
     assert status.returncode == 0, status.stderr
     assert "mvalignd" in status.stdout and "keypoints" in status.stdout
-    record = subprocess.Popen([sys.executable, "-m", "mvalign.cli", "record", str(tmp_path / "client.mcap"), "--duration", "8",
+    # until Ctrl-C, sent once the daemon has digested the whole replay (its end-of-input flush
+    # runs the first alignment inline: seconds after the replay on a loaded machine)
+    record = subprocess.Popen([sys.executable, "-m", "mvalign.cli", "record", str(tmp_path / "client.mcap"),
                                *endpoint_args(daemon)], stdout=subprocess.PIPE, text=True)
     watch = subprocess.Popen([sys.executable, "-m", "mvalign.cli", "watch", "--duration", "5", *endpoint_args(daemon)],
                              stdout=subprocess.PIPE, text=True)
     time.sleep(1.0)
     report = replay(session / "session.mcap", daemon.input, "--speed", "20")
     watched, _ = watch.communicate(timeout=30)
+    daemon.settle(timeout=120)
+    record.send_signal(signal.SIGINT)
     recorded, _ = record.communicate(timeout=30)
     assert "results:" in watched and "frame" in watched
     assert "recorded" in recorded
