@@ -25,4 +25,12 @@ if(MVALIGN_TESTS)
   add_test(NAME syncbox_core_host COMMAND syncbox_core_tests)
 endif()
 
+# The core on a simulated board behind a TCP port (the box's fake for tests and demos).
+add_library(syncbox_soft_board STATIC host/soft_board.c)
+target_link_libraries(syncbox_soft_board PUBLIC syncbox_core)
+set_target_properties(syncbox_soft_board PROPERTIES C_STANDARD 11)
+add_executable(syncbox-softbox host/softbox_main.c)
+target_link_libraries(syncbox-softbox PRIVATE syncbox_soft_board)
+set_target_properties(syncbox-softbox PROPERTIES C_STANDARD 11)
+
 add_subdirectory(cross)

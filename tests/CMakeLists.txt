@@ -41,7 +41,7 @@ add_executable(mvalign_unit_tests
 target_include_directories(mvalign_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(mvalign_unit_tests PRIVATE
   MVALIGN_TEST_DATA="${MVALIGN_TEST_DATA}" MVALIGN_SHARED_DATA="${MVALIGN_SHARED_DATA}")
-target_link_libraries(mvalign_unit_tests PRIVATE mvalign_app mvalign_daemon mvalign_io mvalign_transport mvalign_capture mvalign_sim mvalign_syncbox GTest::gtest_main mvalign_warnings)
+target_link_libraries(mvalign_unit_tests PRIVATE mvalign_app mvalign_daemon mvalign_io mvalign_transport mvalign_capture mvalign_sim mvalign_syncbox syncbox_soft_board GTest::gtest_main mvalign_warnings)
 gtest_discover_tests(mvalign_unit_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(mvalign_real_data_tests integration/bandai_chain_test.cpp integration/real_data_test.cpp)

@@ -16,3 +16,9 @@ add_library(mvalign_capture_app STATIC capture/capture_config.cpp capture/captur
 target_link_libraries(mvalign_capture_app PUBLIC mvalign_capture mvalign_formats mvalign_io PRIVATE mvalign_transport mvalign_warnings)
 add_executable(mvalign-capture mvalign_capture_main.cpp)
 target_link_libraries(mvalign-capture PRIVATE mvalign_capture_app mvalign_warnings)
+
+# mvalign-syncbox: the USB sync box's edges published as SyncEvents.
+add_library(mvalign_syncbox_app STATIC syncbox/syncbox_config.cpp syncbox/syncbox_session.cpp)
+target_link_libraries(mvalign_syncbox_app PUBLIC mvalign_syncbox mvalign_formats mvalign_io PRIVATE mvalign_transport mvalign_warnings)
+add_executable(mvalign-syncbox mvalign_syncbox_main.cpp)
+target_link_libraries(mvalign-syncbox PRIVATE mvalign_syncbox_app mvalign_warnings)

@@ -11,7 +11,7 @@
 #include <random>
 #include <thread>
 
-#include "core/sb_box.h"
+#include "host/soft_board.h"
 #include "io/syncbox/box_clock_model.hpp"
 #include "io/syncbox/syncbox_decoder.hpp"
 #include "io/syncbox/syncbox_link.hpp"
@@ -125,16 +125,23 @@ TEST(SyncBoxDecoder, ExtendsCountersAcrossWrapsAndCountsWhatIsLost) {
 
 // ---- the link against the firmware core in a thread behind a socket ---------------------------
 
-// The firmware core on a "board" that is this thread: a 1 MHz clock from CLOCK_MONOTONIC, a
-// 100 Hz mocap sync 40 ppm slow on input 0, trigger pulses fired when due, bytes over a socket.
+// The firmware core on the simulated board (firmware/host/soft_board.h) in a thread: a 100 Hz
+// mocap sync 40 ppm fast on input 0, the box's clock CLOCK_MONOTONIC 5 s behind.
 class SoftBox {
  public:
   explicit SoftBox(int fd) : fd_(fd) {
-    hal_ = {this, &SoftBox::schedule, &SoftBox::cancel, &SoftBox::led};
-    const sb_hello_reply id{0, 2, 2, 0, 1'000'000, 0x000100, 0x5B0C};
-    sb_box_init(&box_, &hal_, &id);
-    origin_ns_ = transport::monotonic_ns() - 5'000'000'000LL;  // the box has been up 5 s
-    thread_ = std::thread([this] { run(); });
+    const soft_board_options o{100.0, 40.0, 0x5B0C, transport::monotonic_ns() - 5'000'000'000LL};
+    soft_board_init(&board_, &o);
+    thread_ = std::thread([this] {
+      while (!stop_ && !unplug) {
+        if (garbage_bursts > 0) {
+          board_.garbage_bursts += static_cast<std::uint32_t>(garbage_bursts.exchange(0));
+        }
+        if (soft_board_step(&board_, fd_) != 0) break;
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+      }
+      if (unplug) ::shutdown(fd_, SHUT_RDWR);
+    });
   }
   ~SoftBox() {
     stop_ = true;
@@ -142,56 +149,13 @@ class SoftBox {
     ::close(fd_);
   }
   // host [ns] of a box tick: exact, the test's truth
-  std::int64_t host_ns_of_tick(std::uint64_t tick) const { return origin_ns_ + static_cast<std::int64_t>(tick) * 1000; }
+  std::int64_t host_ns_of_tick(std::uint64_t tick) const { return board_.options.origin_ns + static_cast<std::int64_t>(tick) * 1000; }
   std::atomic<int> garbage_bursts{0};
   std::atomic<bool> unplug{false};
 
  private:
-  static void schedule(void* ctx, std::uint8_t output, std::uint64_t due, std::uint32_t) {
-    auto* self = static_cast<SoftBox*>(ctx);
-    self->due_[output] = due;
-    self->set_[output] = true;
-  }
-  static void cancel(void* ctx, std::uint8_t output) { static_cast<SoftBox*>(ctx)->set_[output] = false; }
-  static void led(void*, int) {}
-  std::uint64_t now_tick() const { return static_cast<std::uint64_t>((transport::monotonic_ns() - origin_ns_) / 1000); }
-
-  void run() {
-    std::uint8_t in[512], out[4096];
-    double next_edge = static_cast<double>(now_tick()) + 10'000;
-    while (!stop_) {
-      const std::uint64_t now = now_tick();
-      const ssize_t n = ::recv(fd_, in, sizeof in, MSG_DONTWAIT);
-      if (n > 0) sb_box_rx(&box_, in, static_cast<std::size_t>(n), now);
-      while (next_edge <= static_cast<double>(now)) {
-        for (int k = 0; k < 2; ++k)  // pulses due before this edge fire first
-          if (set_[k] && due_[k] <= static_cast<std::uint64_t>(next_edge)) { set_[k] = false; sb_box_on_fired(&box_, static_cast<std::uint8_t>(k), due_[k]); }
-        sb_box_on_input_edge(&box_, 0, 1, static_cast<std::uint64_t>(next_edge));
-        next_edge += 10'000 * (1 + 40e-6);
-      }
-      for (int k = 0; k < 2; ++k)
-        if (set_[k] && due_[k] <= now) { set_[k] = false; sb_box_on_fired(&box_, static_cast<std::uint8_t>(k), due_[k]); }
-      if (garbage_bursts > 0) {
-        const std::uint8_t junk[] = {0x42, 0x13, 0x37, 0x00, 0x05, 0x99, 0x00};
-        (void)!::send(fd_, junk, sizeof junk, MSG_NOSIGNAL);
-        --garbage_bursts;
-      }
-      const std::size_t m = sb_box_poll(&box_, now, out, sizeof out);
-      if (m) (void)!::send(fd_, out, m, MSG_NOSIGNAL);
-      if (unplug) {
-        ::shutdown(fd_, SHUT_RDWR);
-        return;
-      }
-      std::this_thread::sleep_for(std::chrono::microseconds(200));
-    }
-  }
-
   int fd_;
-  sb_hal hal_{};
-  sb_box box_{};
-  std::int64_t origin_ns_ = 0;
-  std::uint64_t due_[SB_MAX_OUTPUTS] = {};
-  bool set_[SB_MAX_OUTPUTS] = {};
+  soft_board board_{};
   std::atomic<bool> stop_{false};
   std::thread thread_;
 };
@@ -232,7 +196,7 @@ TEST(SyncBoxLink, TriggersTimestampsAndHostTimesFromTheFirmwareCore) {
   for (std::size_t i = 1; i < sync.size(); ++i) EXPECT_EQ(sync[i]->counter, sync[i - 1]->counter + 1);
   // the cameras at 3/10 of the sync's rate, 1 ms after an edge every 10/3 edges
   const double camera_period_ns = static_cast<double>(camera.back()->t_ns - camera.front()->t_ns) / static_cast<double>(camera.back()->counter - camera.front()->counter);
-  EXPECT_NEAR(camera_period_ns, 1e9 / 30 * (1 + 40e-6), 20);
+  EXPECT_NEAR(camera_period_ns, 1e9 / 30 * (1 - 40e-6), 20);
   // host times: the box's clock is the host's, 5 s behind; the model knows it within its bound
   double worst_us = 0;
   for (const SyncEvent& e : events) {

@@ -1,0 +1,91 @@
+"""The sync box chain as processes on loopback: the firmware core on its simulated board
+(syncbox-softbox) -> mvalign-syncbox over TCP -> SyncEvents to a Python subscriber; the box
+"unplugged" (its process killed) and back, found again."""
+
+import json
+import subprocess
+import time
+
+import mvalign
+from sim_tools import free_ports, program
+
+
+def softbox(port, *args):
+    return subprocess.Popen([program("syncbox-softbox", "firmware/syncbox-softbox"), "--port", str(port), *args],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
+
+def wait_for_port(proc, port, timeout_s=5.0):
+    import socket
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        with socket.socket() as s:
+            if s.connect_ex(("127.0.0.1", port)) == 0:
+                return
+        assert proc.poll() is None, proc.stderr.read()
+        time.sleep(0.05)
+    raise AssertionError(f"syncbox-softbox did not listen on {port}")
+
+
+def sync_events(sub, seconds):
+    out, statuses = [], []
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        m = sub.receive(timeout_s=0.2)
+        if m is None:
+            continue
+        (out if isinstance(m.payload, mvalign.SyncEvent) else statuses).append(m.payload)
+    return out, statuses
+
+
+def test_sync_box_edges_reach_a_subscriber_and_an_unplugged_box_is_found_again():
+    box_port, pub_port = free_ports(2)
+    box = softbox(box_port, "--sync-hz", "100", "--ppm", "25")
+    wait_for_port(box, box_port)
+    link = subprocess.Popen([program("mvalign-syncbox", "daemon/app/mvalign-syncbox"), "--device", f"tcp:127.0.0.1:{box_port}",
+                             "--publish", f"tcp://127.0.0.1:{pub_port}", "--output", "0:follow:0:3/5:0.002", "--led", "0",
+                             "--set", "syncbox.reopen_every_s=0.2", "--seconds", "30"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        with mvalign.Subscriber(f"tcp://127.0.0.1:{pub_port}") as sub:
+            first, statuses = sync_events(sub, 3.0)
+            sync = [e for e in first if e.channel == 0]
+            camera = [e for e in first if e.channel == 0x80]
+            assert len(sync) > 150 and len(camera) > 90, (len(sync), len(camera))
+            # 60 fps from the 100 Hz sync, 2 ms after it: each pulse's box time sits on the sync's line
+            period_ns = (camera[-1].t_ns - camera[0].t_ns) / (camera[-1].counter - camera[0].counter)
+            assert abs(period_ns - 1e9 / 60 * (1 - 25e-6)) < 50, period_ns
+            assert all(e.host_clock == "host_monotonic" and e.host_uncertainty_ns >= 0 for e in first), first[:2]
+            assert all(b.counter == a.counter + 1 for a, b in zip(sync, sync[1:])), "no sync edge lost"
+            assert statuses and "connected" in statuses[-1].message
+            # unplugged: the box's process goes; mvalign-syncbox says so and waits
+            box.kill()
+            box.wait(timeout=10)
+            _, statuses = sync_events(sub, 1.5)
+            assert any("waiting for the box" in s.message or "box lost" in s.message for s in statuses), [s.message for s in statuses]
+            # plugged back: found again, counting from zero in a new session
+            box = softbox(box_port, "--sync-hz", "100")
+            again, _ = sync_events(sub, 3.0)
+            assert sum(1 for e in again if e.channel == 0) > 100
+    finally:
+        link.terminate()
+        out, err = link.communicate(timeout=20)
+        box.kill()
+        box.wait(timeout=10)
+    assert link.returncode == 0, err
+    report = json.loads(out)
+    assert report["sessions"] >= 2 and report["losses"] >= 1, report
+    assert report["bad_frames"] == 0 and report["frames_lost"] == 0, report
+    assert "box lost" in err and "connected to" in err
+
+
+def test_a_box_that_is_not_there_is_reported_and_waited_for():
+    (pub_port,) = free_ports(1)
+    link = subprocess.run([program("mvalign-syncbox", "daemon/app/mvalign-syncbox"), "--device", "tcp:127.0.0.1:9",
+                           "--publish", f"tcp://127.0.0.1:{pub_port}", "--seconds", "1"], capture_output=True, text=True, timeout=30)
+    assert link.returncode == 0, link.stderr
+    assert "tcp:127.0.0.1:9" in link.stderr and "trying again" in link.stderr
+    assert json.loads(link.stdout)["sessions"] == 0
+    bad = subprocess.run([program("mvalign-syncbox", "daemon/app/mvalign-syncbox"), "--output", "0:follow:0:3:0"],
+                         capture_output=True, text=True, timeout=30)
+    assert bad.returncode == 2 and "MUL/DIV" in bad.stderr
