@@ -77,3 +77,9 @@ add_test(NAME cli_capture COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/c
          ${CMAKE_CURRENT_BINARY_DIR}/cli_capture)
 add_test(NAME cli_align_sample COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/cli_align.sh $<TARGET_FILE:mvalign>
          ${CMAKE_CURRENT_BINARY_DIR}/cli_align)
+
+# The sync box's libusb link against umockdev recordings of its traffic.
+add_executable(syncbox_usb_test integration/syncbox_usb_test.cpp)
+target_link_libraries(syncbox_usb_test PRIVATE mvalign_syncbox mvalign_transport mvalign_warnings)
+add_test(NAME syncbox_usb_umockdev COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/syncbox_usb.sh $<TARGET_FILE:syncbox_usb_test>)
+set_tests_properties(syncbox_usb_umockdev PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 200)

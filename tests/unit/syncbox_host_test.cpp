@@ -216,5 +216,20 @@ TEST(SyncBoxLink, TriggersTimestampsAndHostTimesFromTheFirmwareCore) {
   EXPECT_NE(s.message().find("socketpair"), std::string::npos) << s.message();
 }
 
+TEST(SyncBoxLink, ABoxThatNeverAnswersTimesOutNamingIt) {
+  SocketPairTransport pair;
+  std::unique_ptr<ByteTransport> host = adopt_fd_transport(pair.host_fd, "silent box");
+  SyncBoxLinkOptions options;
+  options.reply_timeout_s = 0.3;
+  SyncBoxLink link(host.get(), options, transport::monotonic_ns, ClockSource::kHostMonotonic);
+  const std::int64_t t0 = transport::monotonic_ns();
+  const Status s = link.start();
+  EXPECT_FALSE(s.is_ok());
+  EXPECT_NE(s.message().find("silent box"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("no answer"), std::string::npos) << s.message();
+  EXPECT_LT(transport::monotonic_ns() - t0, 2'000'000'000LL);
+  ::close(pair.box_fd);
+}
+
 }  // namespace
 }  // namespace mvalign

@@ -80,8 +80,12 @@ Result<std::unique_ptr<ByteTransport>> open_usb_transport(const std::string& spe
     if (open_rc == LIBUSB_ERROR_NOT_FOUND) return Status{ErrorCode::kNotFound, std::string(name) + ": no such USB device (is the box plugged in?)"};
     return usb_error(name, "open", open_rc);
   }
-  libusb_set_auto_detach_kernel_driver(handle, 1);
-  if (const int rc = libusb_claim_interface(handle, 0); rc != 0) {
+  int rc = libusb_claim_interface(handle, 0);
+  if (rc == LIBUSB_ERROR_BUSY && libusb_kernel_driver_active(handle, 0) == 1) {  // a kernel driver holds it: take it over
+    libusb_detach_kernel_driver(handle, 0);
+    rc = libusb_claim_interface(handle, 0);
+  }
+  if (rc != 0) {
     libusb_close(handle);
     libusb_exit(ctx);
     return usb_error(name, "claim interface 0", rc);
