@@ -172,6 +172,10 @@ int inspect_recording(const std::filesystem::path& path) {
   if (!player) { std::fprintf(stderr, "mvalign inspect: %s\n", player.status().message().c_str()); return 1; }
   struct Topic { std::uint64_t messages = 0, undecodable = 0, first_ns = 0, last_ns = 0; };
   std::map<std::string, Topic> topics;
+  // The sync box's streams, per box and channel: edges, their rate on the box's clock, counter
+  // gaps, and how many carry a host time.
+  struct SyncChannel { std::uint64_t edges = 0, gaps = 0, with_host = 0, first_counter = 0, last_counter = 0; std::int64_t first_ns = 0, last_ns = 0, worst_uncertainty_ns = 0; };
+  std::map<std::pair<std::uint32_t, int>, SyncChannel> sync;
   for (;;) {
     Result<std::optional<recording::RecordedMessage>> m = player->next();
     if (!m) { std::fprintf(stderr, "mvalign inspect: %s\n", m.status().message().c_str()); return 1; }
@@ -180,7 +184,24 @@ int inspect_recording(const std::filesystem::path& path) {
     if (t.messages++ == 0) t.first_ns = (*m)->log_time_ns;
     t.last_ns = (*m)->log_time_ns;
     const std::string& e = (*m)->envelope;
-    if (!wire::decode(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(e.data()), e.size()))) ++t.undecodable;
+    const auto decoded = wire::decode(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(e.data()), e.size()));
+    if (!decoded) {
+      ++t.undecodable;
+    } else if (const auto* edge = std::get_if<SyncEvent>(&decoded->payload)) {
+      SyncChannel& c = sync[{edge->box_id, edge->channel}];
+      if (c.edges++ == 0) {
+        c.first_counter = edge->counter;
+        c.first_ns = edge->t_ns;
+      } else if (edge->counter > c.last_counter + 1) {
+        c.gaps += edge->counter - c.last_counter - 1;
+      }
+      c.last_counter = edge->counter;
+      c.last_ns = edge->t_ns;
+      if (edge->host_uncertainty_ns >= 0) {
+        ++c.with_host;
+        c.worst_uncertainty_ns = std::max(c.worst_uncertainty_ns, edge->host_uncertainty_ns);
+      }
+    }
   }
   std::printf("  state       %s\n", player->complete() ? "complete (summary and footer)"
                                      : player->truncated() ? "cut off inside a record: every record before it was read"
@@ -189,6 +210,16 @@ int inspect_recording(const std::filesystem::path& path) {
     std::printf("  %-11s %llu messages over %.3f s%s\n", name.c_str(), static_cast<unsigned long long>(t.messages),
                 (t.last_ns - t.first_ns) * 1e-9,
                 t.undecodable ? (", " + std::to_string(t.undecodable) + " not valid Envelopes").c_str() : "");
+  for (const auto& [key, c] : sync) {
+    const double span_s = (c.last_ns - c.first_ns) * 1e-9;
+    const std::string name = key.second >= 0x80 ? "trigger output " + std::to_string(key.second - 0x80) : "input " + std::to_string(key.second);
+    std::printf("  sync        box %08x %-16s %llu edges, %.3f Hz on the box's clock, counters %llu to %llu, %llu missing",
+                key.first, name.c_str(), static_cast<unsigned long long>(c.edges), span_s > 0 ? (c.edges - 1) / span_s : 0.0,
+                static_cast<unsigned long long>(c.first_counter), static_cast<unsigned long long>(c.last_counter), static_cast<unsigned long long>(c.gaps));
+    if (c.with_host) std::printf(", host time on %llu (uncertainty up to %.0f us)", static_cast<unsigned long long>(c.with_host), c.worst_uncertainty_ns * 1e-3);
+    else std::printf(", no host time");
+    std::printf("\n");
+  }
   return 0;
 }
 

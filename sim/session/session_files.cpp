@@ -17,6 +17,7 @@
 #include "formats/trc.hpp"
 #include "io/wire/envelope_codec.hpp"
 #include "sim/render/renderer.hpp"
+#include "sim/session/sync_box_bytes.hpp"
 
 namespace mvalign::sim {
 namespace {
@@ -104,7 +105,7 @@ std::vector<recording::RecordedMessage> session_messages(const Session& s) {
   std::vector<recording::RecordedMessage> out;
   const MocapSequence& m = s.mocap.mocap;
   const bool sync = s.options.sync_box;
-  std::vector<std::pair<std::int64_t, SyncEvent>> edges;  // [log time ns, edge]: one stream, numbered in time order
+  std::vector<PlannedEdge> edges;  // one stream, numbered in time order
   out.reserve(static_cast<std::size_t>(m.frame_count) + 2 * s.frames.size());
   for (int f = 0; f < m.frame_count; ++f) {
     MocapFrame frame;
@@ -118,14 +119,14 @@ std::vector<recording::RecordedMessage> session_messages(const Session& s) {
       frame.occluded[static_cast<std::size_t>(j)] = !m.has(f, joint_at(j));
     }
     out.push_back(envelope(transport::kMocapTopic, to_ns(f / m.rate_hz), static_cast<std::uint64_t>(f), "sim-mocap", frame));
-    if (sync) edges.emplace_back(to_ns(f / m.rate_hz), sync_edge(1, f, f / m.rate_hz));
+    if (sync) edges.push_back({to_ns(f / m.rate_hz), sync_edge(1, f, f / m.rate_hz)});
   }
   std::size_t other = 0;
   for (std::size_t i = 0; i < s.frames.size(); ++i) {
     const DeliveredFrame& d = s.frames[i];
     const int row = static_cast<int>(i);
     // The exposure (simultaneous: the mocap moment the frame shows), once per frame.
-    if (sync && !d.duplicate) edges.emplace_back(to_ns(d.true_time_s), sync_edge(0, d.index, s.true_mocap_time_s[i]));
+    if (sync && !d.duplicate) edges.push_back({to_ns(d.true_time_s), sync_edge(0, d.index, s.true_mocap_time_s[i])});
     KeypointFrame k;
     k.video_frame_index = d.index;
     k.capture_t_ns = d.stamp_ns;
@@ -149,8 +150,10 @@ std::vector<recording::RecordedMessage> session_messages(const Session& s) {
     t.duplicate = d.duplicate;
     out.push_back(envelope(transport::kTruthTopic, to_ns(d.true_time_s), static_cast<std::uint64_t>(i), "sim-truth", t));
   }
-  std::stable_sort(edges.begin(), edges.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  for (std::size_t e = 0; e < edges.size(); ++e) out.push_back(envelope(transport::kSyncTopic, edges[e].first, e, "sim-sync", edges[e].second));
+  // The edges go through the box's protocol and back through the host's decoder, as a real box's would.
+  std::stable_sort(edges.begin(), edges.end(), [](const PlannedEdge& a, const PlannedEdge& b) { return a.log_ns < b.log_ns; });
+  const auto decoded = decode_sync_box_bytes(sync_box_bytes(edges));
+  for (std::size_t e = 0; e < decoded.size(); ++e) out.push_back(envelope(transport::kSyncTopic, decoded[e].first, e, "sim-sync", decoded[e].second));
   std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.log_time_ns < b.log_time_ns; });
   return out;
 }

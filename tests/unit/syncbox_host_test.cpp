@@ -16,6 +16,7 @@
 #include "io/syncbox/syncbox_decoder.hpp"
 #include "io/syncbox/syncbox_link.hpp"
 #include "io/transport/publisher.hpp"
+#include "sim/session/sync_box_bytes.hpp"
 
 namespace mvalign {
 namespace {
@@ -229,6 +230,35 @@ TEST(SyncBoxLink, ABoxThatNeverAnswersTimesOutNamingIt) {
   EXPECT_NE(s.message().find("no answer"), std::string::npos) << s.message();
   EXPECT_LT(transport::monotonic_ns() - t0, 2'000'000'000LL);
   ::close(pair.box_fd);
+}
+
+}  // namespace
+}  // namespace mvalign
+
+namespace mvalign {
+namespace {
+
+TEST(SimSyncBox, EdgesThroughTheBoxProtocolComeBackBitExact) {
+  // a 100 Hz mocap sync and a 30 fps camera, 20 ppm apart, over 100 s; counters past 2^32 on one
+  std::vector<sim::PlannedEdge> edges;
+  for (int f = 0; f < 10000; ++f) edges.push_back({f * 10'000'000LL, SyncEvent{1, true, static_cast<std::uint64_t>(f), 41'000'000'000LL + f * 10'000'200LL / 1000 * 1000}});
+  for (int v = 0; v < 3000; ++v)
+    edges.push_back({v * 33'333'333LL + 5, SyncEvent{0, true, 0xFFFFF000ull + static_cast<std::uint64_t>(v), 41'000'000'000LL + (v * 33'334'000LL / 1000) * 1000}});
+  std::stable_sort(edges.begin(), edges.end(), [](const auto& a, const auto& b) { return a.log_ns < b.log_ns; });
+  const std::vector<sim::BoxBytes> bytes = sim::sync_box_bytes(edges);
+  DecoderCounters counters;
+  const auto back = sim::decode_sync_box_bytes(bytes, &counters);
+  ASSERT_EQ(back.size(), edges.size());
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < edges.size(); ++i) {
+    const SyncEvent &a = edges[i].edge, &b = back[i].second;
+    differ += a.channel != b.channel || a.counter != b.counter || a.t_ns != b.t_ns || a.rising != b.rising;
+    EXPECT_GE(back[i].first, edges[i].log_ns) << "sent after it happened";
+    EXPECT_LE(back[i].first, edges[i].log_ns + 5'000'000) << "within the box's 5 ms flush";
+  }
+  EXPECT_EQ(differ, 0u);
+  EXPECT_EQ(counters.bad() + counters.seq_gaps + counters.counter_gaps, 0u) << counters.describe();
+  EXPECT_EQ(back.front().second.box_id, sim::kSimBoxId);
 }
 
 }  // namespace
