@@ -3,8 +3,11 @@
 "unplugged" (its process killed) and back, found again."""
 
 import json
+import pathlib
 import subprocess
 import time
+
+import pytest
 
 import mvalign
 from sim_tools import free_ports, program
@@ -89,3 +92,44 @@ def test_a_box_that_is_not_there_is_reported_and_waited_for():
     bad = subprocess.run([program("mvalign-syncbox", "daemon/app/mvalign-syncbox"), "--output", "0:follow:0:3:0"],
                          capture_output=True, text=True, timeout=30)
     assert bad.returncode == 2 and "MUL/DIV" in bad.stderr
+
+
+def test_the_firmware_in_qemu_triggers_cameras_locked_to_the_sync():
+    """The firmware core cross-built for Cortex-M3, running in QEMU (mps2-an385), its protocol on
+    the emulated UART, read by mvalign-syncbox's link: the same code as on a box."""
+    import shutil
+    elf = pathlib.Path(program("mvalign-syncbox", "daemon/app/mvalign-syncbox")).parents[2] / "firmware" / "cross" / "syncbox_mps2.elf"
+    qemu = shutil.which("qemu-system-arm")
+    if not qemu or not elf.is_file():
+        pytest.skip(f"needs qemu-system-arm and {elf} (arm-none-eabi-gcc; .ci/debian-packages.txt lists both)")
+    uart_port, pub_port = free_ports(2)
+    box = subprocess.Popen([qemu, "-machine", "mps2-an385", "-cpu", "cortex-m3", "-nographic", "-monitor", "none",
+                            "-serial", f"tcp:127.0.0.1:{uart_port},server=on,wait=off", "-kernel", str(elf)],
+                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        wait_for_port(box, uart_port, timeout_s=15)
+        link = subprocess.Popen([program("mvalign-syncbox", "daemon/app/mvalign-syncbox"), "--device", f"tcp:127.0.0.1:{uart_port}",
+                                 "--publish", f"tcp://127.0.0.1:{pub_port}", "--output", "0:follow:0:3/10:0.001", "--seconds", "8"],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        with mvalign.Subscriber(f"tcp://127.0.0.1:{pub_port}") as sub:
+            events, _ = sync_events(sub, 5.0)
+        out, err = link.communicate(timeout=30)
+    finally:
+        box.kill()
+        box.wait(timeout=10)
+    assert link.returncode == 0, err
+    report = json.loads(out)
+    assert report["sessions"] == 1 and report["bad_frames"] == 0 and report["frames_lost"] == 0, report
+    sync = [e for e in events if e.channel == 0]
+    camera = [e for e in events if e.channel == 0x80]
+    assert len(sync) > 200 and len(camera) > 60, (len(sync), len(camera))
+    # The board's sync is 100 Hz on its own 25 MHz clock: 10 ms apart to the tick (40 ns).
+    assert all(abs(b.t_ns - a.t_ns - 10_000_000) <= 40 for a, b in zip(sync, sync[1:]) if b.counter == a.counter + 1)
+    # Pulse j is due 1 ms after input position n0 + j x 10/3: after the last sync edge before it by
+    # 1 ms plus 0, 1/3 or 2/3 of a sync period, to a tick or two (rounding to the 25 MHz clock).
+    sync_t = sorted(e.t_ns for e in sync)
+    offsets = [c.t_ns - max((t for t in sync_t if t <= c.t_ns), default=c.t_ns) for c in camera if c.t_ns > sync_t[0]]
+    wanted = (1_000_000, 1_000_000 + 10_000_000 / 3, 1_000_000 + 20_000_000 / 3)
+    assert all(min(abs(o - w) for w in wanted) <= 80 for o in offsets), sorted(set(offsets))[:6]
+    periods = [(b.t_ns - a.t_ns) / (b.counter - a.counter) for a, b in zip(camera, camera[1:]) if b.counter > a.counter]
+    assert all(abs(p - 1e9 / 30) < 100 for p in periods), periods[:5]

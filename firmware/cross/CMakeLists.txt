@@ -42,6 +42,10 @@ syncbox_elf(syncbox_core_tests_m3
   DEFINES -DSB_TEST_QUICK
   LINK --oslib=semihost ${SB_MPS2_MAP} -lm)
 
+# The box on QEMU's mps2-an385: the core with its protocol on the emulated UART0, for the
+# end-to-end test with the host's link (client/tests/test_syncbox.py).
+syncbox_elf(syncbox_mps2 SOURCES ${SB_CORE_SOURCES} boards/mps2_an385/board.c LINK ${SB_MPS2_MAP})
+
 if(MVALIGN_TESTS AND QEMU_ARM)
   add_test(NAME syncbox_core_qemu
     COMMAND ${QEMU_ARM} -machine mps2-an385 -cpu cortex-m3 -nographic -monitor none -serial none
