@@ -7,8 +7,8 @@
 
 #include "app/capture/capture_config.hpp"
 #include "app/capture/capture_session.hpp"
+#include "app/settings_args.hpp"
 #include "app/stop_signals.hpp"
-#include "formats/settings_file.hpp"
 
 namespace {
 
@@ -35,48 +35,18 @@ void usage(std::FILE* out) {
 
 int main(int argc, char** argv) {
   using namespace mvalign;
-  std::string config_path;
-  std::vector<std::string> overrides;
-  bool print = false;
+  SettingsArgs args;
   const std::vector<std::pair<std::string, std::string>> shorthands = {
       {"--source", "capture.source"}, {"--publish", "capture.publish"}, {"--camera-id", "capture.camera_id"},
       {"--scale", "capture.scale"}, {"--frames", "capture.max_frames"}, {"--record", "capture.record"}};
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    bool taken = false;
-    for (const auto& [flag, key] : shorthands)
-      if (a == flag && i + 1 < argc) {
-        overrides.push_back(key + "=" + argv[++i]);
-        taken = true;
-      }
-    if (taken) continue;
-    if ((a == "--config" || a == "--set") && i + 1 < argc) {
-      (a == "--config" ? config_path : overrides.emplace_back()) = argv[++i];
-    } else if (a == "--jpeg") {
-      overrides.push_back("capture.encoding=jpeg");
-    } else if (a == "--print-config") {
-      print = true;
-    } else if (a == "--help" || a == "-h") {
-      usage(stdout);
-      return 0;
-    } else {
-      std::fprintf(stderr, "mvalign-capture: unknown or incomplete argument '%s'\n", a.c_str());
-      usage(stderr);
-      return 2;
-    }
-  }
-  if (print) {
-    capture_app::CaptureConfig c;
-    SettingsTable t = capture_app::settings_of(&c);
-    Status st = apply_settings(t, config_path, overrides);
-    if (!st) {
-      std::fprintf(stderr, "mvalign-capture: %s\n", st.message().c_str());
-      return 2;
-    }
-    std::fputs(t.describe("mvalign-capture settings").c_str(), stdout);
-    return 0;
-  }
-  Result<capture_app::CaptureConfig> config = capture_app::read_capture_config(config_path, overrides);
+  const auto jpeg = [&](const std::string& a, int*) {
+    if (a != "--jpeg") return false;
+    args.overrides.push_back("capture.encoding=jpeg");
+    return true;
+  };
+  if (auto done = parse_settings_args(argc, argv, "mvalign-capture", shorthands, jpeg, usage, &args)) return *done;
+  if (args.print) return print_settings("mvalign-capture", args, &capture_app::settings_of);
+  Result<capture_app::CaptureConfig> config = capture_app::read_capture_config(args.config_path, args.overrides);
   if (!config) {
     std::fprintf(stderr, "mvalign-capture: %s\n", config.status().message().c_str());
     return 2;

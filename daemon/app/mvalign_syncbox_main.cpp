@@ -3,10 +3,10 @@
 #include <string>
 #include <vector>
 
+#include "app/settings_args.hpp"
 #include "app/stop_signals.hpp"
 #include "app/syncbox/syncbox_config.hpp"
 #include "app/syncbox/syncbox_session.hpp"
-#include "formats/settings_file.hpp"
 
 namespace {
 
@@ -30,51 +30,23 @@ void usage(std::FILE* out) {
 
 int main(int argc, char** argv) {
   using namespace mvalign;
-  std::string config_path;
-  std::vector<std::string> overrides, outputs;
-  bool print = false;
+  SettingsArgs args;
+  std::vector<std::string> outputs;
   const std::vector<std::pair<std::string, std::string>> shorthands = {
       {"--device", "syncbox.device"}, {"--publish", "syncbox.publish"}, {"--led", "syncbox.led_output"}, {"--seconds", "syncbox.max_seconds"}};
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    bool taken = false;
-    for (const auto& [flag, key] : shorthands)
-      if (a == flag && i + 1 < argc) {
-        overrides.push_back(key + "=" + argv[++i]);
-        taken = true;
-      }
-    if (taken) continue;
-    if ((a == "--config" || a == "--set") && i + 1 < argc) {
-      (a == "--config" ? config_path : overrides.emplace_back()) = argv[++i];
-    } else if (a == "--output" && i + 1 < argc) {
-      outputs.push_back(argv[++i]);
-    } else if (a == "--print-config") {
-      print = true;
-    } else if (a == "--help" || a == "-h") {
-      usage(stdout);
-      return 0;
-    } else {
-      std::fprintf(stderr, "mvalign-syncbox: unknown or incomplete argument '%s'\n", a.c_str());
-      usage(stderr);
-      return 2;
-    }
-  }
-  if (!outputs.empty()) {
+  const auto output = [&](const std::string& a, int* i) {
+    if (a != "--output" || *i + 1 >= argc) return false;
+    outputs.push_back(argv[++*i]);
+    return true;
+  };
+  if (auto done = parse_settings_args(argc, argv, "mvalign-syncbox", shorthands, output, usage, &args)) return *done;
+  if (!outputs.empty()) {  // --output replaces the default list
     std::string list = "syncbox.outputs=[";
     for (std::size_t i = 0; i < outputs.size(); ++i) list += (i ? ",\"" : "\"") + outputs[i] + "\"";
-    overrides.push_back(list + "]");
+    args.overrides.push_back(list + "]");
   }
-  if (print) {
-    syncbox_app::SyncBoxConfig c;
-    SettingsTable t = syncbox_app::settings_of(&c);
-    if (Status st = apply_settings(t, config_path, overrides); !st) {
-      std::fprintf(stderr, "mvalign-syncbox: %s\n", st.message().c_str());
-      return 2;
-    }
-    std::fputs(t.describe("mvalign-syncbox settings").c_str(), stdout);
-    return 0;
-  }
-  Result<syncbox_app::SyncBoxConfig> config = syncbox_app::read_syncbox_config(config_path, overrides);
+  if (args.print) return print_settings("mvalign-syncbox", args, &syncbox_app::settings_of);
+  Result<syncbox_app::SyncBoxConfig> config = syncbox_app::read_syncbox_config(args.config_path, args.overrides);
   if (!config) {
     std::fprintf(stderr, "mvalign-syncbox: %s\n", config.status().message().c_str());
     return 2;
