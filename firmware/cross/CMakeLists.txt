@@ -46,6 +46,12 @@ syncbox_elf(syncbox_core_tests_m3
 # end-to-end test with the host's link (client/tests/test_syncbox.py).
 syncbox_elf(syncbox_mps2 SOURCES ${SB_CORE_SOURCES} boards/mps2_an385/board.c LINK ${SB_MPS2_MAP})
 
+if(MVALIGN_TESTS)
+  add_test(NAME syncbox_firmware_size
+    COMMAND ${CMAKE_COMMAND} -DSIZE=${ARM_SIZE} -DELF=${syncbox_mps2_ELF} -DFLASH_BUDGET=32768 -DRAM_BUDGET=12288
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/check_size.cmake)
+endif()
+
 if(MVALIGN_TESTS AND QEMU_ARM)
   add_test(NAME syncbox_core_qemu
     COMMAND ${QEMU_ARM} -machine mps2-an385 -cpu cortex-m3 -nographic -monitor none -serial none
