@@ -16,6 +16,10 @@
 #include "formats/text/toml.hpp"
 #include "formats/trc.hpp"
 #include "io/wire/envelope_codec.hpp"
+#if defined(MVALIGN_FUZZ_SYNCBOX)
+#include "core/sb_box.h"  // the firmware's (firmware/core)
+#include "io/syncbox/syncbox_decoder.hpp"
+#endif
 
 using namespace mvalign;
 
@@ -50,6 +54,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
 #elif defined(MVALIGN_FUZZ_ENVELOPE)
   if (Result<Message> m = wire::decode(std::span(data, size))) (void)wire::encode(*m);
+#elif defined(MVALIGN_FUZZ_SYNCBOX)
+  // both ends of the box's protocol: the host's decoder, and the box's request handling
+  SyncBoxDecoder decoder;
+  (void)decoder.feed(std::span(data, size));
+  static sb_box box;
+  static const sb_hal hal{nullptr, [](void*, std::uint8_t, std::uint64_t, std::uint32_t) {}, [](void*, std::uint8_t) {}, [](void*, int) {}};
+  static const sb_hello_reply id{0, 2, 2, 0, 1'000'000, 0x000100, 1};
+  sb_box_init(&box, &hal, &id);
+  sb_box_rx(&box, data, size, 1000);
+  for (std::uint32_t i = 0; i < 40; ++i) sb_box_on_input_edge(&box, static_cast<std::uint8_t>(i % 3), 1, 2000 + 10'000ull * i);
+  std::uint8_t out[4096];
+  (void)sb_box_poll(&box, 1'000'000, out, sizeof out);
 #else
 #error "define one MVALIGN_FUZZ_<NAME>"
 #endif
