@@ -8,14 +8,17 @@ add_library(syncbox_core STATIC
   core/sb_clock64.c
   core/sb_edge_queue.c
   core/sb_led_code.c
-  core/sb_trigger.c)
+  core/sb_trigger.c
+  usb/usb_descriptors.c
+  usb/usb_device.c
+  usb/usb_vendor.c)
 target_include_directories(syncbox_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(syncbox_core PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON POSITION_INDEPENDENT_CODE ON)
 target_compile_options(syncbox_core PRIVATE -Wall -Wextra -Wpedantic -Wconversion -Wno-sign-conversion $<$<BOOL:${MVALIGN_WERROR}>:-Werror>)
 
 set(SYNCBOX_TEST_SOURCES
   tests/sb_tests_main.c tests/fake_hal.c tests/test_protocol.c tests/test_clock_and_queue.c
-  tests/test_trigger.c tests/test_box.c)
+  tests/test_trigger.c tests/test_box.c tests/test_usb.c)
 
 if(MVALIGN_TESTS)
   add_executable(syncbox_core_tests ${SYNCBOX_TEST_SOURCES})

@@ -35,10 +35,10 @@ function(syncbox_elf name)
 endfunction()
 
 set(SB_CORE_SOURCES protocol/sb_frame.c protocol/sb_messages.c core/sb_box.c core/sb_clock64.c
-    core/sb_edge_queue.c core/sb_led_code.c core/sb_trigger.c)
+    core/sb_edge_queue.c core/sb_led_code.c core/sb_trigger.c usb/usb_descriptors.c usb/usb_device.c usb/usb_vendor.c)
 syncbox_elf(syncbox_core_tests_m3
   SOURCES ${SB_CORE_SOURCES} tests/sb_tests_main.c tests/fake_hal.c tests/test_protocol.c
-          tests/test_clock_and_queue.c tests/test_trigger.c tests/test_box.c
+          tests/test_clock_and_queue.c tests/test_trigger.c tests/test_box.c tests/test_usb.c
   DEFINES -DSB_TEST_QUICK
   LINK --oslib=semihost ${SB_MPS2_MAP} -lm)
 
@@ -46,10 +46,18 @@ syncbox_elf(syncbox_core_tests_m3
 # end-to-end test with the host's link (client/tests/test_syncbox.py).
 syncbox_elf(syncbox_mps2 SOURCES ${SB_CORE_SOURCES} boards/mps2_an385/board.c LINK ${SB_MPS2_MAP})
 
+# The box on an STM32F103C8 ("blue pill"): the core, the USB device stack and the board layer,
+# with our own start code and linker script (64 KB flash, 20 KB RAM).
+syncbox_elf(syncbox_stm32f103
+  SOURCES ${SB_CORE_SOURCES} boards/stm32f103/board.c boards/stm32f103/dcd_stm32f1.c boards/stm32f103/startup.c
+  LINK -nostartfiles -T ${PROJECT_SOURCE_DIR}/firmware/boards/stm32f103/stm32f103c8.ld -Wl,--gc-sections)
+
 if(MVALIGN_TESTS)
-  add_test(NAME syncbox_firmware_size
-    COMMAND ${CMAKE_COMMAND} -DSIZE=${ARM_SIZE} -DELF=${syncbox_mps2_ELF} -DFLASH_BUDGET=32768 -DRAM_BUDGET=12288
-            -P ${CMAKE_CURRENT_SOURCE_DIR}/check_size.cmake)
+  foreach(image mps2 stm32f103)
+    add_test(NAME syncbox_firmware_size_${image}
+      COMMAND ${CMAKE_COMMAND} -DSIZE=${ARM_SIZE} -DELF=${syncbox_${image}_ELF} -DFLASH_BUDGET=32768 -DRAM_BUDGET=12288
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/check_size.cmake)
+  endforeach()
 endif()
 
 if(MVALIGN_TESTS AND QEMU_ARM)

@@ -32,4 +32,5 @@ void test_clock_and_queue(void);
 void test_led_code(void);
 void test_trigger(void);
 void test_box(void);
+void test_usb(void);
 #endif

@@ -12,6 +12,7 @@ int main(void) {
   test_led_code();
   test_trigger();
   test_box();
+  test_usb();
   printf("%s: %d failure(s)\n", sb_test_failures ? "FAILED" : "passed", sb_test_failures);
   fflush(stdout);
   exit(sb_test_failures ? 1 : 0);  // picolibc's Cortex-M start code does not exit when main returns
