@@ -68,7 +68,7 @@ class SyncEvent(object):
         o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(14))
         if o != 0:
             return self._tab.Get(flatbuffers.number_types.Int64Flags, o + self._tab.Pos)
-        return 0
+        return -1
 
     # SyncEvent
     def HostClock(self):
@@ -102,7 +102,7 @@ def AddTNs(builder, tNs):
 def SyncEventAddHostTNs(builder, hostTNs): builder.PrependInt64Slot(4, hostTNs, 0)
 def AddHostTNs(builder, hostTNs):
     return SyncEventAddHostTNs(builder, hostTNs)
-def SyncEventAddHostUncertaintyNs(builder, hostUncertaintyNs): builder.PrependInt64Slot(5, hostUncertaintyNs, 0)
+def SyncEventAddHostUncertaintyNs(builder, hostUncertaintyNs): builder.PrependInt64Slot(5, hostUncertaintyNs, -1)
 def AddHostUncertaintyNs(builder, hostUncertaintyNs):
     return SyncEventAddHostUncertaintyNs(builder, hostUncertaintyNs)
 def SyncEventAddHostClock(builder, hostClock): builder.PrependUint8Slot(6, hostClock, 0)
