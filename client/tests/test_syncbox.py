@@ -7,6 +7,7 @@ import pathlib
 import subprocess
 import time
 
+import numpy as np
 import pytest
 
 import mvalign
@@ -94,20 +95,26 @@ def test_a_box_that_is_not_there_is_reported_and_waited_for():
     assert bad.returncode == 2 and "MUL/DIV" in bad.stderr
 
 
-def test_the_firmware_in_qemu_triggers_cameras_locked_to_the_sync():
-    """The firmware core cross-built for Cortex-M3, running in QEMU (mps2-an385), its protocol on
-    the emulated UART, read by mvalign-syncbox's link: the same code as on a box."""
+def qemu_box(uart_port):
+    """The sync box's Cortex-M3 image in QEMU, its UART on a loopback TCP port (skips without them)."""
     import shutil
     elf = pathlib.Path(program("mvalign-syncbox", "daemon/app/mvalign-syncbox")).parents[2] / "firmware" / "cross" / "syncbox_mps2.elf"
     qemu = shutil.which("qemu-system-arm")
     if not qemu or not elf.is_file():
         pytest.skip(f"needs qemu-system-arm and {elf} (arm-none-eabi-gcc; .ci/debian-packages.txt lists both)")
-    uart_port, pub_port = free_ports(2)
     box = subprocess.Popen([qemu, "-machine", "mps2-an385", "-cpu", "cortex-m3", "-nographic", "-monitor", "none",
                             "-serial", f"tcp:127.0.0.1:{uart_port},server=on,wait=off", "-kernel", str(elf)],
                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    wait_for_port(box, uart_port, timeout_s=15)
+    return box
+
+
+def test_the_firmware_in_qemu_triggers_cameras_locked_to_the_sync():
+    """The firmware core cross-built for Cortex-M3, running in QEMU (mps2-an385), its protocol on
+    the emulated UART, read by mvalign-syncbox's link: the same code as on a box."""
+    uart_port, pub_port = free_ports(2)
+    box = qemu_box(uart_port)
     try:
-        wait_for_port(box, uart_port, timeout_s=15)
         link = subprocess.Popen([program("mvalign-syncbox", "daemon/app/mvalign-syncbox"), "--device", f"tcp:127.0.0.1:{uart_port}",
                                  "--publish", f"tcp://127.0.0.1:{pub_port}", "--output", "0:follow:0:3/10:0.001", "--seconds", "8"],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -133,3 +140,54 @@ def test_the_firmware_in_qemu_triggers_cameras_locked_to_the_sync():
     assert all(min(abs(o - w) for w in wanted) <= 80 for o in offsets), sorted(set(offsets))[:6]
     periods = [(b.t_ns - a.t_ns) / (b.counter - a.counter) for a, b in zip(camera, camera[1:]) if b.counter > a.counter]
     assert all(abs(p - 1e9 / 30) < 100 for p in periods), periods[:5]
+
+
+def test_the_qemu_box_gives_mvalignd_the_warp(tmp_path, request):
+    """QEMU's box -> mvalign-syncbox -> mvalignd beside a replayed session: each video frame's
+    mocap time is where the box put its camera pulse on the mocap sync's line."""
+    import threading
+    from daemon_tools import Daemon, replay, synth
+    session = synth(tmp_path / "session", "--duration", "30")
+    uart_port, sync_port, *ports = free_ports(7)
+    ports = dict(zip(("input", "results", "status", "preview", "control"), ports))
+    box = qemu_box(uart_port)
+    request.addfinalizer(lambda: (box.kill(), box.wait(timeout=10)))
+    link = subprocess.Popen([program("mvalign-syncbox", "daemon/app/mvalign-syncbox"), "--device", f"tcp:127.0.0.1:{uart_port}",
+                             "--publish", f"tcp://127.0.0.1:{sync_port}", "--output", "0:follow:0:3/10:0", "--seconds", "90"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    request.addfinalizer(lambda: (link.terminate(), link.communicate(timeout=20)))
+    edges, stop = [], threading.Event()
+
+    def listen():  # the box's edges as the test sees them, to say where each pulse fell
+        with mvalign.Subscriber(f"tcp://127.0.0.1:{sync_port}") as sub:
+            while not stop.is_set():
+                m = sub.receive(timeout_s=0.2)
+                if m is not None and isinstance(m.payload, mvalign.SyncEvent):
+                    edges.append(m.payload)
+    listener = threading.Thread(target=listen)
+    listener.start()
+    d = Daemon(tmp_path, session / "camera.yml", f'inputs.endpoints=["tcp://127.0.0.1:{ports["input"]}", "tcp://127.0.0.1:{sync_port}"]',
+               "sync.camera_channel=128", "sync.mocap_channel=0", ports=ports)
+    request.addfinalizer(lambda: d.__exit__())
+    try:
+        d.pump(3.0)  # the box locks its trigger to the sync and the link has its clock
+        report = replay(session / "session.mcap", d.input, "--speed", "4", topics="/mocap,/keypoints")
+        d.settle(timeout=120)
+    finally:
+        stop.set()
+        listener.join(timeout=10)
+    assert len(d.by_frame) == report["sent"]["/keypoints"]
+    sync = sorted((e.counter, e.t_ns) for e in edges if e.channel == 0)
+    pulses = sorted((e.counter, e.t_ns) for e in edges if e.channel == 0x80)
+    assert len(sync) > 100 and len(pulses) > 30
+    # lines through the box's edges (exact on its clock): counter -> box time
+    fit = lambda pts: np.polyfit([c for c, _ in pts], [t for _, t in pts], 1)
+    sync_line, pulse_line = fit(sync), fit(pulses)
+    frames = np.array(sorted(d.by_frame))
+    expected_s = (np.polyval(pulse_line, frames) - sync_line[1]) / sync_line[0] / 100.0  # mocap frames at 100 Hz
+    got_s = np.array([d.by_frame[v].mocap_time_s for v in frames])
+    error_us = np.abs(got_s - expected_s) * 1e6
+    print(f"QEMU box -> mvalignd: {len(frames)} frames, mocap time against the box's pulses: max {error_us.max():.3f} us, "
+          f"offset from the simulator's own warp {np.median(got_s - frames / 30.0) * 1e3:.1f} ms")
+    assert error_us.max() < 1.0, "to within the box's resolution (40 ns) and the fits' rounding"
+    assert d.statuses[-1].sync_confidence == 1.0
