@@ -156,6 +156,17 @@ static void control_reads_end_where_the_host_expects(void) {
   CHECK_EQ(fake.ep0_in[7], USB_EP0_SIZE);
 }
 
+/* The box writes `n` bytes; the host takes every IN packet until the endpoint goes quiet. */
+static size_t send_to_host(const uint8_t* bytes, size_t n) {
+  const size_t taken = usb_vendor_write(&vendor, bytes, n);
+  usb_vendor_flush(&vendor);
+  for (int guard = 0; fake.in_pending && guard < 16; ++guard) {
+    fake.in_pending = 0;
+    usbd_in_done(&dev, SB_USB_EP_IN);
+  }
+  return taken;
+}
+
 static void bulk_both_ways(void) {
   // OUT: packets reach the box's receiver and the endpoint is armed again
   const uint8_t a[64] = {1, 2, 3}, b[10] = {9, 9};
@@ -169,23 +180,13 @@ static void bulk_both_ways(void) {
   uint8_t frames[200];
   for (int i = 0; i < 200; ++i) frames[i] = (uint8_t)i;
   fake.bulk_in_n = fake.bulk_packets = fake.bulk_zlps = 0;
-  CHECK_EQ(usb_vendor_write(&vendor, frames, 200), 200);
-  usb_vendor_flush(&vendor);
-  for (int guard = 0; fake.in_pending && guard < 16; ++guard) {
-    fake.in_pending = 0;
-    usbd_in_done(&dev, SB_USB_EP_IN);
-  }
+  CHECK_EQ(send_to_host(frames, 200), 200);
   CHECK_EQ(fake.bulk_in_n, 200);
   CHECK_EQ(fake.bulk_packets, 4);
   CHECK_EQ(fake.bulk_zlps, 0);
   CHECK(memcmp(fake.bulk_in, frames, 200) == 0);
   fake.bulk_in_n = fake.bulk_packets = 0;
-  CHECK_EQ(usb_vendor_write(&vendor, frames, 128), 128);
-  usb_vendor_flush(&vendor);
-  for (int guard = 0; fake.in_pending && guard < 16; ++guard) {
-    fake.in_pending = 0;
-    usbd_in_done(&dev, SB_USB_EP_IN);
-  }
+  CHECK_EQ(send_to_host(frames, 128), 128);
   CHECK_EQ(fake.bulk_packets, 3);
   CHECK_EQ(fake.bulk_zlps, 1);
   // a full queue takes what fits; a bus reset closes the interface and drops nothing into it
