@@ -46,7 +46,7 @@ int main(int argc, char** argv) {
   };
   if (auto done = parse_settings_args(argc, argv, "mvalign-capture", shorthands, jpeg, usage, &args)) return *done;
   if (args.print) return print_settings("mvalign-capture", args, &capture_app::settings_of);
-  Result<capture_app::CaptureConfig> config = capture_app::read_capture_config(args.config_path, args.overrides);
+  Result<capture_app::CaptureConfig> config = read_settings(args, &capture_app::settings_of);
   if (!config) {
     std::fprintf(stderr, "mvalign-capture: %s\n", config.status().message().c_str());
     return 2;

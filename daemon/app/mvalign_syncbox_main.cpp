@@ -46,7 +46,7 @@ int main(int argc, char** argv) {
     args.overrides.push_back(list + "]");
   }
   if (args.print) return print_settings("mvalign-syncbox", args, &syncbox_app::settings_of);
-  Result<syncbox_app::SyncBoxConfig> config = syncbox_app::read_syncbox_config(args.config_path, args.overrides);
+  Result<syncbox_app::SyncBoxConfig> config = read_settings(args, &syncbox_app::settings_of);
   if (!config) {
     std::fprintf(stderr, "mvalign-syncbox: %s\n", config.status().message().c_str());
     return 2;

@@ -52,6 +52,15 @@ inline std::optional<int> parse_settings_args(int argc, char** argv, const char*
   return std::nullopt;
 }
 
+// The configuration: defaults, the file, the overrides, then the config's own check().
+template <class Config>
+Result<Config> read_settings(const SettingsArgs& args, SettingsTable (*settings_of)(Config*)) {
+  Config c;
+  MVALIGN_RETURN_IF_ERROR(apply_settings(settings_of(&c), args.config_path, args.overrides));
+  MVALIGN_RETURN_IF_ERROR(c.check());
+  return c;
+}
+
 // --print-config: the table with the file and overrides applied, as TOML. Returns the exit code.
 template <class Config>
 int print_settings(const char* program, const SettingsArgs& args, SettingsTable (*settings_of)(Config*)) {

@@ -1,7 +1,5 @@
 #include "app/capture/capture_config.hpp"
 
-#include "formats/settings_file.hpp"
-
 namespace mvalign::capture_app {
 
 Status CaptureConfig::check() const {
@@ -45,14 +43,6 @@ SettingsTable settings_of(CaptureConfig* c) {
   t.add("capture.v4l2.height_px", &c->source_options.height_px, "frame height; 0: the driver's", "px");
   t.add("capture.v4l2.fourcc", &c->source_options.fourcc, "pixel format as a FourCC (YUYV, MJPG, GREY ...); empty: the driver's");
   return t;
-}
-
-Result<CaptureConfig> read_capture_config(const std::string& path, const std::vector<std::string>& overrides) {
-  CaptureConfig c;
-  SettingsTable t = settings_of(&c);
-  MVALIGN_RETURN_IF_ERROR(apply_settings(t, path, overrides));
-  MVALIGN_RETURN_IF_ERROR(c.check());
-  return c;
 }
 
 }  // namespace mvalign::capture_app

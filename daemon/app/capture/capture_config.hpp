@@ -31,6 +31,5 @@ struct CaptureConfig {
 };
 
 SettingsTable settings_of(CaptureConfig* c);
-Result<CaptureConfig> read_capture_config(const std::string& path, const std::vector<std::string>& overrides);
 
 }  // namespace mvalign::capture_app

@@ -3,7 +3,6 @@
 #include <cstdlib>
 #include <sstream>
 
-#include "formats/settings_file.hpp"
 
 namespace mvalign::syncbox_app {
 namespace {
@@ -55,12 +54,16 @@ Result<TriggerOutput> parse_trigger_output(const std::string& spec, double pulse
   return o;
 }
 
-Status SyncBoxConfig::check() {
+Status SyncBoxConfig::check() const {
   if (device.empty()) return invalid_argument("syncbox.device is empty: give usb, serial:PATH, tcp:HOST:PORT or unix:PATH");
   if (publish.empty()) return invalid_argument("syncbox.publish is empty");
   if (!(pulse_s > 0)) return invalid_argument("syncbox.pulse_s must be > 0");
   if (!(reopen_every_s > 0 && status_period_s > 0) || max_seconds < 0) return invalid_argument("syncbox periods must be positive");
-  link = {};
+  return link_options().status();
+}
+
+Result<SyncBoxLinkOptions> SyncBoxConfig::link_options() const {
+  SyncBoxLinkOptions link;
   for (const std::string& spec : outputs) {
     Result<TriggerOutput> o = parse_trigger_output(spec, pulse_s);
     if (!o) return o.status();
@@ -69,7 +72,8 @@ Status SyncBoxConfig::check() {
   link.led_output = led_output;
   link.ping_interval_s = ping_interval_s;
   link.reply_timeout_s = reply_timeout_s;
-  return link.check();
+  MVALIGN_RETURN_IF_ERROR(link.check());
+  return link;
 }
 
 SettingsTable settings_of(SyncBoxConfig* c) {
@@ -88,12 +92,5 @@ SettingsTable settings_of(SyncBoxConfig* c) {
   return t;
 }
 
-Result<SyncBoxConfig> read_syncbox_config(const std::string& path, const std::vector<std::string>& overrides) {
-  SyncBoxConfig c;
-  SettingsTable t = settings_of(&c);
-  MVALIGN_RETURN_IF_ERROR(apply_settings(t, path, overrides));
-  MVALIGN_RETURN_IF_ERROR(c.check());
-  return c;
-}
 
 }  // namespace mvalign::syncbox_app

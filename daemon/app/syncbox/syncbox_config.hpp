@@ -23,12 +23,11 @@ struct SyncBoxConfig {
   double reopen_every_s = 1.0;                // a box unplugged is looked for again this often
   double status_period_s = 1.0;
   double max_seconds = 0;                     // stop after this long; 0: at a signal
-  SyncBoxLinkOptions link;                    // from the above, by check()
-  Status check();
+  Status check() const;
+  Result<SyncBoxLinkOptions> link_options() const;  // the link's options from the above
 };
 
 SettingsTable settings_of(SyncBoxConfig* c);
-Result<SyncBoxConfig> read_syncbox_config(const std::string& path, const std::vector<std::string>& overrides);
 // "0:follow:0:3/10:0.001" or "1:free:60"
 Result<TriggerOutput> parse_trigger_output(const std::string& spec, double pulse_s);
 

@@ -27,7 +27,10 @@ void add(DecoderCounters* sum, const DecoderCounters& c) {
 
 class Session {
  public:
-  Session(const SyncBoxConfig& config, transport::Publisher* pub) : config_(config), pub_(pub) { report_.device = config.device; }
+  Session(const SyncBoxConfig& config, SyncBoxLinkOptions link_options, transport::Publisher* pub)
+      : config_(config), link_options_(std::move(link_options)), pub_(pub) {
+    report_.device = config.device;
+  }
 
   SyncBoxReport run(const std::atomic<bool>& stop) {
     const std::int64_t end = config_.max_seconds > 0 ? started_ + static_cast<std::int64_t>(config_.max_seconds * 1e9) : INT64_MAX;
@@ -38,7 +41,7 @@ class Session {
         waiting(t.status().message(), done);
         continue;
       }
-      SyncBoxLink link(t->get(), config_.link, transport::monotonic_ns, ClockSource::kHostMonotonic);
+      SyncBoxLink link(t->get(), link_options_, transport::monotonic_ns, ClockSource::kHostMonotonic);
       if (Status st = link.start(); !st) {
         ++report_.failed_starts;
         waiting(st.message(), done);
@@ -49,18 +52,16 @@ class Session {
                std::to_string(link.hello().protocol_version) + ", clock " + std::to_string(link.hello().timer_hz) + " Hz)";
       std::fprintf(stderr, "mvalign-syncbox: %s\n", state_.c_str());
       last_problem_.clear();
-      connected_ = true;
+      live_ = &link;
       std::vector<SyncEvent> events;
       Status st;
       while (!done() && st) {
         events.clear();
         st = link.poll(50, &events);
         for (const SyncEvent& e : events) publish(e);
-        live_ = &link;
         status_if_due(false);
       }
       live_ = nullptr;
-      connected_ = false;
       if (st) (void)link.stop();  // asked to stop: leave the box idle
       add(&report_.decoded, link.counters());
       report_.box_errors += link.box_errors();
@@ -100,12 +101,12 @@ class Session {
     if (!final && now < next_status_) return;
     next_status_ = now + static_cast<std::int64_t>(config_.status_period_s * 1e9);
     DaemonStatus s;
-    s.state = final ? DaemonState::kStopped : connected_ ? DaemonState::kTracking : DaemonState::kAcquiring;
+    s.state = final ? DaemonState::kStopped : live_ ? DaemonState::kTracking : DaemonState::kAcquiring;
     s.uptime_s = static_cast<double>(now - started_) * 1e-9;
     StreamStats stream;
     stream.name = "sync";
     stream.received = report_.published;
-    stream.stalled = !connected_;
+    stream.stalled = !live_;
     stream.last_t_ns = now;
     std::string message = state_;
     if (live_) {
@@ -120,13 +121,13 @@ class Session {
   }
 
   const SyncBoxConfig& config_;
+  const SyncBoxLinkOptions link_options_;
   transport::Publisher* pub_;
   SyncBoxReport report_;
   const std::int64_t started_ = transport::monotonic_ns();
   std::int64_t next_status_ = 0;
   std::string state_ = "starting", last_problem_;
-  bool connected_ = false;
-  const SyncBoxLink* live_ = nullptr;
+  const SyncBoxLink* live_ = nullptr;  // the session in progress; none: waiting for the box
 };
 
 }  // namespace
@@ -147,7 +148,9 @@ Result<SyncBoxReport> run_syncbox(const SyncBoxConfig& config, const std::atomic
   po.endpoint = config.publish;
   Result<transport::Publisher> pub = transport::Publisher::open(ctx, po, config.source);
   if (!pub) return pub.status().with_context("syncbox.publish");
-  Session session(config, &*pub);
+  Result<SyncBoxLinkOptions> link = config.link_options();
+  if (!link) return link.status();
+  Session session(config, *link, &*pub);
   SyncBoxReport r = session.run(stop);
   pub->close();
   return r;

@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace mvalign {
+
+constexpr double kMinSpreadNs2 = 1e18;  // 1 s^2 in ns^2
 
 bool BoxClockModel::add(const PingSample& s) {
   const std::int64_t round_trip = s.host_received_ns - s.host_sent_ns, held = s.box_sent_ns - s.box_received_ns;
@@ -24,38 +27,38 @@ void BoxClockModel::refit() {
   for (const Sample& s : samples_) best = std::min(best, s.half_width_ns);
   best_half_width_ns_ = best;
   const double keep_below = std::max<double>(1000.0, options_.keep_slower_than_fastest * static_cast<double>(best));
-  // Means first, about the first kept sample (differences stay small: doubles keep ns exact).
-  const Sample* origin = nullptr;
-  double n = 0, mx = 0, my = 0;
-  for (const Sample& s : samples_) {
-    if (static_cast<double>(s.half_width_ns) > keep_below) continue;
-    if (!origin) origin = &s;
-    mx += static_cast<double>(s.box_mid_ns - origin->box_mid_ns);
-    my += static_cast<double>(s.host_mid_ns - origin->host_mid_ns);
-    ++n;
+  std::vector<const Sample*> kept;  // the round trips fast enough to fit (the fastest always is)
+  for (const Sample& s : samples_)
+    if (static_cast<double>(s.half_width_ns) <= keep_below) kept.push_back(&s);
+  // Means about the first kept sample (differences stay small: doubles keep them to the ns).
+  const Sample& origin = *kept.front();
+  const double n = static_cast<double>(kept.size());
+  double mx = 0, my = 0;
+  for (const Sample* s : kept) {
+    mx += static_cast<double>(s->box_mid_ns - origin.box_mid_ns);
+    my += static_cast<double>(s->host_mid_ns - origin.host_mid_ns);
   }
   mx /= n;
   my /= n;
   double sxx = 0, sxy = 0;
-  for (const Sample& s : samples_) {
-    if (static_cast<double>(s.half_width_ns) > keep_below) continue;
-    const double dx = static_cast<double>(s.box_mid_ns - origin->box_mid_ns) - mx, dy = static_cast<double>(s.host_mid_ns - origin->host_mid_ns) - my;
+  for (const Sample* s : kept) {
+    const double dx = static_cast<double>(s->box_mid_ns - origin.box_mid_ns) - mx, dy = static_cast<double>(s->host_mid_ns - origin.host_mid_ns) - my;
     sxx += dx * dx;
     sxy += dx * dy;
   }
-  box_ref_ns_ = origin->box_mid_ns + static_cast<std::int64_t>(std::llround(mx));
-  host_ref_ns_ = origin->host_mid_ns + static_cast<std::int64_t>(std::llround(my));
-  // One round trip gives the offset only; the rate needs the samples spread over time.
-  rate_ = (n >= 2 && sxx > 1e18 /* 1 s of spread, squared */) ? sxy / sxx : 1.0;
+  box_ref_ns_ = origin.box_mid_ns + static_cast<std::int64_t>(std::llround(mx));
+  host_ref_ns_ = origin.host_mid_ns + static_cast<std::int64_t>(std::llround(my));
+  // One round trip gives the offset only; the rate needs samples spread in time (a sum of squared
+  // deviations of at least 1 s^2, e.g. two samples 1.4 s apart).
+  rate_ = sxx > kMinSpreadNs2 ? sxy / sxx : 1.0;
   double ss = 0;
-  for (const Sample& s : samples_) {
-    if (static_cast<double>(s.half_width_ns) > keep_below) continue;
-    const double r = static_cast<double>(s.host_mid_ns - host_ref_ns_) - rate_ * static_cast<double>(s.box_mid_ns - box_ref_ns_);
+  for (const Sample* s : kept) {
+    const double r = static_cast<double>(s->host_mid_ns - host_ref_ns_) - rate_ * static_cast<double>(s->box_mid_ns - box_ref_ns_);
     ss += r * r;
   }
-  residual_ns_ = n > 2 ? std::sqrt(ss / (n - 2)) : static_cast<double>(best);
+  residual_ns_ = kept.size() > 2 ? std::sqrt(ss / (n - 2)) : static_cast<double>(best);
   sxx_ = sxx;
-  fitted_count_ = static_cast<std::size_t>(n);
+  fitted_count_ = kept.size();
   fitted_ = true;
 }
 
@@ -64,7 +67,7 @@ std::optional<HostTime> BoxClockModel::host_of(std::int64_t box_ns) const {
   const double dx = static_cast<double>(box_ns - box_ref_ns_);
   const double n = static_cast<double>(fitted_count_);
   double se = residual_ns_ * std::sqrt(1 / n + (sxx_ > 0 ? dx * dx / sxx_ : 0));
-  if (sxx_ <= 1e18) se += 100e-6 * std::abs(dx);  // no rate yet: a crystal's 100 ppm
+  if (sxx_ <= kMinSpreadNs2) se += 100e-6 * std::abs(dx);  // no rate yet: a crystal's 100 ppm
   se = std::max(se, static_cast<double>(best_half_width_ns_) / 2);
   // in integers about the origin: host clocks count ~1e15 ns, past what a double holds to the ns
   return HostTime{host_ref_ns_ + static_cast<std::int64_t>(std::llround(rate_ * dx)), static_cast<std::int64_t>(std::llround(se))};
