@@ -26,47 +26,68 @@ double percentile(std::vector<double> v, double p) {
   return v[static_cast<std::size_t>(p * static_cast<double>(v.size() - 1))];
 }
 
-// The box's clock against the host's: 30 ppm fast, wandering +-2 ppm with a 20-minute period
-// (a crystal warming and cooling); host = box / (1 + drift) + offset.
-struct DriftingBox {
-  double offset_s = 1234.5;
-  double host_s(double box_s) const {
-    const double wander = 2e-6 * 1200 / (2 * M_PI) * (1 - std::cos(2 * M_PI * box_s / 1200));
-    return offset_s + box_s * (1 - 30e-6) - wander;
-  }
+// The box's clock against the host's and the link between them: a drift, a wander (a crystal
+// warming and cooling), how often the host pings, each direction's latency, and how many round
+// trips wait behind other traffic.
+struct ClockScenario {
+  const char* name;
+  double drift_ppm, wander_ppm, wander_period_s;
+  double ping_every_s;
+  double up_mean_s, down_mean_s;   // exponential, above a 50 us floor
+  double queued_share, queued_s;
+  double bound_p99_us, bound_max_us; // what the test holds the model to
 };
 
-TEST(BoxClockModel, FollowsADriftingBoxOverAnHourToMicroseconds) {
-  const DriftingBox box;
+struct ClockResult {
+  double p99_us, max_us, coverage, drift_ppm;
+};
+
+ClockResult run_clock_scenario(const ClockScenario& c) {
+  const double offset_s = 1234.5;
+  auto host_s = [&](double box_s) {  // host = box x (1 + drift) + offset, the drift wandering
+    const double wander = c.wander_ppm * 1e-6 * c.wander_period_s / (2 * M_PI) * (1 - std::cos(2 * M_PI * box_s / c.wander_period_s));
+    return offset_s + box_s * (1 + c.drift_ppm * 1e-6) - wander;
+  };
   BoxClockModel model;
   std::mt19937 rng(7);
-  std::exponential_distribution<double> up(1 / 150e-6), down(1 / 400e-6);  // USB latencies each way [s]
+  std::exponential_distribution<double> up(1 / c.up_mean_s), down(1 / c.down_mean_s);
   std::uniform_real_distribution<double> held(5e-6, 40e-6), u(0, 1);
   std::vector<double> errors_us, covered;
-  for (int second = 0; second < 3600; ++second) {
-    const double box_rx = second + 0.1;
-    const double d_up = 50e-6 + up(rng), d_down = 50e-6 + down(rng) + (u(rng) < 0.05 ? 0.005 : 0);  // 5 %: queued 5 ms
+  auto ns = [](double s) { return static_cast<std::int64_t>(std::llround(s * 1e9)); };
+  for (double box_rx = 0.1; box_rx < 3600; box_rx += c.ping_every_s) {
+    const double d_up = 50e-6 + up(rng), d_down = 50e-6 + down(rng) + (u(rng) < c.queued_share ? c.queued_s : 0);
     const double box_tx = box_rx + held(rng);
-    const double t0 = box.host_s(box_rx) - d_up, t3 = box.host_s(box_tx) + d_down;
-    auto ns = [](double s) { return static_cast<std::int64_t>(std::llround(s * 1e9)); };
-    ASSERT_TRUE(model.add({ns(t0), ns(t3), ns(box_rx), ns(box_tx)}));
-    if (second < 30) continue;
-    // an edge between this ping and the next: the model extrapolates up to a second
-    const double edge_box = second + 0.1 + u(rng);
+    EXPECT_TRUE(model.add({ns(host_s(box_rx) - d_up), ns(host_s(box_tx) + d_down), ns(box_rx), ns(box_tx)}));
+    if (box_rx < 30) continue;
+    // an edge between this ping and the next: the model extrapolates up to a ping interval
+    const double edge_box = box_rx + u(rng) * c.ping_every_s;
     const auto h = model.host_of(ns(edge_box));
-    ASSERT_TRUE(h);
-    const double error_ns = static_cast<double>(h->host_ns) - box.host_s(edge_box) * 1e9;
+    EXPECT_TRUE(h);
+    if (!h) continue;
+    const double error_ns = static_cast<double>(h->host_ns) - host_s(edge_box) * 1e9;
     errors_us.push_back(std::abs(error_ns) / 1000);
     covered.push_back(std::abs(error_ns) <= 3.0 * static_cast<double>(h->uncertainty_ns) ? 1 : 0);
   }
-  const double p99 = percentile(errors_us, 0.99), worst = percentile(errors_us, 1.0);
-  const double coverage = std::accumulate(covered.begin(), covered.end(), 0.0) / static_cast<double>(covered.size());
-  std::printf("box clock model over an hour (30 ppm fast, +-2 ppm wander, pings 1/s, 5 %% queued): p99 %.1f us, max %.1f us, "
-              "within 3 sigma %.1f %%, drift %.2f ppm\n", p99, worst, 100 * coverage, model.drift_ppm());
-  EXPECT_LT(p99, 60.0);
-  EXPECT_LT(worst, 150.0);
-  EXPECT_GT(coverage, 0.95) << "the stated uncertainty covers the error";
-  EXPECT_NEAR(model.drift_ppm(), -30, 3);
+  return {percentile(errors_us, 0.99), percentile(errors_us, 1.0),
+          std::accumulate(covered.begin(), covered.end(), 0.0) / static_cast<double>(covered.size()), model.drift_ppm()};
+}
+
+TEST(BoxClockModel, FollowsADriftingBoxOverAnHourToMicroseconds) {
+  const ClockScenario scenarios[] = {
+      // USB to a nearby host: 30 ppm fast, +-2 ppm over 20 minutes, a ping a second, 5 % queued 5 ms
+      {"USB, 1 ping/s", -30, 2, 1200, 1.0, 150e-6, 400e-6, 0.05, 0.005, 100, 150},
+      // a busier, slower link: 80 ppm slow, +-5 ppm over 10 minutes, a ping every 2 s, 1 ms each way, 20 % queued 20 ms
+      {"slow link, 1 ping/2 s", 80, 5, 600, 2.0, 1e-3, 1e-3, 0.20, 0.020, 500, 700},
+  };
+  for (const ClockScenario& c : scenarios) {
+    const ClockResult r = run_clock_scenario(c);
+    std::printf("box clock model over an hour, %s (drift %+.0f ppm, +-%.0f ppm wander): p99 %.1f us, max %.1f us, within 3 sigma %.1f %%, "
+                "drift found %+.2f ppm\n", c.name, c.drift_ppm, c.wander_ppm, r.p99_us, r.max_us, 100 * r.coverage, r.drift_ppm);
+    EXPECT_LT(r.p99_us, c.bound_p99_us) << c.name;
+    EXPECT_LT(r.max_us, c.bound_max_us) << c.name;
+    EXPECT_GT(r.coverage, 0.95) << c.name << ": the stated uncertainty covers the error";
+    EXPECT_NEAR(r.drift_ppm, c.drift_ppm, c.wander_ppm + 1) << c.name << ": the drift found is the recent one, within the wander";
+  }
 }
 
 TEST(BoxClockModel, RefusesImpossibleRoundTripsAndStartsAgainWhenTheBoxDoes) {

@@ -26,7 +26,13 @@ void BoxClockModel::refit() {
   std::int64_t best = samples_.front().half_width_ns;
   for (const Sample& s : samples_) best = std::min(best, s.half_width_ns);
   best_half_width_ns_ = best;
-  const double keep_below = std::max<double>(1000.0, options_.keep_slower_than_fastest * static_cast<double>(best));
+  // Fitted: round trips within a few times the fastest, and never fewer than the faster half (on
+  // a link whose every trip is slow, the fastest alone are too few to give the rate).
+  std::vector<std::int64_t> widths;
+  for (const Sample& s : samples_) widths.push_back(s.half_width_ns);
+  std::nth_element(widths.begin(), widths.begin() + static_cast<std::ptrdiff_t>(widths.size() / 2), widths.end());
+  const double median = static_cast<double>(widths[widths.size() / 2]);
+  const double keep_below = std::max({1000.0, options_.keep_slower_than_fastest * static_cast<double>(best), median});
   std::vector<const Sample*> kept;  // the round trips fast enough to fit (the fastest always is)
   for (const Sample& s : samples_)
     if (static_cast<double>(s.half_width_ns) <= keep_below) kept.push_back(&s);
