@@ -33,6 +33,7 @@ add_executable(mvalign_unit_tests
   unit/subframe_shift_test.cpp
   unit/linear_warp_lock_test.cpp
   unit/sync_clock_test.cpp
+  unit/sync_offsets_test.cpp
   unit/syncbox_host_test.cpp
   unit/temporal_warp_test.cpp
   unit/warp_smoothing_test.cpp

@@ -231,7 +231,13 @@ def cmd_detect(a) -> int:
     import json
     from mvalign.detect.detectors import DetectorError, make_detector
     from mvalign.detect.files import VideoError, detect_file
+    from mvalign.detect.led import parse_led_region
     from mvalign.detect.live import run_live
+    try:
+        led_region = parse_led_region(a.led_region) if a.led_region else None
+    except ValueError as e:
+        print(f"mvalign-client detect: {e}", file=sys.stderr)
+        return 2
     if (a.video is None) == (a.subscribe is None):
         print("mvalign-client detect: give a VIDEO file (with --out DIR) or --subscribe ENDPOINT (with --publish ENDPOINT)", file=sys.stderr)
         return 2
@@ -244,7 +250,8 @@ def cmd_detect(a) -> int:
             summary = detect_file(a.video, a.out, detector, progress=not a.quiet)
         else:
             summary = run_live(a.subscribe, a.publish, detector, keep_all=a.keep_all, source=a.source,
-                               idle_exit_s=a.idle_exit, max_frames=a.frames or 0, log=lambda m: print(m, file=sys.stderr))
+                               idle_exit_s=a.idle_exit, max_frames=a.frames or 0, log=lambda m: print(m, file=sys.stderr),
+                               led_region=led_region)
     except (DetectorError, VideoError) as e:
         print(f"mvalign-client detect: {e}", file=sys.stderr)
         return 1
@@ -300,6 +307,8 @@ def main(argv=None) -> int:
     p.add_argument("--idle-exit", type=float, metavar="S", help="live: stop after S seconds without frames")
     p.add_argument("--frames", type=int, help="live: stop after this many frames")
     p.add_argument("--detector", default="mediapipe", help="the detector (mediapipe)")
+    p.add_argument("--led-region", metavar="X,Y,W,H", help="live: the sync box's LED in the picture (full-size px); its brightness "
+                   "goes with each frame, for mvalignd to read the box's frame code (sync.camera_offset=auto)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(run=cmd_detect)
     a = ap.parse_args(argv)

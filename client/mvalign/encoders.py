@@ -118,6 +118,8 @@ def _keypoints(b: flatbuffers.Builder, f: KeypointFrame) -> int:
     _KeypointFrame.AddPersons(b, persons_vec)
     _KeypointFrame.AddImageWidth(b, int(f.image_size[0]))
     _KeypointFrame.AddImageHeight(b, int(f.image_size[1]))
+    if np.isfinite(f.led_level) and f.led_level >= 0:
+        _KeypointFrame.AddLedLevel(b, float(f.led_level))
     return _KeypointFrame.End(b)
 
 

@@ -102,6 +102,7 @@ class KeypointFrame:
     image_size: tuple
     person_ids: list
     keypoints: np.ndarray          # (persons, 14, 3): x [px], y [px], confidence (0 = missing)
+    led_level: float = -1.0        # the sync box LED's region, mean brightness (0-255); negative: not measured
 
 
 @dataclass
@@ -278,7 +279,7 @@ def _keypoints(t) -> KeypointFrame:
     bad = ~np.isfinite(kp).all(axis=2)
     kp[bad] = 0
     return KeypointFrame(f.VideoFrameIndex(), f.CaptureTNs(), _name(CLOCK_SOURCES, f.Clock()), _str(f.Detector()),
-                         _str(f.CameraId()), (f.ImageWidth(), f.ImageHeight()), ids, kp)
+                         _str(f.CameraId()), (f.ImageWidth(), f.ImageHeight()), ids, kp, f.LedLevel())
 
 
 def _video(t) -> VideoFrame:

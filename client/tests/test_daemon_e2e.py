@@ -66,7 +66,9 @@ def test_simultaneous_session_live(simultaneous, tmp_path, request):
 
 def test_sync_box_gives_the_warp(tmp_path, request):
     # A sync box timestamps camera exposures and mocap frames on its clock: the warp is known,
-    # the first alignment needs 5 s of video (the camera) instead of 20.
+    # the first alignment needs 5 s of video (the camera) instead of 20. The box counts from its
+    # own start: the daemon learns which of its pulses each video frame is from the LED code in
+    # the keypoint frames, and which mocap frame each sync edge is from the mocap frames' stamps.
     session = synth(tmp_path / "synced", "--duration", "60", "--sync-box")
     d = Daemon(tmp_path, session / "camera.yml")
     request.addfinalizer(lambda: d.__exit__())
@@ -81,6 +83,7 @@ def test_sync_box_gives_the_warp(tmp_path, request):
     streams = {s["name"]: s for s in status.streams}
     assert streams["sync"]["received"] == report["sent"]["/sync"]
     assert status.sync_confidence == 1.0
+    assert "camera offset +1000 (led code)" in status.message and "mocap offset +241 (host times)" in status.message, status.message
 
 
 def test_online_matches_offline(simultaneous, tmp_path, request):

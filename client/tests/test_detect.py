@@ -86,6 +86,26 @@ def pose2sim_detections(tmp_path_factory):
     return out
 
 
+def test_the_led_region_level_in_full_size_and_preview_pixels():
+    from mvalign.detect.led import LedRegion, led_level, parse_led_region
+    from mvalign.detect.live import keypoint_frame
+    image = np.full((1080, 1920, 3), 30, np.uint8)
+    image[100:120, 1800:1820] = 200                      # the LED, lit
+    region = parse_led_region("1800,100,20,20")
+    assert region == LedRegion(1800, 100, 20, 20)
+    assert led_level(image, region, (1920, 1080)) == 200
+    assert led_level(image, parse_led_region("1790,90,40,40"), (0, 0)) == pytest.approx(30 + 170 / 4)
+    preview = image[::2, ::2]                            # a half-size preview of the same frame
+    assert led_level(preview, region, (1920, 1080)) == 200
+    assert led_level(image, parse_led_region("2000,100,20,20"), (1920, 1080)) == -1, "outside the picture"
+    for bad in ("1,2,3", "a,b,c,d", "1,2,0,4", "-1,2,3,4"):
+        with pytest.raises(ValueError, match="--led-region"):
+            parse_led_region(bad)
+    frame = mvalign.VideoFrame(7, 1_000, 2_000, "host_monotonic", 1920, 1080, "bgr8", 5760, "cam0", b"")
+    k = keypoint_frame(frame, [], "mediapipe", 200.0)
+    assert k.led_level == 200.0 and k.video_frame_index == 7 and k.capture_t_ns == 1_000
+
+
 def test_pose2sim_mediapipe_against_openpose(pose2sim_detections):
     """Median distance per joint between MediaPipe and OpenPose BODY_25B on the same frames (the
     two detectors define hips and the head differently, so a few px apart is their agreement)."""

@@ -58,6 +58,11 @@ def test_keypoints_round_trip():
     assert k.person_ids == [0, 1] and k.keypoints.shape == (2, 14, 3)
     np.testing.assert_allclose(k.keypoints[0], keypoints().keypoints[0])
     assert k.keypoints[1, 4].tolist() == [0, 0, 0]
+    assert k.led_level == -1, "not measured: -1, and nothing on the wire"
+    lit = keypoints()
+    lit.led_level = 187.5
+    assert mvalign.decode(mvalign.encode(lit, 0, 0, "det")).payload.led_level == 187.5
+    assert len(mvalign.encode(lit, 0, 0, "det")) > len(mvalign.encode(keypoints(), 0, 0, "det"))
 
 
 def test_video_round_trip():

@@ -167,7 +167,7 @@ def test_the_qemu_box_gives_mvalignd_the_warp(tmp_path, request):
     listener = threading.Thread(target=listen)
     listener.start()
     d = Daemon(tmp_path, session / "camera.yml", f'inputs.endpoints=["tcp://127.0.0.1:{ports["input"]}", "tcp://127.0.0.1:{sync_port}"]',
-               "sync.camera_channel=128", "sync.mocap_channel=0", ports=ports)
+               "sync.camera_channel=128", "sync.mocap_channel=0", "sync.camera_offset=0", "sync.mocap_offset=0", ports=ports)
     request.addfinalizer(lambda: d.__exit__())
     try:
         d.pump(3.0)  # the box locks its trigger to the sync and the link has its clock

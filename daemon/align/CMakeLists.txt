@@ -11,6 +11,8 @@ add_library(mvalign_align STATIC
   online/window_step.cpp
   online/acquire_step.cpp
   online/linear_warp_lock.cpp
+  online/counter_vote.cpp
+  online/led_code_reader.cpp
   online/sync_clock.cpp
   pipeline/align_context.cpp
   pipeline/camera_warp_rounds.cpp
@@ -32,4 +34,4 @@ add_library(mvalign_align STATIC
   temporal/global_offset.cpp
   temporal/robust_line.cpp
   triangulate.cpp)
-target_link_libraries(mvalign_align PUBLIC mvalign_core PRIVATE opencv_core opencv_calib3d mvalign_warnings)
+target_link_libraries(mvalign_align PUBLIC mvalign_core PRIVATE opencv_core opencv_calib3d syncbox_core mvalign_warnings)

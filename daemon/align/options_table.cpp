@@ -137,10 +137,24 @@ void bind_online_options(SettingsTable* t, OnlineAlignOptions* o) {
   t->add(l + ".outlier_s", &o->lock.outlier_s, "evidence this close to the line is never an outlier", "s");
   t->add(l + ".unlock_s", &o->lock.unlock_s, "median departure of the newest estimates that breaks the lock", "s");
   t->add(l + ".unlock_window_s", &o->lock.unlock_window_s, "... over this much video", "s");
-  t->add("sync.camera_channel", &o->sync.camera_channel, "the sync box's channel of the camera exposures (counter = the keypoint frames' frame number)");
-  t->add("sync.mocap_channel", &o->sync.mocap_channel, "the sync box's channel of the mocap frames (counter = the mocap frame number)");
-  t->add("sync.min_edges", &o->sync.min_edges, "edges per channel before the box's clock maps anything");
-  t->add("sync.max_edges", &o->sync.max_edges, "recent edges per channel in its fit");
+  SyncClockOptions* y = &o->sync;
+  t->add("sync.camera_channel", &y->camera_channel, "the sync box's channel of the camera exposures (the LED code's output, where the LED is used)");
+  t->add("sync.mocap_channel", &y->mocap_channel, "the sync box's channel of the mocap frames");
+  t->add("sync.min_edges", &y->min_edges, "edges per channel before the box's clock maps anything");
+  t->add("sync.max_edges", &y->max_edges, "recent edges per channel in its fit");
+  t->add("sync.camera_offset", &y->camera_offset, "the camera channel's counter less the keypoint frame number: auto (the LED code, else host times) or an integer");
+  t->add("sync.mocap_offset", &y->mocap_offset, "the mocap channel's counter less the mocap frame number: auto (host times) or an integer");
+  t->add("sync.camera_latency_s", &y->camera_latency_s, "a keypoint frame's capture_t_ns after its exposure edge (0: the exposure start)", "s");
+  t->add("sync.mocap_latency_s", &y->mocap_latency_s, "a mocap frame's arrival stamp after its sync edge, beyond the latency it reports", "s");
+  t->add("sync.led_window_frames", &y->led.window_frames, "recent frames read against the LED code", "video frames");
+  t->add("sync.led_min_frames", &y->led.min_frames, "frames before a first LED reading", "video frames");
+  t->add("sync.led_min_agreement", &y->led.min_agreement, "share of the frames' LED bits that agree with the reading");
+  t->add("sync.led_min_margin", &y->led.min_margin, "... above the share of any other pulse phase");
+  t->add("sync.led_min_contrast", &y->led.min_contrast, "the LED's two levels apart by this many spreads within a level");
+  t->add("sync.min_votes", &y->vote.min_votes, "frames stamped on the box's host clock before an offset holds");
+  t->add("sync.max_votes", &y->vote.max_votes, "recent frames counted");
+  t->add("sync.min_share", &y->vote.min_share, "share of the recent frames for the offset held");
+  t->add("sync.max_off_edge", &y->vote.max_off_edge, "a stamp further than this from an edge is no vote", "periods");
   bind_offline_options(t, "offline", &o->acquire);
 }
 

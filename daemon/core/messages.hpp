@@ -63,6 +63,7 @@ struct KeypointFrame {
   std::string camera_id;
   std::vector<DetectedPerson> persons;
   std::uint32_t image_width = 0, image_height = 0;
+  float led_level = -1;  // the sync box LED's region, mean brightness (0-255); negative: not measured
 };
 
 enum class PixelFormat : std::uint8_t {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <random>
 #include <tuple>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
@@ -18,6 +19,10 @@
 #include "io/wire/envelope_codec.hpp"
 #include "sim/render/renderer.hpp"
 #include "sim/session/sync_box_bytes.hpp"
+
+extern "C" {
+#include "core/sb_led_code.h"
+}
 
 namespace mvalign::sim {
 namespace {
@@ -90,14 +95,46 @@ JointTable oracle_table(const Session& s) {
 }
 
 // The sync box's clock: its own origin, 20 ppm fast, at microsecond resolution [ns].
+constexpr double kBoxOriginS = 41.25, kBoxRate = 1 + 20e-6;
 std::int64_t sync_box_ns(double mocap_timeline_s) {
-  const double t = (mocap_timeline_s + 41.25) * (1 + 20e-6);
+  const double t = (mocap_timeline_s + kBoxOriginS) * kBoxRate;
   return static_cast<std::int64_t>(std::llround(t * 1e6)) * 1000;
 }
+
+// The host's clock model of the box, simulated: the session's log clock (the mocap timeline's),
+// with the slow wander of a model fitted to pings (+-40 us, well inside its stated 60 us).
+std::int64_t host_of_box_ns(std::int64_t box_ns) {
+  const double t_s = static_cast<double>(box_ns) * 1e-9 / kBoxRate - kBoxOriginS;
+  return to_ns(t_s) + static_cast<std::int64_t>(std::llround(40e3 * std::sin(t_s / 37.0)));
+}
+
+// The box counts from its own start, a while before the session: its counters are not the
+// streams' frame numbers (the daemon learns the difference: sync.camera_offset, sync.mocap_offset).
+constexpr std::int64_t kBoxCameraCounterLead = 1000, kBoxMocapCounterLead = 241;
 
 SyncEvent sync_edge(std::uint8_t channel, std::int64_t counter, double mocap_timeline_s) {
   return SyncEvent{channel, true, static_cast<std::uint64_t>(counter), sync_box_ns(mocap_timeline_s)};
 }
+
+// The box's LED as the camera sees it: the frame code's bit at each pulse (the firmware's own
+// generator), off 35 and on 190 of 255 with sensor noise, and 2 % of frames where something
+// hides the LED. Pulses come in order.
+class SimLed {
+ public:
+  explicit SimLed(std::uint32_t seed) : rng_(seed) {}
+  float level(std::int64_t pulse) {
+    for (; at_ < pulse; ++at_) state_ = sb_led_code_step(state_);
+    std::normal_distribution<float> noise(0.f, 6.f);
+    std::uniform_real_distribution<float> uniform(0.f, 1.f);
+    if (uniform(rng_) < 0.02f) return 20.f + 200.f * uniform(rng_);
+    return (sb_led_code_bit_of_state(state_) ? 190.f : 35.f) + noise(rng_);
+  }
+
+ private:
+  std::mt19937 rng_;
+  std::uint16_t state_ = sb_led_code_state(0);
+  std::int64_t at_ = 0;
+};
 
 }  // namespace
 
@@ -119,22 +156,26 @@ std::vector<recording::RecordedMessage> session_messages(const Session& s) {
       frame.occluded[static_cast<std::size_t>(j)] = !m.has(f, joint_at(j));
     }
     out.push_back(envelope(transport::kMocapTopic, to_ns(f / m.rate_hz), static_cast<std::uint64_t>(f), "sim-mocap", frame));
-    if (sync) edges.push_back({to_ns(f / m.rate_hz), sync_edge(1, f, f / m.rate_hz)});
+    if (sync) edges.push_back({to_ns(f / m.rate_hz), sync_edge(1, f + kBoxMocapCounterLead, f / m.rate_hz)});
   }
   std::size_t other = 0;
+  SimLed led(s.options.seed ^ 0x1EDu);
   for (std::size_t i = 0; i < s.frames.size(); ++i) {
     const DeliveredFrame& d = s.frames[i];
     const int row = static_cast<int>(i);
-    // The exposure (simultaneous: the mocap moment the frame shows), once per frame.
-    if (sync && !d.duplicate) edges.push_back({to_ns(d.true_time_s), sync_edge(0, d.index, s.true_mocap_time_s[i])});
+    // The exposure (simultaneous: the mocap moment the frame shows), once per frame: the box
+    // counts exposures (a frame lost on the way was still exposed).
+    const std::int64_t pulse = d.capture + kBoxCameraCounterLead;
+    if (sync && !d.duplicate) edges.push_back({to_ns(d.true_time_s), sync_edge(0, pulse, s.true_mocap_time_s[i])});
     KeypointFrame k;
     k.video_frame_index = d.index;
     k.capture_t_ns = d.stamp_ns;
-    k.clock = ClockSource::kSimulated;
+    k.clock = ClockSource::kDevice;  // the camera's own clock (drifting), not the session's
     k.detector = "mvalign-sim";
     k.camera_id = "sim_cam";
     k.image_width = static_cast<std::uint32_t>(s.rig.nominal.intrinsics.width_px);
     k.image_height = static_cast<std::uint32_t>(s.rig.nominal.intrinsics.height_px);
+    if (sync) k.led_level = led.level(pulse);
     k.persons.push_back({0, row_keypoints(s.seen.detected, row)});
     for (; other < s.seen.others.size() && s.seen.others[other].row <= row; ++other)
       if (s.seen.others[other].row == row) k.persons.push_back({1, s.seen.others[other].keypoints});
@@ -152,7 +193,7 @@ std::vector<recording::RecordedMessage> session_messages(const Session& s) {
   }
   // The edges go through the box's protocol and back through the host's decoder, as a real box's would.
   std::stable_sort(edges.begin(), edges.end(), [](const PlannedEdge& a, const PlannedEdge& b) { return a.log_ns < b.log_ns; });
-  const auto decoded = decode_sync_box_bytes(sync_box_bytes(edges));
+  const auto decoded = decode_sync_box_bytes(sync_box_bytes(edges), nullptr, host_of_box_ns);
   for (std::size_t e = 0; e < decoded.size(); ++e) out.push_back(envelope(transport::kSyncTopic, decoded[e].first, e, "sim-sync", decoded[e].second));
   std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.log_time_ns < b.log_time_ns; });
   return out;
@@ -246,7 +287,7 @@ Result<std::vector<std::filesystem::path>> write_session_files(const Session& s,
         v.index = s.frames[i].index;
         v.exposure_start_t_ns = s.frames[i].stamp_ns;
         v.arrival_t_ns = s.frames[i].stamp_ns;
-        v.clock = ClockSource::kSimulated;
+        v.clock = ClockSource::kDevice;  // the camera's own clock
         v.width = static_cast<std::uint32_t>(s.rig.nominal.intrinsics.width_px);
         v.height = static_cast<std::uint32_t>(s.rig.nominal.intrinsics.height_px);
         v.pixel_format = PixelFormat::kJpeg;

@@ -43,7 +43,8 @@ std::vector<BoxBytes> sync_box_bytes(const std::vector<PlannedEdge>& edges) {
   return out;
 }
 
-std::vector<std::pair<std::int64_t, SyncEvent>> decode_sync_box_bytes(const std::vector<BoxBytes>& bytes, DecoderCounters* counters) {
+std::vector<std::pair<std::int64_t, SyncEvent>> decode_sync_box_bytes(const std::vector<BoxBytes>& bytes, DecoderCounters* counters,
+                                                                      const HostOfBox& host_of_box_ns) {
   SyncBoxDecoder decoder;
   std::uint32_t box_id = 0;
   std::vector<std::pair<std::int64_t, SyncEvent>> out;
@@ -52,7 +53,12 @@ std::vector<std::pair<std::int64_t, SyncEvent>> decode_sync_box_bytes(const std:
       if (m.type == SB_HELLO_REPLY) box_id = m.hello.box_id;
       for (const BoxEdge& e : m.edges) {
         SyncEvent s{e.channel, e.rising, e.counter, e.box_ns};
-        s.box_id = box_id;  // no host clock model in a simulation: host time unknown (the log time is the sim's)
+        s.box_id = box_id;
+        if (host_of_box_ns) {
+          s.host_t_ns = host_of_box_ns(e.box_ns);
+          s.host_uncertainty_ns = kSimHostUncertaintyNs;
+          s.host_clock = ClockSource::kSimulated;
+        }
         out.emplace_back(b.log_ns, s);
       }
     }

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <utility>
 #include <vector>
 
@@ -30,6 +31,11 @@ constexpr std::uint32_t kSimBoxId = 0x51B0C500;
 // `edges` in time order.
 std::vector<BoxBytes> sync_box_bytes(const std::vector<PlannedEdge>& edges);
 // What the host reads from them: [log time ns, SyncEvent], the decoder's counters in `counters`.
-std::vector<std::pair<std::int64_t, SyncEvent>> decode_sync_box_bytes(const std::vector<BoxBytes>& bytes, DecoderCounters* counters = nullptr);
+// `host_of_box_ns`, where given, stands in for the host's clock model (io/syncbox/box_clock_model):
+// each event's host time on the session's log clock (ClockSource::kSimulated).
+using HostOfBox = std::function<std::int64_t(std::int64_t box_ns)>;
+constexpr std::int64_t kSimHostUncertaintyNs = 60'000;
+std::vector<std::pair<std::int64_t, SyncEvent>> decode_sync_box_bytes(const std::vector<BoxBytes>& bytes, DecoderCounters* counters = nullptr,
+                                                                      const HostOfBox& host_of_box_ns = {});
 
 }  // namespace mvalign::sim

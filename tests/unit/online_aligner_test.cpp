@@ -75,7 +75,7 @@ OnlineRun run_online(const sim::SessionOptions& so, OnlineAlignOptions oo, Refer
   for (const auto& m : sim::session_messages(run.session)) {
     Result<Message> msg = wire::decode(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(m.envelope.data()), m.envelope.size()));
     if (!msg) continue;
-    if (const auto* f = std::get_if<MocapFrame>(&msg->payload)) online.feed_mocap(*f);
+    if (const auto* f = std::get_if<MocapFrame>(&msg->payload)) online.feed_mocap(*f, msg->header.t_ns, msg->header.clock);
     if (const auto* e = std::get_if<SyncEvent>(&msg->payload)) online.feed_sync(*e);
     const auto* k = std::get_if<KeypointFrame>(&msg->payload);
     if (!k) continue;
@@ -333,7 +333,7 @@ TEST(OnlineAligner, MemoryStaysBoundedOnALongStream) {
   std::size_t max_mocap = 0, max_rows = 0, committed = 0;
   for (const auto& m : sim::session_messages(s)) {
     Result<Message> msg = wire::decode(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(m.envelope.data()), m.envelope.size()));
-    if (const auto* f = std::get_if<MocapFrame>(&msg->payload)) online.feed_mocap(*f);
+    if (const auto* f = std::get_if<MocapFrame>(&msg->payload)) online.feed_mocap(*f, msg->header.t_ns, msg->header.clock);
     if (const auto* k = std::get_if<KeypointFrame>(&msg->payload))
       for (const AlignmentResult& r : online.feed_keypoints(*k)) committed += r.state == ResultState::kCommitted;
     max_mocap = std::max(max_mocap, online.mocap_frames());

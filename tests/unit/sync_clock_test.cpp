@@ -14,13 +14,20 @@ std::int64_t box_ns(double mocap_s) { return static_cast<std::int64_t>(std::llro
 SyncEvent camera_edge(std::int64_t frame) { return {0, true, static_cast<std::uint64_t>(frame), box_ns(kVideoStartS + frame / 30.0)}; }
 SyncEvent mocap_edge(std::int64_t frame) { return {1, true, static_cast<std::uint64_t>(frame), box_ns(frame / 100.0)}; }
 
+// Counters taken as the frame numbers (the offsets stated): the line fits alone.
+SyncClockOptions counters_are_frames() {
+  SyncClockOptions o;
+  o.camera_offset = o.mocap_offset = "0";
+  return o;
+}
+
 void feed_seconds(SyncClock* c, double from_s, double to_s) {
   for (std::int64_t f = std::llround(from_s * 100); f < std::llround(to_s * 100); ++f) c->feed(mocap_edge(f));
   for (std::int64_t v = std::llround(std::max(0.0, from_s - kVideoStartS) * 30); v < std::llround((to_s - kVideoStartS) * 30); ++v) c->feed(camera_edge(v));
 }
 
 TEST(SyncClock, MapsAVideoFrameToTheMocapFrameExposedWithIt) {
-  SyncClock c;
+  SyncClock c(counters_are_frames());
   EXPECT_FALSE(c.ready());
   EXPECT_FALSE(c.mocap_frame_of(0));
   feed_seconds(&c, 0, 10);
@@ -32,7 +39,7 @@ TEST(SyncClock, MapsAVideoFrameToTheMocapFrameExposedWithIt) {
 }
 
 TEST(SyncClock, NeedsBothChannelsAndRisingEdges) {
-  SyncClock c;
+  SyncClock c(counters_are_frames());
   for (std::int64_t f = 0; f < 200; ++f) c.feed(mocap_edge(f));
   EXPECT_FALSE(c.ready()) << "no camera edge yet";
   for (std::int64_t v = 0; v < 60; ++v) {
@@ -46,7 +53,7 @@ TEST(SyncClock, NeedsBothChannelsAndRisingEdges) {
 }
 
 TEST(SyncClock, RejectsAGlitchAndSurvivesMissingEdgesAndARestart) {
-  SyncClock c;
+  SyncClock c(counters_are_frames());
   feed_seconds(&c, 0, 5);
   SyncEvent glitch = camera_edge(80);
   glitch.t_ns += 20'000'000;  // 20 ms off a 33 ms period

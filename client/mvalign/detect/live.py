@@ -13,23 +13,25 @@ import zmq
 
 from mvalign.detect.detectors import Detector
 from mvalign.detect.frames import FrameError, to_bgr
+from mvalign.detect.led import LedRegion, led_level
 from mvalign.live import Subscriber
 from mvalign.messages import KeypointFrame, Status, VideoFrame
 from mvalign.publisher import Publisher
 
 
-def keypoint_frame(frame: VideoFrame, persons: list, detector: str) -> KeypointFrame:
+def keypoint_frame(frame: VideoFrame, persons: list, detector: str, led_level: float = -1.0) -> KeypointFrame:
     """The detections of one frame, in the frame's full-size pixels (a downscaled preview is scaled back)."""
     w, h = frame.full_size if frame.full_size[0] else (frame.width, frame.height)
     scale = np.array([w / frame.width, h / frame.height, 1.0], np.float32)
     kp = np.stack([p * scale for p in persons]) if persons else np.zeros((0, 14, 3), np.float32)
     t = frame.exposure_start_t_ns if frame.exposure_start_t_ns is not None else frame.arrival_t_ns
     clock = frame.clock if frame.exposure_start_t_ns is not None or frame.arrival_clock == "unknown" else frame.arrival_clock
-    return KeypointFrame(frame.index, t, clock, detector, frame.camera_id, (w, h), list(range(len(kp))), kp)
+    return KeypointFrame(frame.index, t, clock, detector, frame.camera_id, (w, h), list(range(len(kp))), kp, led_level)
 
 
 def run_live(subscribe: str, publish: str, detector: Detector, keep_all: bool = False, source: str = "detect0",
-             idle_exit_s: Optional[float] = None, max_frames: int = 0, log=print) -> dict:
+             idle_exit_s: Optional[float] = None, max_frames: int = 0, log=print, led_region: Optional[LedRegion] = None) -> dict:
+    """`led_region`: where the sync box's LED is in the picture; its brightness goes with each frame."""
     counts = {"received": 0, "detected_frames": 0, "published": 0, "skipped": 0, "bad_frames": 0}
     ctx = zmq.Context.instance()
     # A short receive queue: live, the newest frame is near; keeping all, the capture waits for us.
@@ -72,7 +74,8 @@ def run_live(subscribe: str, publish: str, detector: Detector, keep_all: bool = 
                 continue
             persons = detector.detect(image)
             counts["detected_frames"] += bool(persons)
-            counts["published"] += pub.publish(keypoint_frame(frame, persons, detector.name))
+            level = led_level(image, led_region, frame.full_size) if led_region else -1.0
+            counts["published"] += pub.publish(keypoint_frame(frame, persons, detector.name, level))
             if stopped or (max_frames and counts["published"] >= max_frames):
                 break
     return counts

@@ -102,7 +102,14 @@ class KeypointFrame(object):
             return self._tab.Get(flatbuffers.number_types.Uint32Flags, o + self._tab.Pos)
         return 0
 
-def KeypointFrameStart(builder): builder.StartObject(8)
+    # KeypointFrame
+    def LedLevel(self):
+        o = flatbuffers.number_types.UOffsetTFlags.py_type(self._tab.Offset(20))
+        if o != 0:
+            return self._tab.Get(flatbuffers.number_types.Float32Flags, o + self._tab.Pos)
+        return -1.0
+
+def KeypointFrameStart(builder): builder.StartObject(9)
 def Start(builder):
     return KeypointFrameStart(builder)
 def KeypointFrameAddVideoFrameIndex(builder, videoFrameIndex): builder.PrependInt64Slot(0, videoFrameIndex, 0)
@@ -132,6 +139,9 @@ def AddImageWidth(builder, imageWidth):
 def KeypointFrameAddImageHeight(builder, imageHeight): builder.PrependUint32Slot(7, imageHeight, 0)
 def AddImageHeight(builder, imageHeight):
     return KeypointFrameAddImageHeight(builder, imageHeight)
+def KeypointFrameAddLedLevel(builder, ledLevel): builder.PrependFloat32Slot(8, ledLevel, -1.0)
+def AddLedLevel(builder, ledLevel):
+    return KeypointFrameAddLedLevel(builder, ledLevel)
 def KeypointFrameEnd(builder): return builder.EndObject()
 def End(builder):
     return KeypointFrameEnd(builder)

@@ -129,10 +129,14 @@ void OnlineAligner::set_reference(MocapSequence reference) {
   reset();
 }
 
-void OnlineAligner::feed_mocap(const MocapFrame& frame) { mocap_.feed(frame); }
+void OnlineAligner::feed_mocap(const MocapFrame& frame, std::int64_t arrival_t_ns, ClockSource arrival_clock) {
+  mocap_.feed(frame);
+  sync_.feed_mocap(frame.frame_number, arrival_t_ns, arrival_clock, frame.latency_s);
+}
 
 std::vector<AlignmentResult> OnlineAligner::feed_keypoints(const KeypointFrame& frame) {
   const std::int64_t index = frame.video_frame_index;
+  sync_.feed_video(index, frame.capture_t_ns, frame.clock, frame.led_level);
   if (video_.frame_count() == 0) {
     ledger_.start(index);
     announced_until_ = index;

@@ -125,11 +125,14 @@ class OnlineAligner {
 
   // A fixed reference performance (inter-subject sessions); live mocap frames are then ignored.
   void set_reference(MocapSequence reference);
-  void feed_mocap(const MocapFrame& frame);
+  // `arrival_t_ns` on `arrival_clock`: when the frame reached us (its message's stamp), which
+  // tells the sync box's counter of it when the box's edges are on the same clock.
+  void feed_mocap(const MocapFrame& frame, std::int64_t arrival_t_ns = 0, ClockSource arrival_clock = ClockSource::kUnknown);
   // A sync box's edge: once camera and mocap frames are both on its clock the warp is known
   // (simultaneous sessions; ignored with a reference performance).
   void feed_sync(const SyncEvent& event);
   bool synced() const { return !mocap_.fixed() && sync_.ready(); }
+  const SyncClock& sync_clock() const { return sync_; }
   // The warp follows a line fitted to the window steps' estimates (live mocap only).
   bool warp_locked() const { return lock_.locked(); }
   const LinearWarpLock& warp_lock() const { return lock_; }

@@ -174,6 +174,8 @@ class CaptureSession {
       if (*p == capture::Pull::kEnd) break;
       if (*p == capture::Pull::kTimeout) continue;
       last_frame_ns = monotonic_ns();
+      exposures_ += frame.dropped_before;
+      frame.index = exposures_++;
       if (!queue_.put(frame)) break;
       std::lock_guard lock(state_.mutex);
       state_.counters = source_->counters();
@@ -227,7 +229,7 @@ class CaptureSession {
 
   Status send_frame(transport::Publisher& pub, const capture::CapturedFrame& f, const capture::EncodedImage& image) {
     VideoFrame v;
-    v.index = static_cast<std::int64_t>(published_);
+    v.index = f.index;  // lost frames (at the source, or overwritten in the queue) leave gaps
     v.exposure_start_t_ns = f.exposure_t_ns;
     v.clock = f.exposure_t_ns ? f.clock : ClockSource::kHostMonotonic;
     v.arrival_t_ns = f.arrival_t_ns;
@@ -320,6 +322,7 @@ class CaptureSession {
   std::optional<recording::Recorder> recorder_;
   transport::LatencySummary encode_ms_;
   std::uint64_t published_ = 0, published_at_status_ = 0;
+  std::int64_t exposures_ = 0;  // grab thread only
   std::int64_t started_ns_ = 0;
 };
 

@@ -210,7 +210,7 @@ class DaemonImpl final : public Daemon {
     }
     if (!running_) return;
     if (const auto* f = std::get_if<MocapFrame>(&m->payload)) {
-      aligner_.feed_mocap(*f);
+      aligner_.feed_mocap(*f, m->header.t_ns, m->header.clock);
     } else if (const auto* e = std::get_if<SyncEvent>(&m->payload)) {
       aligner_.feed_sync(*e);
     } else if (const auto* k = std::get_if<KeypointFrame>(&m->payload)) {
@@ -283,6 +283,7 @@ class DaemonImpl final : public Daemon {
       std::snprintf(line, sizeof line, ", warp locked to a line (rate %+.0f ppm, sd %.1f ms)", (aligner_.warp_lock().rate() - 1) * 1e6, aligner_.warp_lock().residual_s() * 1e3);
       msg += line;
     }
+    if (aligner_.sync_clock().seen()) msg += ", " + aligner_.sync_clock().describe();
     if (aligner_.warp_lock().breaks() > 0) msg += ", warp lock broken " + std::to_string(aligner_.warp_lock().breaks()) + " times";
     if (aligner_.reacquisitions() > 0) msg += ", warp reacquired " + std::to_string(aligner_.reacquisitions()) + " times";
     if (aligner_.confirmed_losses() > 0) msg += ", warp confirmed after " + std::to_string(aligner_.confirmed_losses()) + " rises of the residuals";

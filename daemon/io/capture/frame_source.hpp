@@ -28,6 +28,10 @@ struct CapturedFrame {
   PixelFormat format = PixelFormat::kUnknown;
   std::span<const std::uint8_t> pixels;         // valid until the next call on the source
   std::uint32_t dropped_before = 0;             // lost just before this one (a gap in device_frame_id)
+  // Frames exposed before this one since the capture started, lost ones counted (set by the
+  // capture, not the source): the published frame number, so that a sync box's exposure
+  // counter is this number plus a constant.
+  std::int64_t index = -1;
 };
 
 // What a source has counted since it was made (reopens included).

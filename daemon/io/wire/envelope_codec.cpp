@@ -76,7 +76,7 @@ struct Encoder {
       persons.push_back(w::CreatePersonDirect(b, p.person_id, &kps));
     }
     auto off = w::CreateKeypointFrameDirect(b, k.video_frame_index, k.capture_t_ns, cast_enum<w::ClockSource>(k.clock),
-                                            k.detector.c_str(), k.camera_id.c_str(), &persons, k.image_width, k.image_height);
+                                            k.detector.c_str(), k.camera_id.c_str(), &persons, k.image_width, k.image_height, k.led_level);
     return {w::Payload::KeypointFrame, off.Union()};
   }
 
@@ -202,6 +202,7 @@ Result<Payload> decode_keypoints(const w::KeypointFrame& f) {
   k.camera_id = str(f.camera_id());
   k.image_width = f.image_width();
   k.image_height = f.image_height();
+  k.led_level = f.led_level();
   if (f.persons()) {
     for (const w::Person* p : *f.persons()) {
       MVALIGN_RETURN_IF_ERROR(check_joint_count(p->keypoints(), "KeypointFrame.persons[].keypoints"));
