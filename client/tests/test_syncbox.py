@@ -191,3 +191,41 @@ def test_the_qemu_box_gives_mvalignd_the_warp(tmp_path, request):
           f"offset from the simulator's own warp {np.median(got_s - frames / 30.0) * 1e3:.1f} ms")
     assert error_us.max() < 1.0, "to within the box's resolution (40 ns) and the fits' rounding"
     assert d.statuses[-1].sync_confidence == 1.0
+
+
+def test_the_led_in_the_picture_gives_mvalignd_the_camera_offset(tmp_path, request):
+    """The studio path on pixels: a simulated session whose box counts from before it (camera
+    counters 1000 ahead, mocap 241), its LED drawn in the rendered frames; the frames (JPEG) go
+    to mvalign-client detect with --led-region, which measures the LED beside the body's joints,
+    and the mocap and the box's edges straight to mvalignd. mvalignd reads the frame code back
+    from those levels (the camera's offset) and takes the mocap's from its frames' stamps."""
+    import sys
+    from daemon_tools import Daemon, replay, synth
+    from test_detect import mediapipe_or_skip
+    mediapipe_or_skip()
+    session = synth(tmp_path / "session", "--duration", "20", "--sync-box", "--video-in-recording")
+    region = (session / "led_region.txt").read_text().strip()
+    replay_port, detect_port, *ports = free_ports(7)
+    ports = dict(zip(("input", "results", "status", "preview", "control"), ports))
+    replay_ep, detect_ep = f"tcp://127.0.0.1:{replay_port}", f"tcp://127.0.0.1:{detect_port}"
+    d = Daemon(tmp_path, session / "camera.yml", f'inputs.endpoints=["{replay_ep}", "{detect_ep}"]', ports=ports)
+    request.addfinalizer(lambda: d.__exit__())
+    detect = subprocess.Popen([sys.executable, "-m", "mvalign.cli", "detect", "--subscribe", replay_ep, "--publish", detect_ep,
+                               "--led-region", region, "--idle-exit", "5"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    request.addfinalizer(lambda: detect.kill() if detect.poll() is None else None)
+    d.pump(3.0)  # the detector's model loads; the daemon connects to both
+    # Half speed: the detector keeps up (a frame it has no time for is skipped, as live).
+    report = replay(session / "session.mcap", replay_ep, "--speed", "0.5", topics="/mocap,/sync,/video")
+    out, err = detect.communicate(timeout=120)
+    assert detect.returncode == 0, err[-2000:]
+    counts = json.loads(out.strip().splitlines()[-1])
+    d.settle(timeout=60)
+    status = d.statuses[-1]
+    print(f"LED in the picture: {counts['published']} of {report['sent']['/video']} frames detected; {status.message}")
+    assert "camera offset +1000 (led code)" in status.message and "mocap offset +241 (host times)" in status.message, status.message
+    truth = np.genfromtxt(session / "truth.csv", delimiter=",", skip_header=1)
+    frames = np.array(sorted(d.by_frame))
+    assert len(frames) >= 0.8 * counts["published"]
+    error_ms = np.abs(np.array([d.by_frame[v].mocap_time_s for v in frames]) - truth[frames, 1]) * 1e3
+    print(f"  {len(frames)} frames committed, temporal error median {np.median(error_ms):.3f} ms, max {error_ms.max():.3f} ms")
+    assert np.median(error_ms) < 0.5, "the box's timestamps, not the motion's"

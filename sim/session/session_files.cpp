@@ -112,22 +112,33 @@ std::int64_t host_of_box_ns(std::int64_t box_ns) {
 // streams' frame numbers (the daemon learns the difference: sync.camera_offset, sync.mocap_offset).
 constexpr std::int64_t kBoxCameraCounterLead = 1000, kBoxMocapCounterLead = 241;
 
+std::int64_t camera_pulse(const DeliveredFrame& d) { return d.capture + kBoxCameraCounterLead; }
+
 SyncEvent sync_edge(std::uint8_t channel, std::int64_t counter, double mocap_timeline_s) {
   return SyncEvent{channel, true, static_cast<std::uint64_t>(counter), sync_box_ns(mocap_timeline_s)};
 }
+
+// Where the rendered video shows the box's LED [px]: a 24 px square near the top right corner.
+cv::Rect sim_led_region(int width_px, int height_px) { return {std::max(0, width_px - 84), std::min(20, height_px / 4), 24, 24}; }
 
 // The box's LED as the camera sees it: the frame code's bit at each pulse (the firmware's own
 // generator), off 35 and on 190 of 255 with sensor noise, and 2 % of frames where something
 // hides the LED. Pulses come in order.
 class SimLed {
  public:
+  static constexpr float kOff = 35, kOn = 190;
   explicit SimLed(std::uint32_t seed) : rng_(seed) {}
-  float level(std::int64_t pulse) {
+  bool lit(std::int64_t pulse) {
     for (; at_ < pulse; ++at_) state_ = sb_led_code_step(state_);
+    return sb_led_code_bit_of_state(state_) != 0;
+  }
+  // As a detector would measure it (led_level).
+  float level(std::int64_t pulse) {
+    const bool on = lit(pulse);
     std::normal_distribution<float> noise(0.f, 6.f);
     std::uniform_real_distribution<float> uniform(0.f, 1.f);
     if (uniform(rng_) < 0.02f) return 20.f + 200.f * uniform(rng_);
-    return (sb_led_code_bit_of_state(state_) ? 190.f : 35.f) + noise(rng_);
+    return (on ? kOn : kOff) + noise(rng_);
   }
 
  private:
@@ -165,7 +176,7 @@ std::vector<recording::RecordedMessage> session_messages(const Session& s) {
     const int row = static_cast<int>(i);
     // The exposure (simultaneous: the mocap moment the frame shows), once per frame: the box
     // counts exposures (a frame lost on the way was still exposed).
-    const std::int64_t pulse = d.capture + kBoxCameraCounterLead;
+    const std::int64_t pulse = camera_pulse(d);
     if (sync && !d.duplicate) edges.push_back({to_ns(d.true_time_s), sync_edge(0, pulse, s.true_mocap_time_s[i])});
     KeypointFrame k;
     k.video_frame_index = d.index;
@@ -209,11 +220,15 @@ Status render_session_video(const Session& s, const std::filesystem::path& path,
   Renderer renderer(in.width_px, in.height_px);
   cv::Mat frame;
   std::vector<std::uint8_t> jpeg;
+  SimLed led(0);
+  const cv::Rect led_box = sim_led_region(in.width_px, in.height_px);
   for (std::size_t i = 0; i < s.frames.size(); ++i) {
     if (!s.frames[i].duplicate || frame.empty()) {
       std::array<Eigen::Vector3d, kJointCount> joints;
       joints_at(s.video.mocap, s.frames[i].true_time_s, &joints);
       renderer.render(joints, s.video_stature_m, s.camera_per_frame[i], &frame);
+      // The sync box's LED in a corner of the picture, showing the frame code of its pulse.
+      if (s.options.sync_box) frame(led_box).setTo(cv::Scalar::all(led.lit(camera_pulse(s.frames[i])) ? SimLed::kOn : SimLed::kOff));
     }
     if (writer.isOpened()) writer.write(frame);
     if (each_frame) {
@@ -305,6 +320,12 @@ Result<std::vector<std::filesystem::path>> write_session_files(const Session& s,
   if (o.video && !(o.recording && o.video_in_recording)) {
     MVALIGN_RETURN_IF_ERROR(render_session_video(s, dir / "video.avi", nullptr));
     written.push_back(dir / "video.avi");
+  }
+  if (o.video && s.options.sync_box) {  // where the LED is, as mvalign-client detect --led-region takes it
+    const cv::Rect r = sim_led_region(s.rig.nominal.intrinsics.width_px, s.rig.nominal.intrinsics.height_px);
+    MVALIGN_RETURN_IF_ERROR(write_file_atomic(dir / "led_region.txt", std::to_string(r.x) + "," + std::to_string(r.y) + "," +
+                                                                          std::to_string(r.width) + "," + std::to_string(r.height) + "\n"));
+    written.push_back(dir / "led_region.txt");
   }
   return written;
 }

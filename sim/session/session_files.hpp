@@ -8,7 +8,8 @@
 //   oracle/alignment.csv       the mocap at the true time through the true camera: the best any
 //                              alignment can do (`mvalign eval --truth truth.csv DIR/oracle`)
 //   session.mcap               every stream and the ground truth as one recording
-//   video.avi                  rendered frames (with `video`)
+//   video.avi                  rendered frames (with `video`; with a sync box, its LED in a corner)
+//   led_region.txt             where that LED is, X,Y,W,H [px] (with `video` and a sync box)
 #pragma once
 
 #include <filesystem>
