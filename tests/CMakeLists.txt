@@ -82,5 +82,11 @@ add_test(NAME cli_align_sample COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integrat
 # The sync box's libusb link against umockdev recordings of its traffic.
 add_executable(syncbox_usb_test integration/syncbox_usb_test.cpp)
 target_link_libraries(syncbox_usb_test PRIVATE mvalign_syncbox mvalign_transport mvalign_warnings)
+# The hotplug scenario adds the box to a running testbed (libumockdev); without it, that one is skipped.
+pkg_check_modules(UMOCKDEV IMPORTED_TARGET umockdev-1.0)
+if(UMOCKDEV_FOUND)
+  target_link_libraries(syncbox_usb_test PRIVATE PkgConfig::UMOCKDEV)
+  target_compile_definitions(syncbox_usb_test PRIVATE MVALIGN_HAVE_UMOCKDEV=1)
+endif()
 add_test(NAME syncbox_usb_umockdev COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/syncbox_usb.sh $<TARGET_FILE:syncbox_usb_test>)
 set_tests_properties(syncbox_usb_umockdev PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 200)

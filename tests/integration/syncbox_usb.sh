@@ -12,4 +12,8 @@ for scenario in session garbage version; do
   timeout 60 umockdev-run --device "$work/$scenario/box.umockdev" --ioctl "/dev/bus/usb/001/002=$work/$scenario/box.ioctl" \
     -- "$test_bin" run "$scenario"
 done
+# The box plugged in while the link waits for it (the session scenario's recording).
+rc=0
+timeout 60 umockdev-wrapper "$test_bin" hotplug "$work/session" || rc=$?
+if [ $rc -ne 0 ] && [ $rc -ne 77 ]; then exit $rc; fi
 echo "syncbox usb: all scenarios as expected"

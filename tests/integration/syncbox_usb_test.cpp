@@ -6,12 +6,21 @@
 //
 //   syncbox_usb_test script SCENARIO DIR   writes DIR/box.umockdev and DIR/box.ioctl
 //   syncbox_usb_test run SCENARIO          the link against it (under umockdev-run); exit 0 = as expected
+//   syncbox_usb_test hotplug DIR           (under umockdev-wrapper) no box, then the session's box
+//                                          plugged in: libusb's hotplug event ends the wait, the
+//                                          session runs; exit 77 when built without libumockdev
 // Scenarios: session, garbage, version. The traffic is made with the protocol's own encoder,
 // so it is what a box would send; tests/integration/syncbox_usb.sh runs each.
+#include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
+
+#ifdef MVALIGN_HAVE_UMOCKDEV
+#include <umockdev.h>
+#endif
 
 #include "io/syncbox/syncbox_link.hpp"
 #include "io/transport/publisher.hpp"
@@ -180,12 +189,41 @@ int run(const std::string& scenario) {
   return 0;
 }
 
+int hotplug(const std::string& dir) {
+#ifdef MVALIGN_HAVE_UMOCKDEV
+  UMockdevTestbed* testbed = umockdev_testbed_new();  // empty: no box yet
+  std::unique_ptr<DeviceArrival> arrival = watch_arrivals("usb");
+  if (!arrival->hotplug()) return fail("libusb has hotplug events (udev) here");
+  if (open_usb_transport("usb")) return fail("no box before it is plugged in");
+  if (arrival->wait(300)) return fail("no arrival without a box");
+  std::stringstream device;
+  device << std::ifstream(dir + "/box.umockdev").rdbuf();
+  GError* error = nullptr;
+  if (!umockdev_testbed_add_from_string(testbed, device.str().c_str(), &error) ||
+      !umockdev_testbed_load_ioctl(testbed, "/dev/bus/usb/001/002", (dir + "/box.ioctl").c_str(), &error))
+    return fail(std::string("the testbed takes the box: ") + (error ? error->message : "?"));
+  const auto plugged = std::chrono::steady_clock::now();
+  umockdev_testbed_uevent(testbed, "/sys/devices/pci0000:00/0000:00:14.0/usb1/1-1", "add");
+  if (!arrival->wait(5000)) return fail("the box's arrival ends the wait");
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - plugged).count();
+  std::printf("hotplug: the box's arrival seen %.1f ms after it was plugged in\n", ms);
+  const int rc = run("session");
+  g_object_unref(testbed);
+  return rc;
+#else
+  (void)dir;
+  std::printf("hotplug: built without libumockdev (libumockdev-dev)\n");
+  return 77;
+#endif
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const std::string mode = argc > 2 ? argv[1] : "";
   if (mode == "script" && argc == 4) return write_script(argv[2], argv[3]);
   if (mode == "run" && argc == 3) return run(argv[2]);
-  std::fprintf(stderr, "usage: syncbox_usb_test script SCENARIO DIR | run SCENARIO\n");
+  if (mode == "hotplug" && argc == 3) return hotplug(argv[2]);
+  std::fprintf(stderr, "usage: syncbox_usb_test script SCENARIO DIR | run SCENARIO | hotplug DIR\n");
   return 2;
 }

@@ -233,8 +233,9 @@ TEST(SyncBoxLink, TriggersTimestampsAndHostTimesFromTheFirmwareCore) {
   ASSERT_TRUE(link.stop().is_ok());
   box.unplug = true;
   Status s;
-  for (int i = 0; i < 50 && s.is_ok(); ++i) s = link.poll(20, &events);
-  EXPECT_FALSE(s.is_ok()) << "an unplugged box ends the session";
+  const std::int64_t give_up = transport::monotonic_ns() + 1'000'000'000;
+  while (s.is_ok() && transport::monotonic_ns() < give_up) s = link.poll(20, &events);
+  EXPECT_FALSE(s.is_ok()) << "an unplugged box ends the session within 1 s";
   EXPECT_NE(s.message().find("socketpair"), std::string::npos) << s.message();
 }
 

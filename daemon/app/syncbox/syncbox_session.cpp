@@ -28,7 +28,7 @@ void add(DecoderCounters* sum, const DecoderCounters& c) {
 class Session {
  public:
   Session(const SyncBoxConfig& config, SyncBoxLinkOptions link_options, transport::Publisher* pub)
-      : config_(config), link_options_(std::move(link_options)), pub_(pub) {
+      : config_(config), link_options_(std::move(link_options)), pub_(pub), arrival_(watch_arrivals(config.device)) {
     report_.device = config.device;
   }
 
@@ -84,15 +84,22 @@ class Session {
     if (!pub_->publish(e, t, ClockSource::kHostMonotonic).empty()) ++report_.published;
   }
 
+  // Until the retry period is over, or at once when a USB box arrives (hotplug).
   template <class Done>
   void waiting(const std::string& why, Done done) {
-    if (why != last_problem_) std::fprintf(stderr, "mvalign-syncbox: %s (trying again every %.1f s)\n", why.c_str(), config_.reopen_every_s);
+    if (why != last_problem_)
+      std::fprintf(stderr, "mvalign-syncbox: %s (trying again every %.1f s%s)\n", why.c_str(), config_.reopen_every_s,
+                   arrival_->hotplug() ? " and when it is plugged in" : "");
     last_problem_ = why;
     state_ = "waiting for the box: " + why;
     const std::int64_t until = transport::monotonic_ns() + static_cast<std::int64_t>(config_.reopen_every_s * 1e9);
     while (!done() && transport::monotonic_ns() < until) {
       status_if_due(false);
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      if (arrival_->wait(20)) {
+        ++report_.arrivals;
+        std::fprintf(stderr, "mvalign-syncbox: %s plugged in\n", config_.device.c_str());
+        return;
+      }
     }
   }
 
@@ -128,6 +135,7 @@ class Session {
   std::int64_t next_status_ = 0;
   std::string state_ = "starting", last_problem_;
   const SyncBoxLink* live_ = nullptr;  // the session in progress; none: waiting for the box
+  std::unique_ptr<DeviceArrival> arrival_;
 };
 
 }  // namespace
@@ -135,6 +143,7 @@ class Session {
 std::string SyncBoxReport::to_json() const {
   std::ostringstream j;
   j << "{\"device\": \"" << device << "\", \"sessions\": " << sessions << ", \"losses\": " << losses << ", \"failed_starts\": " << failed_starts
+    << ", \"arrivals\": " << arrivals
     << ", \"published\": " << published << ", \"dropped_by_publisher\": " << dropped_by_publisher << ", \"frames\": " << decoded.frames
     << ", \"edges\": " << decoded.edges << ", \"bad_frames\": " << decoded.bad() << ", \"frames_lost\": " << decoded.frames_lost
     << ", \"edges_dropped_by_box\": " << decoded.edges_dropped_by_box << ", \"counter_gaps\": " << decoded.counter_gaps

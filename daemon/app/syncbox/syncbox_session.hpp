@@ -15,6 +15,7 @@ namespace mvalign::syncbox_app {
 struct SyncBoxReport {
   std::string device;
   std::uint64_t sessions = 0, losses = 0, failed_starts = 0;
+  std::uint64_t arrivals = 0;  // times a USB box was plugged in while it was waited for (hotplug)
   std::uint64_t published = 0, dropped_by_publisher = 0;
   DecoderCounters decoded;              // summed over sessions
   std::uint64_t box_errors = 0;         // frames of ours the box could not read

@@ -32,4 +32,17 @@ Result<std::unique_ptr<ByteTransport>> open_usb_transport(const std::string& spe
 // An open stream socket or tty this process already has (inherited, a socketpair); owns it.
 std::unique_ptr<ByteTransport> adopt_fd_transport(int fd, std::string name);
 
+// Waits for a box that is not there to come: for usb[:VID:PID] where libusb has hotplug events,
+// its arrival ends the wait at once; otherwise (no hotplug, a serial port, a socket) the wait
+// runs its full time and the owner simply tries again.
+class DeviceArrival {
+ public:
+  virtual ~DeviceArrival() = default;
+  // True when the device arrived within `timeout_ms` (then open it).
+  virtual bool wait(int timeout_ms) = 0;
+  virtual bool hotplug() const = 0;  // arrivals are events, not only the retry timer
+};
+std::unique_ptr<DeviceArrival> watch_arrivals(const std::string& spec);
+std::unique_ptr<DeviceArrival> watch_usb_arrivals(const std::string& spec);  // nullptr: no hotplug here
+
 }  // namespace mvalign

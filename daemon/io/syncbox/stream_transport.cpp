@@ -9,7 +9,9 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cstring>
+#include <thread>
 
 #include "io/syncbox/byte_transport.hpp"
 
@@ -135,9 +137,29 @@ std::unique_ptr<ByteTransport> adopt_fd_transport(int fd, std::string name) {
   return std::unique_ptr<ByteTransport>(new FdTransport(fd, std::move(name), socket));
 }
 
+namespace {
+bool is_usb(const std::string& spec) { return spec == "usb" || spec.rfind("usb:", 0) == 0; }
+
+// No events: the wait is the retry period.
+class TimerArrival final : public DeviceArrival {
+ public:
+  bool wait(int timeout_ms) override {
+    std::this_thread::sleep_for(std::chrono::milliseconds(timeout_ms));
+    return false;
+  }
+  bool hotplug() const override { return false; }
+};
+}  // namespace
+
 Result<std::unique_ptr<ByteTransport>> open_byte_transport(const std::string& spec) {
-  if (spec == "usb" || spec.rfind("usb:", 0) == 0) return open_usb_transport(spec);
+  if (is_usb(spec)) return open_usb_transport(spec);
   return open_stream_transport(spec);
+}
+
+std::unique_ptr<DeviceArrival> watch_arrivals(const std::string& spec) {
+  if (is_usb(spec))
+    if (std::unique_ptr<DeviceArrival> usb = watch_usb_arrivals(spec)) return usb;
+  return std::make_unique<TimerArrival>();
 }
 
 }  // namespace mvalign

@@ -161,7 +161,8 @@ Status SyncBoxLink::poll(int timeout_ms, std::vector<SyncEvent>* out) {
   const std::int64_t now = now_();
   // A pong that never came is given up on (lost on the way: the next ping is a new sample).
   if (now >= next_ping_ns_) MVALIGN_RETURN_IF_ERROR(ping());
-  const int until_ping_ms = static_cast<int>(std::max<std::int64_t>(0, (next_ping_ns_ - now) / 1'000'000));
+  // Rounded up: a ping due in under a millisecond must not make this a busy loop.
+  const int until_ping_ms = static_cast<int>(std::max<std::int64_t>(1, (next_ping_ns_ - now + 999'999) / 1'000'000));
   std::vector<BoxMessage> got;
   MVALIGN_RETURN_IF_ERROR(read_some(std::min(timeout_ms, until_ping_ms), &got));
   for (const BoxMessage& m : got) take(m, out);

@@ -3,7 +3,10 @@
 // the link's owner reopens it, which waits until the box is back.
 #include <libusb-1.0/libusb.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
+#include <memory>
 #include <string>
 
 #include "io/syncbox/byte_transport.hpp"
@@ -55,14 +58,76 @@ class UsbTransport final : public ByteTransport {
   std::string name_;
 };
 
-}  // namespace
-
-Result<std::unique_ptr<ByteTransport>> open_usb_transport(const std::string& spec) {
+struct UsbId {
   unsigned vid = SB_USB_VENDOR_ID, pid = SB_USB_PRODUCT_ID;
-  if (spec != "usb" && std::sscanf(spec.c_str(), "usb:%x:%x", &vid, &pid) != 2)
+  std::string name;  // usb:VID:PID
+};
+
+Result<UsbId> parse_usb_spec(const std::string& spec) {
+  UsbId id;
+  if (spec != "usb" && std::sscanf(spec.c_str(), "usb:%x:%x", &id.vid, &id.pid) != 2)
     return invalid_argument("sync box '" + spec + "': expected usb or usb:VID:PID (hex)");
   char name[64];
-  std::snprintf(name, sizeof name, "usb:%04x:%04x", vid, pid);
+  std::snprintf(name, sizeof name, "usb:%04x:%04x", id.vid, id.pid);
+  id.name = name;
+  return id;
+}
+
+// libusb's hotplug: a callback on the arrival of VID:PID, run from inside handle_events.
+class UsbArrival final : public DeviceArrival {
+ public:
+  explicit UsbArrival(libusb_context* ctx) : ctx_(ctx) {}
+  ~UsbArrival() override {
+    if (registered_) libusb_hotplug_deregister_callback(ctx_, handle_);
+    libusb_exit(ctx_);
+  }
+  bool start(const UsbId& id) {
+    registered_ = libusb_hotplug_register_callback(ctx_, LIBUSB_HOTPLUG_EVENT_DEVICE_ARRIVED, static_cast<libusb_hotplug_flag>(0),
+                                                   static_cast<int>(id.vid), static_cast<int>(id.pid), LIBUSB_HOTPLUG_MATCH_ANY,
+                                                   &UsbArrival::on_arrival, this, &handle_) == 0;
+    return registered_;
+  }
+  static int LIBUSB_CALL on_arrival(libusb_context*, libusb_device*, libusb_hotplug_event, void* self) {
+    static_cast<UsbArrival*>(self)->arrived_ = 1;
+    return 0;  // stay registered
+  }
+  bool wait(int timeout_ms) override {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+    for (auto now = std::chrono::steady_clock::now(); !arrived_ && now < end; now = std::chrono::steady_clock::now()) {
+      const auto left_us = std::chrono::duration_cast<std::chrono::microseconds>(end - now).count();
+      timeval tv{0, static_cast<suseconds_t>(std::min<long long>(left_us, 100'000))};
+      libusb_handle_events_timeout_completed(ctx_, &tv, &arrived_);
+    }
+    const bool arrived = arrived_ != 0;
+    arrived_ = 0;
+    return arrived;
+  }
+  bool hotplug() const override { return true; }
+
+ private:
+  libusb_context* ctx_;
+  libusb_hotplug_callback_handle handle_ = 0;
+  bool registered_ = false;
+  int arrived_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<DeviceArrival> watch_usb_arrivals(const std::string& spec) {
+  Result<UsbId> id = parse_usb_spec(spec);
+  if (!id || !libusb_has_capability(LIBUSB_CAP_HAS_HOTPLUG)) return nullptr;
+  libusb_context* ctx = nullptr;
+  if (libusb_init(&ctx) != 0) return nullptr;
+  auto watch = std::make_unique<UsbArrival>(ctx);
+  if (!watch->start(*id)) return nullptr;
+  return watch;
+}
+
+Result<std::unique_ptr<ByteTransport>> open_usb_transport(const std::string& spec) {
+  Result<UsbId> id = parse_usb_spec(spec);
+  if (!id) return id.status();
+  const unsigned vid = id->vid, pid = id->pid;
+  const char* name = id->name.c_str();
   libusb_context* ctx = nullptr;
   if (const int rc = libusb_init(&ctx); rc != 0) return usb_error(name, "libusb_init", rc);
   libusb_device** list = nullptr;
