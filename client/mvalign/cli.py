@@ -226,6 +226,34 @@ def cmd_dashboard(a) -> int:
     return 0
 
 
+def cmd_bridge(a) -> int:
+    """A studio's mocap stream to MocapFrames for mvalignd (one more of its inputs.endpoints)."""
+    import json
+    import signal
+    from mvalign.bridge.run import BridgeOptions, parse_joint_map, run_bridge
+    try:
+        joints = parse_joint_map(a.joints) if a.joints else None
+    except ValueError as e:
+        print(f"mvalign-client bridge: {e}", file=sys.stderr)
+        return 2
+    if a.kind == "lsl":
+        if not a.stream:
+            print("mvalign-client bridge lsl: give --stream NAME (the LSL stream's name)", file=sys.stderr)
+            return 2
+        from mvalign.bridge.lsl import LslSource
+        source = LslSource(a.stream)
+    else:  # argparse allows only the kinds above
+        return 2
+    stopping = []  # Ctrl-C or SIGTERM: stop, and say what was done
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, lambda *_: stopping.append(1))
+    o = BridgeOptions(a.publish, a.source or f"bridge-{a.kind}", joints, a.unit, a.rate, a.seconds or 0, a.frames or 0,
+                      a.lost_exit or 0, not a.zero_is_a_position)
+    summary = run_bridge(source, o, log=lambda m: print(m, file=sys.stderr), stop=lambda: bool(stopping))
+    print(json.dumps(summary))
+    return summary["exit_code"]
+
+
 def cmd_detect(a) -> int:
     """A video file to DIR/keypoints.csv, or live: frames from mvalign-capture to KeypointFrames."""
     import json
@@ -297,6 +325,20 @@ def main(argv=None) -> int:
     p.add_argument("--recording", type=pathlib.Path, help="show a recording instead of a live daemon")
     p.add_argument("--http-port", type=int, default=8765)
     p.set_defaults(run=cmd_dashboard)
+    p = sub.add_parser("bridge", help="a studio's mocap stream (LSL) to MocapFrames for mvalignd")
+    p.add_argument("kind", choices=["lsl"], help="the source: lsl (Lab Streaming Layer)")
+    p.add_argument("--stream", help="lsl: the stream's name")
+    p.add_argument("--publish", default="tcp://127.0.0.1:5640", help="bound endpoint of the MocapFrames (mvalignd's inputs.endpoints)")
+    p.add_argument("--joints", metavar="MAP", help="joint=point,... where the points' names are not joint names (r_shoulder=RSJC,...)")
+    p.add_argument("--unit", choices=["m", "cm", "mm"], help="the positions' unit, where the stream does not say")
+    p.add_argument("--rate", type=float, help="frames per second, where the stream's nominal rate is 0 (irregular)")
+    p.add_argument("--source", help="the Envelope source name (default bridge-KIND)")
+    p.add_argument("--seconds", type=float, help="stop after S seconds")
+    p.add_argument("--frames", type=int, help="stop after this many frames")
+    p.add_argument("--lost-exit", type=float, metavar="S", help="exit 1 when the stream has been gone S seconds (default: wait for it)")
+    p.add_argument("--zero-is-a-position", action="store_true", help="a point at exactly 0,0,0 is a position, not a lost marker")
+    p.set_defaults(run=cmd_bridge)
+
     p = sub.add_parser("detect", help="2D joints with MediaPipe Pose: a video file to keypoints.csv, or live frames to mvalignd")
     p.add_argument("video", nargs="?", type=pathlib.Path, help="a video file (then --out DIR)")
     p.add_argument("--out", type=pathlib.Path, help="folder for keypoints.csv (mvalign align --keypoints reads it)")

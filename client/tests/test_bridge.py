@@ -1,0 +1,266 @@
+"""Mocap bridges: a stream's channels as points, points as joints and markers, frame numbers from
+timestamps (unit tests on synthetic data), and LSL for real: outlets made here with pylsl, the
+bridge as a process, a subscriber that must see every frame in order with its joints and times."""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import mvalign
+from mvalign.bridge.frames import FrameMapper, FrameNumbers
+from mvalign.bridge.points import Channel, LayoutError, point_layout
+from mvalign.bridge.run import parse_joint_map
+from mvalign.joints import JOINT_ALIASES, JOINT_NAMES, normalise_joint_name
+from sim_tools import ROOT, free_port
+
+CLIENT = [sys.executable, "-m", "mvalign.cli"]
+
+
+def test_joint_aliases_are_the_cpp_ones():
+    cpp = (ROOT / "daemon" / "formats" / "joint_names.cpp").read_text()
+    rows = re.findall(r"\{Joint::k(\w+), \{([^}]*)\}\}", cpp)
+    assert len(rows) == 14
+    for enum, names in rows:
+        canonical = re.findall(r'"([^"]+)"', names)
+        assert JOINT_ALIASES[canonical[0]] == tuple(canonical), enum
+    assert normalise_joint_name("Subject1:Right_Shoulder") == "rightshoulder"
+
+
+def test_channels_become_points_with_their_unit():
+    labels = [f"{n}{sep}{a}" for n, sep in (("LASI", "_"), ("RSJC", "."), ("Head", " ")) for a in "XYZ"]
+    layout = point_layout([Channel(l, "millimeters") for l in labels] + [Channel("LASI_Residual", "mm"), Channel("Frame", "count")], "s")
+    assert layout.names == ["LASI", "RSJC", "Head"] and layout.residual.tolist() == [9, -1, -1] and layout.unused == ["Frame"]
+    sample = np.arange(11, dtype=float)
+    assert np.allclose(layout.positions_m(sample)[1], [0.003, 0.004, 0.005])
+    assert np.allclose(layout.residuals_m(sample), [0.009, -1, -1])
+    typed = point_layout([Channel("C7", "m", f"Position{a}") for a in "XYZ"], "s")
+    assert typed.names == ["C7"] and typed.scale_m == 1.0
+    assert point_layout([Channel(f"P_{a}") for a in "xyz"], "s", unit="cm").scale_m == 0.01
+
+
+@pytest.mark.parametrize("channels, unit, message", [
+    ([Channel(f"P_{a}") for a in "XYZ"], None, "stream 's': its channels state no unit: give --unit"),
+    ([Channel(f"P_{a}", "furlongs") for a in "XYZ"], None, "channel 0 ('P_X'): unit 'furlongs' is not a length"),
+    ([Channel("P_X", "mm"), Channel("P_Y", "mm")], None, "point 'P' has no z channel (x in channel 0, y in channel 1)"),
+    ([Channel(f"P_{a}", "mm") for a in "XYZ"] + [Channel("")], None, "channel 3 has no label"),
+    ([Channel("P_X", "mm"), Channel("P_X", "mm"), Channel("P_Z", "mm")], None, "channel 1 ('P_X'): a second x for point 'P'"),
+    ([Channel("EMG1", "uV")], None, "no channel is a point's x, y or z"),
+    ([Channel(f"P_{a}", "mm") for a in "XYZ"], "yd", "--unit yd: not one of m, cm, mm"),
+])
+def test_a_layout_that_cannot_be_read_is_named(channels, unit, message):
+    with pytest.raises(LayoutError, match=re.escape(message)):
+        point_layout(channels, "s", unit)
+
+
+def test_frame_numbers_absorb_jitter_count_gaps_and_restarts():
+    rng = np.random.default_rng(1)
+    n = FrameNumbers(100.0)
+    t = np.arange(1000) / 100.0 * (1 + 200e-6) + rng.uniform(-0.004, 0.004, 1000)  # 200 ppm fast, +-4 ms
+    keep = np.r_[0:300, 310:1000]                                                 # 10 samples lost
+    got = [n.next(x) for x in t[keep]]
+    assert got == keep.tolist() and n.skipped == 10 and n.restarts == 0
+    assert n.next(2.0) == 1000 and n.restarts == 1, "a clock that went back: on at +1"
+    with pytest.raises(ValueError, match="--rate"):
+        FrameNumbers(0.0)
+
+
+def _joint_channels():
+    names = ["RShoulder", "RElbow", "RWrist", "LShoulder", "LElbow", "LWrist", "RHip", "RKnee", "RAnkle", "LHip", "LKnee", "LAnkle",
+             "HeadCenter", "NECK", "LASI", "RASI"]
+    return names, [Channel(f"{n}_{a}", "mm") for n in names for a in "XYZ"]
+
+
+def test_points_map_to_joints_and_markers():
+    names, channels = _joint_channels()
+    layout = point_layout(channels, "studio")
+    m = FrameMapper(layout, "studio")
+    sample = np.arange(len(channels), dtype=float) + 1
+    sample[3:6] = np.nan        # RElbow lost
+    sample[42:45] = 0           # LASI sent as 0, 0, 0
+    f = m.frame(sample, 7, 100.0, 123, 0.004)
+    assert f.frame_number == 7 and f.device_t_ns == 123 and f.latency_s == 0.004 and f.subject == "studio"
+    assert np.allclose(f.joint_in_world_m[JOINT_NAMES.index("r_shoulder")], [0.001, 0.002, 0.003])
+    assert f.occluded.tolist() == [i == 1 for i in range(14)]
+    assert f.marker_names == ["LASI", "RASI"] and f.marker_occluded.tolist() == [True, False]
+    assert np.allclose(f.marker_in_world_m[1], sample[45:48] / 1000)
+    back = mvalign.decode(mvalign.encode(f, 0, 0, "bridge")).payload
+    assert back.marker_names == ["LASI", "RASI"] and back.occluded[1]
+    # the user's names for joints the aliases do not know
+    pig = point_layout([Channel(f"{n}_{a}", "mm") for n in ("LFHD", "RFHD", "C7") for a in "XYZ"], "pig")
+    with pytest.raises(ValueError, match="none of its points is a joint .*--joints"):
+        FrameMapper(pig, "pig")
+    mapped = FrameMapper(pig, "pig", parse_joint_map("head=LFHD, neck=C7"))
+    assert mapped.marker_names == ["RFHD"] and "r_shoulder" in mapped.missing_joints
+    with pytest.raises(ValueError, match="no point 'XX'"):
+        FrameMapper(pig, "pig", {"head": "XX"})
+    with pytest.raises(ValueError, match="'nose' is not a joint"):
+        FrameMapper(pig, "pig", {"nose": "C7"})
+    with pytest.raises(ValueError, match="is not joint=point"):
+        parse_joint_map("head")
+    with pytest.raises(ValueError, match="a sample of 3 channels, the stream has 9"):
+        mapped.frame(np.zeros(3), 0, 100.0, 0, 0)
+
+
+# ---- LSL for real ---------------------------------------------------------------------------
+
+pylsl = pytest.importorskip("pylsl", reason="pylsl not installed (pip install './client[lsl]')")
+
+
+def outlet(name, channels, rate, fmt="float32", source_id="test"):
+    info = pylsl.StreamInfo(name, "Mocap", len(channels), rate, fmt, source_id)
+    chans = info.desc().append_child("channels")
+    for c in channels:
+        ch = chans.append_child("channel")
+        ch.append_child_value("label", c.label)
+        ch.append_child_value("unit", c.unit)
+        ch.append_child_value("type", c.type or "Position")
+    return pylsl.StreamOutlet(info)
+
+
+class Bridge:
+    """mvalign-client bridge lsl as a process, with a subscriber to what it publishes."""
+
+    def __init__(self, stream, *args):
+        self.endpoint = f"tcp://127.0.0.1:{free_port()}"
+        self.proc = subprocess.Popen([*CLIENT, "bridge", "lsl", "--stream", stream, "--publish", self.endpoint, *args],
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.log = []
+        self._reader = threading.Thread(target=lambda: self.log.extend(iter(self.proc.stderr.readline, "")), daemon=True)
+        self._reader.start()
+        self.sub = mvalign.Subscriber(self.endpoint)
+        self.frames = []
+
+    def wait_log(self, text, timeout=20.0):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if any(text in line for line in self.log):
+                return
+            assert self.proc.poll() is None or any(text in line for line in self.log), "".join(self.log)
+            time.sleep(0.05)
+        raise AssertionError(f"bridge never said '{text}': {''.join(self.log)}")
+
+    def receive(self, until_count, timeout=20.0):
+        end = time.monotonic() + timeout
+        while len(self.frames) < until_count and time.monotonic() < end:
+            m = self.sub.receive(0.2)
+            if m is not None and isinstance(m.payload, mvalign.MocapFrame):
+                self.frames.append((m.header, m.payload))
+        return self.frames
+
+    def finish(self, timeout=30):
+        self.proc.send_signal(2)
+        out, _ = self.proc.communicate(timeout=timeout)
+        self.sub.close()
+        return json.loads(out.strip().splitlines()[-1]) if out.strip() else None
+
+
+def push(out, rows, stamps):
+    """In real time: each sample when its (irregular) timestamp comes, as a source sends."""
+    for r, t in zip(rows, stamps):
+        wait = t - pylsl.local_clock()
+        if wait > 0:
+            time.sleep(wait)
+        out.push_sample(r.tolist(), t)
+
+
+@pytest.mark.parametrize("rate", [100.0, 250.0])
+def test_lsl_stream_through_the_bridge_with_gaps_a_restart_and_jitter(rate):
+    names, channels = _joint_channels()
+    name = f"mvalign_test_{int(rate)}_{free_port()}"
+    rng = np.random.default_rng(int(rate))
+    n = int(rate * 3)
+    positions = rng.uniform(-2000, 2000, (20 * n, len(channels)))  # mm (rows for the time away too)
+    jitter = rng.uniform(-0.3, 0.3, n) / rate                    # irregular: +-30 % of a period
+    first = outlet(name, channels, rate)
+    bridge = Bridge(name)
+    try:
+        bridge.wait_log("points at")
+        time.sleep(0.5)                                            # the subscription reaches the bridge
+        base = pylsl.local_clock() + 0.01
+        stamps = base + np.arange(n) / rate + jitter
+        lost = set(range(100, 120))                                # never sent: a gap of 20 frames
+        sent = [i for i in range(n // 2) if i not in lost]
+        push(first, positions[sent], stamps[sent])
+        bridge.receive(len(sent))
+        del first                                                  # the outlet stops ...
+        bridge.wait_log("lost")
+        second = outlet(name, channels, rate)                      # ... and comes back
+        end = time.monotonic() + 20
+        while sum("points at" in l for l in bridge.log) < 2 and time.monotonic() < end:
+            time.sleep(0.05)
+        time.sleep(0.3)
+        # later than the last timestamp: the numbering counts the time the source was away
+        resumed = max(0, int(np.ceil((pylsl.local_clock() - base) * rate)) + 2)
+        rest = list(range(max(n // 2, resumed), max(n // 2, resumed) + n // 2))
+        stamps = base + np.arange(rest[-1] + 1) / rate + np.resize(jitter, rest[-1] + 1)
+        push(second, positions[rest], stamps[rest])
+        frames = bridge.receive(len(sent) + len(rest))
+        summary = bridge.finish()
+    finally:
+        if bridge.proc.poll() is None:
+            bridge.proc.kill()
+    got = [f for _, f in frames]
+    expected = sent + rest
+    assert len(got) == len(expected), (len(got), len(expected), "".join(bridge.log))
+    assert [f.frame_number for f in got] == expected, "one frame number per period: the gap and the restart leave theirs out"
+    for (header, f), i in zip(frames, expected):
+        np.testing.assert_allclose(f.joint_in_world_m, positions[i, :42].reshape(14, 3) / 1000, atol=1e-4)
+        np.testing.assert_allclose(f.marker_in_world_m, positions[i, 42:].reshape(2, 3) / 1000, atol=1e-4)
+        assert abs(f.device_t_ns - stamps[i] * 1e9) < 1e3 and f.rate_hz == rate and f.subject == name
+        assert header.clock == "host_monotonic" and 0 <= f.latency_s < 0.5
+        assert abs(header.t_ns - f.latency_s * 1e9 - stamps[i] * 1e9) < 2e6, "stamp - latency: the sample's host time (same machine)"
+    away = rest[0] - sent[-1] - 1
+    assert summary["published"] == len(expected) and summary["losses"] == 1 and summary["frames_skipped"] == 20 + away, summary
+    print(f"LSL {rate:g} Hz through the bridge: {len(got)} frames, latency p50 {summary['latency_ms_p50']} ms, "
+          f"p99 {summary['latency_ms_p99']} ms, CPU {summary['cpu_percent']} %")
+
+
+def run_bridge_expecting_exit(stream, *args, timeout=30):
+    p = subprocess.run([*CLIENT, "bridge", "lsl", "--stream", stream, "--publish", f"tcp://127.0.0.1:{free_port()}", *args],
+                       capture_output=True, text=True, timeout=timeout)
+    return p.returncode, p.stderr
+
+
+def test_a_stream_the_bridge_cannot_use_is_named_and_it_exits():
+    names, channels = _joint_channels()
+    short = outlet("mvalign_short", channels[:-1] + [Channel("")], 100.0)     # the description misses the last label
+    code, err = run_bridge_expecting_exit("mvalign_short")
+    assert code == 2 and "stream 'mvalign_short' channel 47 has no label" in err, err
+    emg = outlet("mvalign_emg", [Channel(f"P{i}_{a}", "mm") for i in range(3) for a in "XYZ"], 100.0)
+    code, err = run_bridge_expecting_exit("mvalign_emg")
+    assert code == 2 and "stream 'mvalign_emg': none of its points is a joint (P0, P1, P2)" in err, err
+    code, err = run_bridge_expecting_exit("mvalign_nobody", "--lost-exit", "2")
+    assert code == 1 and "no LSL stream named 'mvalign_nobody'" in err and "gone for 2 s: giving up" in err, err
+    del short, emg
+
+
+def test_nan_positions_are_occluded_and_a_vanished_outlet_is_waited_for_then_given_up():
+    names, channels = _joint_channels()
+    name = f"mvalign_nan_{free_port()}"
+    out = outlet(name, channels, 100.0)
+    bridge = Bridge(name, "--lost-exit", "3")
+    try:
+        bridge.wait_log("points at")
+        time.sleep(0.5)
+        rows = np.full((20, len(channels)), 500.0)
+        rows[5:10, 36:39] = np.nan                                  # the head lost for 5 frames
+        t0 = pylsl.local_clock()
+        push(out, rows, t0 + np.arange(20) / 100.0)
+        frames = bridge.receive(20)
+        del out
+        code = bridge.proc.wait(timeout=30)
+    finally:
+        if bridge.proc.poll() is None:
+            bridge.proc.kill()
+    head = JOINT_NAMES.index("head")
+    assert [f.occluded[head] for _, f in frames] == [5 <= i < 10 for i in range(20)]
+    assert not any(f.occluded[JOINT_NAMES.index("neck")] for _, f in frames)
+    assert code == 1 and any("lost" in l for l in bridge.log) and any("giving up" in l for l in bridge.log), "".join(bridge.log)
