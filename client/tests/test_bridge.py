@@ -19,7 +19,7 @@ from mvalign.bridge.frames import FrameMapper, FrameNumbers
 from mvalign.bridge.points import Channel, LayoutError, point_layout
 from mvalign.bridge.run import parse_joint_map
 from mvalign.joints import JOINT_ALIASES, JOINT_NAMES, normalise_joint_name
-from sim_tools import ROOT, free_port
+from sim_tools import ROOT, free_port, free_ports
 
 CLIENT = [sys.executable, "-m", "mvalign.cli"]
 
@@ -264,3 +264,54 @@ def test_nan_positions_are_occluded_and_a_vanished_outlet_is_waited_for_then_giv
     assert [f.occluded[head] for _, f in frames] == [5 <= i < 10 for i in range(20)]
     assert not any(f.occluded[JOINT_NAMES.index("neck")] for _, f in frames)
     assert code == 1 and any("lost" in l for l in bridge.log) and any("giving up" in l for l in bridge.log), "".join(bridge.log)
+
+
+def test_a_simulated_session_s_mocap_over_lsl_into_mvalignd(tmp_path, request):
+    """The studio path for mocap: a simulated session's mocap pushed as an LSL stream in real
+    time (joint centres, metres), mvalign-client bridge lsl -> mvalignd, beside the session's
+    keypoints replayed in real time: mvalignd aligns the live mocap like the simulator's own."""
+    from daemon_tools import Daemon, replay, synth
+    from test_daemon_e2e import errors
+    session = synth(tmp_path / "session", "--duration", "35")
+    recording = mvalign.Recording(session / "session.mcap")
+    mocap = list(recording.records((mvalign.topics.MOCAP,)))
+    frames = [r.message.payload for r in mocap]
+    # The replayer paces the keypoints from the first one (the camera starts a few seconds into
+    # the mocap): the mocap goes out on the same timeline, that much earlier.
+    video_lead_s = (next(recording.records((mvalign.topics.KEYPOINTS,))).log_time_ns - mocap[0].log_time_ns) * 1e-9
+    rate = frames[0].rate_hz
+    channels = [Channel(f"{j}_{a}", "meters") for j in JOINT_NAMES for a in "XYZ"]
+    name = f"mvalign_session_{free_port()}"
+    out = outlet(name, channels, rate, source_id="sim-session")
+    bridge = Bridge(name)
+    request.addfinalizer(lambda: bridge.proc.kill() if bridge.proc.poll() is None else None)
+    ports = dict(zip(("input", "results", "status", "preview", "control"), free_ports(5)))
+    d = Daemon(tmp_path, session / "camera.yml", f'inputs.endpoints=["tcp://127.0.0.1:{ports["input"]}", "{bridge.endpoint}"]', ports=ports)
+    request.addfinalizer(lambda: d.__exit__())
+    bridge.wait_log("points at")
+    d.pump(1.0)
+
+    t0 = pylsl.local_clock() + 0.05
+
+    def stream_mocap():
+        for f in frames:
+            t = t0 + f.frame_number / rate
+            wait = t - pylsl.local_clock()
+            if wait > 0:
+                time.sleep(wait)
+            out.push_sample(np.where(f.occluded[:, None], np.nan, f.joint_in_world_m).ravel().tolist(), t)
+    pusher = threading.Thread(target=stream_mocap)
+    pusher.start()
+    time.sleep(max(0.0, t0 + video_lead_s - pylsl.local_clock()))
+    report = replay(session / "session.mcap", d.input, "--speed", "1", topics="/keypoints")
+    pusher.join()
+    d.settle(timeout=60)
+    summary = bridge.finish()
+    assert summary["published"] == len(frames) and summary["frames_skipped"] == 0, summary
+    assert len(d.by_frame) == report["sent"]["/keypoints"]
+    spatial, temporal_ms, _ = errors(d.by_frame, session / "truth.csv")
+    streams = {s["name"]: s for s in d.statuses[-1].streams}
+    print(f"session mocap over LSL into mvalignd: {summary['published']} mocap frames (bridge latency p50 {summary['latency_ms_p50']} ms, "
+          f"p99 {summary['latency_ms_p99']} ms), spatial mean {spatial:.2f} px, temporal median {temporal_ms:.1f} ms")
+    assert streams["mocap"]["received"] == len(frames)
+    assert temporal_ms < 40 and spatial < 12
