@@ -242,6 +242,13 @@ def cmd_bridge(a) -> int:
             return 2
         from mvalign.bridge.lsl import LslSource
         source = LslSource(a.stream)
+    elif a.kind == "qtm":
+        if not a.host:
+            print("mvalign-client bridge qtm: give --host HOST[:PORT] (QTM's RT server, port 22223 by default)", file=sys.stderr)
+            return 2
+        from mvalign.bridge.qtm import QtmSource
+        host, _, port = a.host.partition(":")
+        source = QtmSource(host, int(port) if port else 22223)
     else:  # argparse allows only the kinds above
         return 2
     stopping = []  # Ctrl-C or SIGTERM: stop, and say what was done
@@ -325,9 +332,10 @@ def main(argv=None) -> int:
     p.add_argument("--recording", type=pathlib.Path, help="show a recording instead of a live daemon")
     p.add_argument("--http-port", type=int, default=8765)
     p.set_defaults(run=cmd_dashboard)
-    p = sub.add_parser("bridge", help="a studio's mocap stream (LSL) to MocapFrames for mvalignd")
-    p.add_argument("kind", choices=["lsl"], help="the source: lsl (Lab Streaming Layer)")
+    p = sub.add_parser("bridge", help="a studio's mocap stream (LSL, Qualisys QTM) to MocapFrames for mvalignd")
+    p.add_argument("kind", choices=["lsl", "qtm"], help="the source: lsl (Lab Streaming Layer), qtm (Qualisys Track Manager's RT server)")
     p.add_argument("--stream", help="lsl: the stream's name")
+    p.add_argument("--host", help="qtm: HOST[:PORT] of QTM's RT server (port 22223, little endian)")
     p.add_argument("--publish", default="tcp://127.0.0.1:5640", help="bound endpoint of the MocapFrames (mvalignd's inputs.endpoints)")
     p.add_argument("--joints", metavar="MAP", help="joint=point,... where the points' names are not joint names (r_shoulder=RSJC,...)")
     p.add_argument("--unit", choices=["m", "cm", "mm"], help="the positions' unit, where the stream does not say")

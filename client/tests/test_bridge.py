@@ -109,6 +109,60 @@ def test_points_map_to_joints_and_markers():
         mapped.frame(np.zeros(3), 0, 100.0, 0, 0)
 
 
+# ---- QTM: the real client library against a server that speaks the RT protocol ---------------
+
+def test_qtm_frames_through_the_bridge_with_losses_a_new_measurement_and_a_reconnect():
+    pytest.importorskip("qtm_rt", reason="qtm-rt not installed (pip install './client[qtm]')")
+    from qtm_test_server import QtmTestServer
+    names, _ = _joint_channels()
+    rng = np.random.default_rng(3)
+    rows = 2000
+    positions = rng.uniform(-1500, 1500, (rows, len(names), 3))
+    positions[:, names.index("LASI"), 0] = np.arange(rows)          # the row, to find each frame's truth
+    positions[40:50, names.index("HeadCenter")] = np.nan             # not identified for 10 frames
+    residuals = rng.uniform(0.1, 2.0, (rows, len(names)))
+    server = QtmTestServer(names, positions, residuals, 100.0, drop_rate=3)
+    bridge = Bridge(None, "--lost-exit", "2", kind=["qtm", "--host", f"127.0.0.1:{server.port}"])
+    try:
+        bridge.wait_log("points at")
+        bridge.receive(100)
+        server.lose(5)                                               # QTM skipped 5 frames
+        bridge.receive(200)
+        server.new_measurement()                                     # frame numbers from 1 again
+        bridge.receive(300)
+        server.drop_clients()                                        # the connection closes ...
+        bridge.wait_log("lost")
+        end = time.monotonic() + 20
+        while sum("points at" in l for l in bridge.log) < 2 and time.monotonic() < end:
+            time.sleep(0.05)                                         # ... and the bridge connects again
+        bridge.receive(len(bridge.frames) + 100)
+        server.close()                                               # QTM gone: given up after 2 s
+        code = bridge.proc.wait(timeout=30)
+        out = bridge.proc.stdout.read()
+    finally:
+        if bridge.proc.poll() is None:
+            bridge.proc.kill()
+        bridge.sub.close()
+    summary = json.loads(out.strip().splitlines()[-1])
+    frames = [f for _, f in bridge.frames]
+    numbers = [f.frame_number for f in frames]
+    assert code == 1 and any("giving up" in l for l in bridge.log), "".join(bridge.log)
+    assert len(frames) >= 400 and all(b > a for a, b in zip(numbers, numbers[1:])), "increasing through the new measurement and the reconnect"
+    assert summary["source_restarts"] == 1 and summary["frames_skipped"] >= 5 and summary["losses"] >= 1, summary
+    assert summary["qtm_drop_rate_max"] == 3
+    lasi, head = names.index("LASI") - 14, JOINT_NAMES.index("head")
+    for f in frames:
+        row = int(round(f.marker_in_world_m[lasi, 0] * 1000))
+        np.testing.assert_allclose(f.joint_in_world_m, positions[row, :14] / 1000 if not 40 <= row < 50 else
+                                   np.where(np.arange(14)[:, None] == head, 0, positions[row, :14] / 1000), atol=1e-4)
+        np.testing.assert_allclose(f.marker_residual_m, residuals[row, 14:] / 1000, atol=1e-6)
+        assert f.occluded[head] == (40 <= row < 50)
+        assert f.device_t_ns == (f.hardware_frame_number - 1) * 10_000_000 and f.rate_hz == 100.0
+    assert sum(frames[i + 1].hardware_frame_number < frames[i].hardware_frame_number for i in range(len(frames) - 1)) >= 1
+    print(f"QTM through the bridge: {len(frames)} frames, {summary['source_restarts']} restarts, {summary['frames_skipped']} skipped, "
+          f"latency p50 {summary['latency_ms_p50']} ms, p99 {summary['latency_ms_p99']} ms")
+
+
 # ---- LSL for real ---------------------------------------------------------------------------
 
 pylsl = pytest.importorskip("pylsl", reason="pylsl not installed (pip install './client[lsl]')")
@@ -126,11 +180,12 @@ def outlet(name, channels, rate, fmt="float32", source_id="test"):
 
 
 class Bridge:
-    """mvalign-client bridge lsl as a process, with a subscriber to what it publishes."""
+    """mvalign-client bridge lsl (or KIND ARGS ...) as a process, with a subscriber to what it publishes."""
 
-    def __init__(self, stream, *args):
+    def __init__(self, stream, *args, kind=None):
         self.endpoint = f"tcp://127.0.0.1:{free_port()}"
-        self.proc = subprocess.Popen([*CLIENT, "bridge", "lsl", "--stream", stream, "--publish", self.endpoint, *args],
+        source = kind or ["lsl", "--stream", stream]
+        self.proc = subprocess.Popen([*CLIENT, "bridge", *source, "--publish", self.endpoint, *args],
                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         self.log = []
         self._reader = threading.Thread(target=lambda: self.log.extend(iter(self.proc.stderr.readline, "")), daemon=True)
@@ -315,3 +370,17 @@ def test_a_simulated_session_s_mocap_over_lsl_into_mvalignd(tmp_path, request):
           f"p99 {summary['latency_ms_p99']} ms), spatial mean {spatial:.2f} px, temporal median {temporal_ms:.1f} ms")
     assert streams["mocap"]["received"] == len(frames)
     assert temporal_ms < 40 and spatial < 12
+
+
+def test_qtm_parameters_that_cannot_be_read_are_named():
+    from mvalign.bridge.qtm import parameters_of
+    from mvalign.bridge.run import SourceGone
+    labels, rate = parameters_of("<QTM_Parameters_Ver_1.25><General><Frequency>120</Frequency></General><The_3D>"
+                                 "<Label><Name>LASI</Name></Label><Label><Name>RASI</Name></Label></The_3D></QTM_Parameters_Ver_1.25>", "qtm:x")
+    assert labels == ["LASI", "RASI"] and rate == 120
+    with pytest.raises(SourceGone, match="qtm:x: its parameters are not XML"):
+        parameters_of("Parse error", "qtm:x")
+    with pytest.raises(SourceGone, match="no General/Frequency"):
+        parameters_of("<QTM_Parameters_Ver_1.25><The_3D/></QTM_Parameters_Ver_1.25>", "qtm:x")
+    p = subprocess.run([*CLIENT, "bridge", "qtm"], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2 and "give --host" in p.stderr

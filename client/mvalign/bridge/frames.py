@@ -46,6 +46,30 @@ class FrameNumbers:
         return self.number
 
 
+class SourceNumbers:
+    """The source's own frame numbers (QTM's), kept increasing for mvalignd: a number that goes
+    back (a new measurement started) continues at +1 and counts a restart; a jump forward is
+    frames the source lost (counted)."""
+
+    def __init__(self):
+        self.offset = 0
+        self.last = None
+        self.skipped = 0
+        self.restarts = 0
+
+    def next(self, source_number: int) -> int:
+        n = source_number + self.offset
+        if self.last is not None:
+            if n <= self.last:
+                self.restarts += 1
+                self.offset += self.last + 1 - n
+                n = self.last + 1
+            else:
+                self.skipped += n - self.last - 1
+        self.last = n
+        return n
+
+
 class FrameMapper:
     def __init__(self, layout: PointLayout, stream: str, overrides: dict | None = None, zero_is_occluded: bool = True):
         self.layout, self.stream, self.zero_is_occluded = layout, stream, zero_is_occluded
@@ -59,7 +83,7 @@ class FrameMapper:
         self.marker_names = [layout.names[i] for i in self.marker_points]
         self.missing_joints = [j for j in JOINT_NAMES if j not in joint_of]
 
-    def frame(self, sample, frame_number: int, rate_hz: float, device_t_ns: int, latency_s: float) -> MocapFrame:
+    def frame(self, sample, frame_number: int, rate_hz: float, device_t_ns: int, latency_s: float, hardware_frame_number: int = 0) -> MocapFrame:
         sample = np.asarray(sample)
         if sample.shape != (self.layout.channel_count,):
             raise ValueError(f"stream '{self.stream}': a sample of {sample.size} channels, the stream has {self.layout.channel_count}")
@@ -74,5 +98,5 @@ class FrameMapper:
         occluded = np.ones(JOINT_COUNT, bool)
         occluded[has] = lost[self.joint_points[has]]
         m = self.marker_points
-        return MocapFrame(frame_number, rate_hz, (0, 0, 0, 0, 0), device_t_ns, latency_s, 0, self.stream, joints, occluded,
+        return MocapFrame(frame_number, rate_hz, (0, 0, 0, 0, 0), device_t_ns, latency_s, hardware_frame_number, self.stream, joints, occluded,
                           p[m].astype(np.float32), self.layout.residuals_m(sample)[m].astype(np.float32), lost[m], list(self.marker_names))

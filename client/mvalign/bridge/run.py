@@ -15,7 +15,7 @@ from typing import Callable, Optional, Protocol
 
 import numpy as np
 
-from mvalign.bridge.frames import FrameMapper, FrameNumbers
+from mvalign.bridge.frames import FrameMapper, FrameNumbers, SourceNumbers
 from mvalign.bridge.points import Channel, LayoutError, point_layout
 from mvalign.publisher import Publisher
 
@@ -29,6 +29,7 @@ class Sample:
     values: np.ndarray
     source_t_s: float      # the source's timestamp, its clock [s]
     host_t_ns: int         # the same moment on this host's CLOCK_MONOTONIC [ns]
+    frame_number: Optional[int] = None  # the source's own (QTM's); None: numbered from the timestamps
 
 
 class Source(Protocol):
@@ -75,6 +76,7 @@ def run_bridge(source: Source, o: BridgeOptions, log: Callable[[str], None] = pr
               "losses": 0, "opens": 0, "bad_samples": 0, "exit_code": 0}
     latencies_ms: list = []
     numbers: Optional[FrameNumbers] = None
+    own_numbers = SourceNumbers()
     mapper: Optional[FrameMapper] = None
     rate = 0.0
     started, cpu0 = time.monotonic(), time.process_time()
@@ -126,10 +128,10 @@ def run_bridge(source: Source, o: BridgeOptions, log: Callable[[str], None] = pr
                 mapper, gone_since = None, time.monotonic()
                 continue
             for s in samples:
-                n = numbers.next(s.source_t_s)
+                n = numbers.next(s.source_t_s) if s.frame_number is None else own_numbers.next(s.frame_number)
                 t = time.monotonic_ns()
                 try:
-                    frame = mapper.frame(s.values, n, rate, int(round(s.source_t_s * 1e9)), (t - s.host_t_ns) * 1e-9)
+                    frame = mapper.frame(s.values, n, rate, int(round(s.source_t_s * 1e9)), (t - s.host_t_ns) * 1e-9, s.frame_number or 0)
                 except ValueError as e:
                     counts["bad_samples"] += 1
                     if counts["bad_samples"] <= 3:
@@ -142,8 +144,9 @@ def run_bridge(source: Source, o: BridgeOptions, log: Callable[[str], None] = pr
                     counts["dropped_by_publisher"] += 1
         source.close()
     wall = time.monotonic() - started
-    counts["frames_skipped"] = numbers.skipped if numbers else 0
-    counts["source_restarts"] = numbers.restarts if numbers else 0
+    counts["frames_skipped"] = (numbers.skipped if numbers else 0) + own_numbers.skipped
+    counts["source_restarts"] = (numbers.restarts if numbers else 0) + own_numbers.restarts
+    counts.update(getattr(source, "counters", lambda: {})())
     if latencies_ms:
         counts["latency_ms_p50"] = round(float(np.percentile(latencies_ms, 50)), 3)
         counts["latency_ms_p99"] = round(float(np.percentile(latencies_ms, 99)), 3)
