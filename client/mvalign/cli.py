@@ -226,16 +226,24 @@ def cmd_dashboard(a) -> int:
     return 0
 
 
+def _parsed_option(parse, text, command: str):
+    """parse(text) where the option was given (else None); a ValueError is the command's usage
+    error: said, and exit 2."""
+    if not text:
+        return None
+    try:
+        return parse(text)
+    except ValueError as e:
+        print(f"mvalign-client {command}: {e}", file=sys.stderr)
+        raise SystemExit(2) from None
+
+
 def cmd_bridge(a) -> int:
     """A studio's mocap stream to MocapFrames for mvalignd (one more of its inputs.endpoints)."""
     import json
     import signal
     from mvalign.bridge.run import BridgeOptions, parse_joint_map, run_bridge
-    try:
-        joints = parse_joint_map(a.joints) if a.joints else None
-    except ValueError as e:
-        print(f"mvalign-client bridge: {e}", file=sys.stderr)
-        return 2
+    joints = _parsed_option(parse_joint_map, a.joints, "bridge")
     if a.kind == "lsl":
         if not a.stream:
             print("mvalign-client bridge lsl: give --stream NAME (the LSL stream's name)", file=sys.stderr)
@@ -268,11 +276,7 @@ def cmd_detect(a) -> int:
     from mvalign.detect.files import VideoError, detect_file
     from mvalign.detect.led import parse_led_region
     from mvalign.detect.live import run_live
-    try:
-        led_region = parse_led_region(a.led_region) if a.led_region else None
-    except ValueError as e:
-        print(f"mvalign-client detect: {e}", file=sys.stderr)
-        return 2
+    led_region = _parsed_option(parse_led_region, a.led_region, "detect")
     if (a.video is None) == (a.subscribe is None):
         print("mvalign-client detect: give a VIDEO file (with --out DIR) or --subscribe ENDPOINT (with --publish ENDPOINT)", file=sys.stderr)
         return 2
