@@ -48,6 +48,8 @@ def test_mocap_round_trip():
     assert back.occluded.tolist() == want.occluded.tolist()
     np.testing.assert_allclose(back.joint_in_world_m[~want.occluded], want.joint_in_world_m[~want.occluded])
     assert back.marker_occluded.tolist() == [False, True]
+    np.testing.assert_allclose(back.marker_in_world_m, want.marker_in_world_m)
+    np.testing.assert_allclose(back.marker_residual_m, want.marker_residual_m)
 
 
 def test_keypoints_round_trip():

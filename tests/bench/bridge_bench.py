@@ -49,7 +49,7 @@ def cpu_s(pid: int) -> float:
 def outlet(name: str, rate: float):
     info = pylsl.StreamInfo(name, "Mocap", 3 * (len(JOINTS) + len(PIG)), rate, "float32", name)
     chans = info.desc().append_child("channels")
-    for p in JOINTS + tuple(PIG):
+    for p in JOINTS + PIG:
         for a in "XYZ":
             ch = chans.append_child("channel")
             ch.append_child_value("label", f"{p}_{a}")
