@@ -266,6 +266,9 @@ def test_lsl_stream_through_the_bridge_with_gaps_a_restart_and_jitter(rate):
     expected = sent + rest
     assert len(got) == len(expected), (len(got), len(expected), "".join(bridge.log))
     assert [f.frame_number for f in got] == expected, "one frame number per period: the gap and the restart leave theirs out"
+    named = [k for k, f in enumerate(got) if f.marker_names]
+    assert named[0] == 0 and all(got[k].marker_names == ["LASI", "RASI"] for k in named), "names with the first frame, then now and then"
+    assert len(named) >= 3 and len(named) < len(got) / 20, "about once a second, and after the outlet came back"
     for (header, f), i in zip(frames, expected):
         np.testing.assert_allclose(f.joint_in_world_m, positions[i, :42].reshape(14, 3) / 1000, atol=1e-4)
         np.testing.assert_allclose(f.marker_in_world_m, positions[i, 42:].reshape(2, 3) / 1000, atol=1e-4)

@@ -5,7 +5,10 @@ A source gives its channels and nominal rate when opened, then samples: values, 
 timestamp [s, its clock] and that moment on this host's CLOCK_MONOTONIC [ns] (its clock model).
 Each frame goes out stamped with its publish time, carrying in latency_s how long after its
 sample that was, so that stamp - latency is the sample's host time (what mvalignd's sync box
-clock matches mocap frames by)."""
+clock matches mocap frames by). The marker names go with the first frame after the source opens
+and then once a second (the schema lets them be sent only when they change; once a second, a
+subscriber that joins late or a recording read from the middle learns them soon): strings in
+every frame were most of the bridge's CPU."""
 
 from __future__ import annotations
 
@@ -18,6 +21,9 @@ import numpy as np
 from mvalign.bridge.frames import FrameMapper, FrameNumbers, SourceNumbers
 from mvalign.bridge.points import Channel, LayoutError, point_layout
 from mvalign.publisher import Publisher
+
+
+NAMES_EVERY_S = 1.0
 
 
 class SourceGone(Exception):
@@ -82,6 +88,7 @@ def run_bridge(source: Source, o: BridgeOptions, log: Callable[[str], None] = pr
     started, cpu0 = time.monotonic(), time.process_time()
     gone_since: Optional[float] = started
     last_problem = ""
+    names_sent_at = -1e9  # when the marker names last went out [s, monotonic]
     with Publisher(o.publish, o.source_name) as pub:
         while not stop():
             now = time.monotonic()
@@ -115,7 +122,7 @@ def run_bridge(source: Source, o: BridgeOptions, log: Callable[[str], None] = pr
                         counts["exit_code"] = 2
                         break
                 counts["opens"] += 1
-                gone_since, last_problem = None, ""
+                gone_since, last_problem, names_sent_at = None, "", -1e9
                 log(f"mvalign-client bridge: {source.name}: {len(layout.names)} points at {rate:g} Hz, joints "
                     f"{14 - len(mapper.missing_joints)}/14" + (f" (none for {', '.join(mapper.missing_joints)})" if mapper.missing_joints else "")
                     + f", {len(mapper.marker_names)} markers" + (f"; channels ignored: {', '.join(layout.unused[:6])}" if layout.unused else ""))
@@ -137,6 +144,10 @@ def run_bridge(source: Source, o: BridgeOptions, log: Callable[[str], None] = pr
                     if counts["bad_samples"] <= 3:
                         log(f"mvalign-client bridge: {e}")
                     continue
+                if t * 1e-9 - names_sent_at < NAMES_EVERY_S:
+                    frame.marker_names = []
+                else:
+                    names_sent_at = t * 1e-9
                 if pub.publish(frame, t_ns=t):
                     counts["published"] += 1
                     latencies_ms.append((t - s.host_t_ns) * 1e-6)
