@@ -105,8 +105,8 @@ class QtmSource:
 
     def close(self) -> None:
         connection, self._connection = self._connection, None
-        if connection is not None and connection.has_transport():
-            connection.disconnect()
+        if connection is not None:  # asyncio transports belong to their loop's thread
+            self._loop.call_soon_threadsafe(lambda: connection.disconnect() if connection.has_transport() else None)
         while not self._samples.empty():
             self._samples.get_nowait()
 
