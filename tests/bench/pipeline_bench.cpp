@@ -8,7 +8,10 @@
 //             performer at the true warp, the CPM-like detections of another, 10 seeded sessions;
 //             judged by how far the projected mocap (with the per-frame offset) lands from the
 //             video performer's true joints
-// Usage: mvalign_bench [pipeline|dtw|clean|ctw|camera|all] | dtw-file PATH. Single-threaded by construction.
+//   led       the sync box LED code reader (mvalignd runs it on every keypoint frame that carries
+//             an LED level): a region without the code (a full search of the code's 32767 phases
+//             every 30 frames) and one with it (read once, then held)
+// Usage: mvalign_bench [pipeline|dtw|clean|ctw|camera|led|all] | dtw-file PATH. Single-threaded by construction.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -18,6 +21,7 @@
 #include <string>
 
 #include "align/clean/keypoint_cleaner.hpp"
+#include "align/online/led_code_reader.hpp"
 #include "align/pipeline/offline_aligner.hpp"
 #include "align/temporal/dtw.hpp"
 #include "sim/camera/observe.hpp"
@@ -181,6 +185,26 @@ void bench_clean() {
   std::printf("clean     Kalman + RTS, 9000 frames x 14 joints: %.2f ms\n", 1e3 * seconds_since(t0) / reps);
 }
 
+void bench_led() {
+  std::mt19937 rng(1);
+  std::normal_distribution<float> noise(0.f, 5.f);
+  std::bernoulli_distribution coin(0.5);
+  constexpr int kFrames = 3000;
+  const LedCodeReaderOptions o;
+  LedCodeReader flicker(o), code(o);
+  auto t0 = Clock::now();
+  for (int f = 0; f < kFrames; ++f) flicker.feed(f, (coin(rng) ? 150.f : 60.f) + noise(rng));
+  const double flicker_s = seconds_since(t0);
+  t0 = Clock::now();
+  for (int f = 0; f < kFrames; ++f) code.feed(f, (led_code_bit(f + 777) ? 150.f : 60.f) + noise(rng));
+  const double code_s = seconds_since(t0);
+  // searches: every 8 frames from min_frames until the window is full, then every 30
+  const int searches = (o.window_frames - o.min_frames) / 8 + 1 + (kFrames - o.window_frames) / 30;
+  std::printf("led       LED code reader, %d frames: no code %.3f ms a frame (%d searches, %.2f ms each); the code (%s) %.4f ms a frame\n",
+              kFrames, 1e3 * flicker_s / kFrames, searches, 1e3 * flicker_s / searches, code.phase() ? "read" : "NOT read",
+              1e3 * code_s / kFrames);
+}
+
 }  // namespace
 
 // Mean distance [px] of the projected mocap joints, shifted by each frame's median offset to the
@@ -272,6 +296,7 @@ int main(int argc, char** argv) {
   if (what == "clean" || what == "all") bench_clean();
   if (what == "ctw" || what == "all") bench_ctw();
   if (what == "camera" || what == "all") bench_camera();
+  if (what == "led" || what == "all") bench_led();
   if (what == "dtw-file" && argc > 2) bench_dtw_file(argv[2]);
   return 0;
 }
