@@ -90,7 +90,7 @@ TEST(CounterVote, TakesTheOffsetMostStampsAgreeOnAndNoneWhenTheLatencyIsHalfAPer
   CounterVote between;
   for (std::int64_t f = 0; f < 200; ++f) between.vote(f, f + 241.5 + jitter(rng));
   EXPECT_LT(between.votes(), 200u);
-  EXPECT_FALSE(between.offset() && between.share() < 0.9) << "split votes never hold";
+  EXPECT_FALSE(between.offset()) << "stamps half-way between edges: split or no votes, never an offset";
   EXPECT_GT(between.off_edge(), 100u);
 }
 
