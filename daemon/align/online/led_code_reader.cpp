@@ -29,11 +29,16 @@ const std::array<std::uint8_t, kLedCodePeriod>& code_bits() {
   return bits;
 }
 
-double agreement_at(const std::vector<std::pair<std::int64_t, int>>& bits, std::int64_t phase) {
+// Frames whose bit is the code's at pulse frame + phase; `bits` hold frames modulo the period
+// and phase is in [0, period).
+int agreeing(const std::vector<std::pair<std::int64_t, int>>& bits, std::int64_t phase) {
   const auto& code = code_bits();
   int agree = 0;
-  for (const auto& [frame, bit] : bits) agree += code[static_cast<std::size_t>((frame + phase) % kLedCodePeriod)] == bit;
-  return static_cast<double>(agree) / static_cast<double>(bits.size());
+  for (const auto& [residue, bit] : bits) {
+    const std::int64_t at = residue + phase;
+    agree += code[static_cast<std::size_t>(at < kLedCodePeriod ? at : at - kLedCodePeriod)] == bit;
+  }
+  return agree;
 }
 }  // namespace
 
@@ -101,32 +106,26 @@ std::vector<std::pair<std::int64_t, int>> LedCodeReader::bits() const {
 
 void LedCodeReader::read() {
   since_read_ = 0;
-  const std::vector<std::pair<std::int64_t, int>> b = bits();
-  if (b.empty()) {
+  std::vector<std::pair<std::int64_t, int>> residues = bits();
+  if (residues.empty()) {
     agreement_ = 0;
     return;
   }
+  for (auto& r : residues) r.first %= kLedCodePeriod;
+  const double n = static_cast<double>(residues.size());
   if (phase_) {
-    agreement_ = agreement_at(b, *phase_);
+    agreement_ = agreeing(residues, *phase_) / n;
     if (agreement_ >= options_.min_agreement) return;
     phase_.reset();  // the window no longer agrees: search again, now
   }
-  // Every phase (32767 x the window: a few ms), on the frames' residues.
-  const auto& code = code_bits();
-  std::vector<std::pair<std::int64_t, int>> residues(b);
-  for (auto& r : residues) r.first %= kLedCodePeriod;
+  // Every phase (32767 x the window: 5 ms at 120 frames).
   int best = 0, runner_up = 0;
   std::int64_t best_phase = 0;
   for (std::int64_t phase = 0; phase < kLedCodePeriod; ++phase) {
-    int agree = 0;
-    for (const auto& [residue, bit] : residues) {
-      const std::int64_t at = residue + phase;
-      agree += code[static_cast<std::size_t>(at < kLedCodePeriod ? at : at - kLedCodePeriod)] == bit;
-    }
+    const int agree = agreeing(residues, phase);
     if (agree > best) runner_up = best, best = agree, best_phase = phase;
     else if (agree > runner_up) runner_up = agree;
   }
-  const double n = static_cast<double>(b.size());
   agreement_ = best / n;
   if (agreement_ >= options_.min_agreement && (best - runner_up) / n >= options_.min_margin) {
     phase_ = best_phase;
