@@ -257,6 +257,13 @@ def cmd_bridge(a) -> int:
         from mvalign.bridge.qtm import QtmSource
         host, _, port = a.host.partition(":")
         source = QtmSource(host, int(port) if port else 22223)
+    elif a.kind == "natnet":
+        if not a.host:
+            print("mvalign-client bridge natnet: give --host HOST[:PORT] (Motive's NatNet command port, 1510 by default)", file=sys.stderr)
+            return 2
+        from mvalign.bridge.natnet import NatNetSource
+        host, _, port = a.host.partition(":")
+        source = NatNetSource(host, int(port) if port else 1510, bones=a.bones)
     else:  # argparse allows only the kinds above
         return 2
     stopping = []  # Ctrl-C or SIGTERM: stop, and say what was done
@@ -336,10 +343,14 @@ def main(argv=None) -> int:
     p.add_argument("--recording", type=pathlib.Path, help="show a recording instead of a live daemon")
     p.add_argument("--http-port", type=int, default=8765)
     p.set_defaults(run=cmd_dashboard)
-    p = sub.add_parser("bridge", help="a studio's mocap stream (LSL, Qualisys QTM) to MocapFrames for mvalignd")
-    p.add_argument("kind", choices=["lsl", "qtm"], help="the source: lsl (Lab Streaming Layer), qtm (Qualisys Track Manager's RT server)")
+    p = sub.add_parser("bridge", help="a studio's mocap stream (LSL, Qualisys QTM, OptiTrack NatNet) to MocapFrames for mvalignd")
+    p.add_argument("kind", choices=["lsl", "qtm", "natnet"],
+                   help="the source: lsl (Lab Streaming Layer), qtm (Qualisys Track Manager's RT server), natnet (OptiTrack Motive, unicast)")
     p.add_argument("--stream", help="lsl: the stream's name")
-    p.add_argument("--host", help="qtm: HOST[:PORT] of QTM's RT server (port 22223, little endian)")
+    p.add_argument("--host", help="qtm: HOST[:PORT] of QTM's RT server (port 22223, little endian); "
+                                  "natnet: HOST[:PORT] of Motive's command port (1510)")
+    p.add_argument("--bones", choices=["auto", "local", "global"], default="auto",
+                   help="natnet: Motive's skeleton coordinates (default: found from the first frame)")
     p.add_argument("--publish", default="tcp://127.0.0.1:5640", help="bound endpoint of the MocapFrames (mvalignd's inputs.endpoints)")
     p.add_argument("--joints", metavar="MAP", help="joint=point,... where the points' names are not joint names (r_shoulder=RSJC,...)")
     p.add_argument("--unit", choices=["m", "cm", "mm"], help="the positions' unit, where the stream does not say")

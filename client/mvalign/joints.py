@@ -21,17 +21,17 @@ BONES = tuple(
 # Source names of each joint (skeleton segments, joint-centre labels), first present wins: the
 # C++ table (daemon/formats/joint_names.cpp), which tests/test_bridge.py keeps this equal to.
 JOINT_ALIASES = {
-    "r_shoulder": ("r_shoulder", "RightArm", "UpperArm_R", "RightUpperArm", "R_UpperArm", "RShoulder", "RightShoulder", "Shoulder_R", "RSJC"),
-    "r_elbow": ("r_elbow", "RightForeArm", "LowerArm_R", "RightLowerArm", "R_Forearm", "RightElbow", "RElbow", "Elbow_R", "REJC"),
+    "r_shoulder": ("r_shoulder", "RightArm", "UpperArm_R", "RightUpperArm", "R_UpperArm", "RUArm", "RShldr", "RShoulder", "RightShoulder", "Shoulder_R", "RSJC"),
+    "r_elbow": ("r_elbow", "RightForeArm", "LowerArm_R", "RightLowerArm", "R_Forearm", "RFArm", "RightElbow", "RElbow", "Elbow_R", "REJC"),
     "r_wrist": ("r_wrist", "RightHand", "Hand_R", "RightWrist", "RWrist", "R_Hand", "Wrist_R", "RWJC"),
-    "l_shoulder": ("l_shoulder", "LeftArm", "UpperArm_L", "LeftUpperArm", "L_UpperArm", "LShoulder", "LeftShoulder", "Shoulder_L", "LSJC"),
-    "l_elbow": ("l_elbow", "LeftForeArm", "LowerArm_L", "LeftLowerArm", "L_Forearm", "LeftElbow", "LElbow", "Elbow_L", "LEJC"),
+    "l_shoulder": ("l_shoulder", "LeftArm", "UpperArm_L", "LeftUpperArm", "L_UpperArm", "LUArm", "LShldr", "LShoulder", "LeftShoulder", "Shoulder_L", "LSJC"),
+    "l_elbow": ("l_elbow", "LeftForeArm", "LowerArm_L", "LeftLowerArm", "L_Forearm", "LFArm", "LeftElbow", "LElbow", "Elbow_L", "LEJC"),
     "l_wrist": ("l_wrist", "LeftHand", "Hand_L", "LeftWrist", "LWrist", "L_Hand", "Wrist_L", "LWJC"),
     "r_hip": ("r_hip", "RightUpLeg", "UpperLeg_R", "RightThigh", "RightHip", "RHip", "Thigh_R", "R_Thigh", "RHJC"),
-    "r_knee": ("r_knee", "RightLeg", "LowerLeg_R", "RightShin", "RightKnee", "RKnee", "R_Calf", "Knee_R", "RKJC"),
+    "r_knee": ("r_knee", "RightLeg", "LowerLeg_R", "RightShin", "RShin", "RightKnee", "RKnee", "R_Calf", "Knee_R", "RKJC"),
     "r_ankle": ("r_ankle", "RightFoot", "Foot_R", "RightAnkle", "RAnkle", "Ankle_R", "R_Foot", "RAJC"),
     "l_hip": ("l_hip", "LeftUpLeg", "UpperLeg_L", "LeftThigh", "LeftHip", "LHip", "Thigh_L", "L_Thigh", "LHJC"),
-    "l_knee": ("l_knee", "LeftLeg", "LowerLeg_L", "LeftShin", "LeftKnee", "LKnee", "L_Calf", "Knee_L", "LKJC"),
+    "l_knee": ("l_knee", "LeftLeg", "LowerLeg_L", "LeftShin", "LShin", "LeftKnee", "LKnee", "L_Calf", "Knee_L", "LKJC"),
     "l_ankle": ("l_ankle", "LeftFoot", "Foot_L", "LeftAnkle", "LAnkle", "Ankle_L", "L_Foot", "LAJC"),
     "head": ("head", "HeadCenter", "Head_Center", "Nose"),
     "neck": ("neck", "LowerNeck", "Neck1"),

@@ -19,9 +19,9 @@ from mvalign.bridge.frames import FrameMapper, FrameNumbers
 from mvalign.bridge.points import Channel, LayoutError, point_layout
 from mvalign.bridge.run import parse_joint_map
 from mvalign.joints import JOINT_ALIASES, JOINT_NAMES, normalise_joint_name
+from bridge_tools import CLIENT, Bridge
 from sim_tools import ROOT, free_port, free_ports
 
-CLIENT = [sys.executable, "-m", "mvalign.cli"]
 
 
 def test_joint_aliases_are_the_cpp_ones():
@@ -177,44 +177,6 @@ def outlet(name, channels, rate, fmt="float32", source_id="test"):
         ch.append_child_value("unit", c.unit)
         ch.append_child_value("type", c.type or "Position")
     return pylsl.StreamOutlet(info)
-
-
-class Bridge:
-    """mvalign-client bridge lsl (or KIND ARGS ...) as a process, with a subscriber to what it publishes."""
-
-    def __init__(self, stream, *args, kind=None):
-        self.endpoint = f"tcp://127.0.0.1:{free_port()}"
-        source = kind or ["lsl", "--stream", stream]
-        self.proc = subprocess.Popen([*CLIENT, "bridge", *source, "--publish", self.endpoint, *args],
-                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        self.log = []
-        self._reader = threading.Thread(target=lambda: self.log.extend(iter(self.proc.stderr.readline, "")), daemon=True)
-        self._reader.start()
-        self.sub = mvalign.Subscriber(self.endpoint)
-        self.frames = []
-
-    def wait_log(self, text, timeout=20.0):
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            if any(text in line for line in self.log):
-                return
-            assert self.proc.poll() is None or any(text in line for line in self.log), "".join(self.log)
-            time.sleep(0.05)
-        raise AssertionError(f"bridge never said '{text}': {''.join(self.log)}")
-
-    def receive(self, until_count, timeout=20.0):
-        end = time.monotonic() + timeout
-        while len(self.frames) < until_count and time.monotonic() < end:
-            m = self.sub.receive(0.2)
-            if m is not None and isinstance(m.payload, mvalign.MocapFrame):
-                self.frames.append((m.header, m.payload))
-        return self.frames
-
-    def finish(self, timeout=30):
-        self.proc.send_signal(2)
-        out, _ = self.proc.communicate(timeout=timeout)
-        self.sub.close()
-        return json.loads(out.strip().splitlines()[-1]) if out.strip() else None
 
 
 def push(out, rows, stamps):

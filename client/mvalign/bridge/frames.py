@@ -83,7 +83,8 @@ class FrameMapper:
         self.marker_names = [layout.names[i] for i in self.marker_points]
         self.missing_joints = [j for j in JOINT_NAMES if j not in joint_of]
 
-    def frame(self, sample, frame_number: int, rate_hz: float, device_t_ns: int, latency_s: float, hardware_frame_number: int = 0) -> MocapFrame:
+    def frame(self, sample, frame_number: int, rate_hz: float, device_t_ns: int, latency_s: float, hardware_frame_number: int = 0,
+              timecode: tuple = (0, 0, 0, 0, 0)) -> MocapFrame:
         sample = np.asarray(sample)
         if sample.shape != (self.layout.channel_count,):
             raise ValueError(f"stream '{self.stream}': a sample of {sample.size} channels, the stream has {self.layout.channel_count}")
@@ -98,5 +99,5 @@ class FrameMapper:
         occluded = np.ones(JOINT_COUNT, bool)
         occluded[has] = lost[self.joint_points[has]]
         m = self.marker_points
-        return MocapFrame(frame_number, rate_hz, (0, 0, 0, 0, 0), device_t_ns, latency_s, hardware_frame_number, self.stream, joints, occluded,
+        return MocapFrame(frame_number, rate_hz, tuple(timecode), device_t_ns, latency_s, hardware_frame_number, self.stream, joints, occluded,
                           p[m].astype(np.float32), self.layout.residuals_m(sample)[m].astype(np.float32), lost[m], list(self.marker_names))

@@ -35,11 +35,14 @@ class Sample:
     values: np.ndarray
     source_t_s: float      # the source's timestamp, its clock [s]
     host_t_ns: int         # the same moment on this host's CLOCK_MONOTONIC [ns]
-    frame_number: Optional[int] = None  # the source's own (QTM's); None: numbered from the timestamps
+    frame_number: Optional[int] = None  # the source's own (QTM's, NatNet's); None: numbered from the timestamps
+    timecode: tuple = (0, 0, 0, 0, 0)   # SMPTE (hours, minutes, seconds, frames, subframe) where the source has one
 
 
 class Source(Protocol):
     name: str
+    # optional: default_joints, {joint: point} the source knows better than the joint aliases
+    # (the user's --joints win over it)
 
     def open(self) -> tuple:  # (channels: list[Channel], nominal rate [Hz]); raises SourceGone
         ...
@@ -98,7 +101,8 @@ def run_bridge(source: Source, o: BridgeOptions, log: Callable[[str], None] = pr
                 try:
                     channels, nominal = source.open()
                     layout = point_layout(channels, source.name, o.unit)
-                    mapper = FrameMapper(layout, source.name, o.joints, o.zero_is_occluded)
+                    joints = {**getattr(source, "default_joints", {}), **(o.joints or {})}
+                    mapper = FrameMapper(layout, source.name, joints, o.zero_is_occluded)
                 except SourceGone as e:
                     if str(e) != last_problem:
                         log(f"mvalign-client bridge: {e} (waiting for it)")
@@ -138,7 +142,8 @@ def run_bridge(source: Source, o: BridgeOptions, log: Callable[[str], None] = pr
                 n = numbers.next(s.source_t_s) if s.frame_number is None else own_numbers.next(s.frame_number)
                 t = time.monotonic_ns()
                 try:
-                    frame = mapper.frame(s.values, n, rate, int(round(s.source_t_s * 1e9)), (t - s.host_t_ns) * 1e-9, s.frame_number or 0)
+                    frame = mapper.frame(s.values, n, rate, int(round(s.source_t_s * 1e9)), (t - s.host_t_ns) * 1e-9, s.frame_number or 0,
+                                         s.timecode)
                 except ValueError as e:
                     counts["bad_samples"] += 1
                     if counts["bad_samples"] <= 3:
