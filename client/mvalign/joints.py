@@ -67,3 +67,17 @@ def assign_joints(names: list, overrides: dict | None = None) -> dict:
                 out[joint] = i
                 break
     return out
+
+
+# The Plug-in-Gait markers mvalignd computes joint centres from (daemon/formats/plugin_gait.cpp
+# kRequired, which tests/test_bridge.py keeps this equal to), and LPSI + RPSI or SACR behind the
+# pelvis: a bridge may send these alone.
+PLUGIN_GAIT_MARKERS = ("LASI", "RASI", "LTHI", "RTHI", "LKNE", "RKNE", "LTIB", "RTIB", "LANK", "RANK", "LSHO", "RSHO",
+                       "LELB", "RELB", "LWRA", "LWRB", "RWRA", "RWRB", "LFHD", "RFHD", "LBHD", "RBHD", "C7", "CLAV")
+
+
+def has_plugin_gait_markers(names: list) -> bool:
+    have = {normalise_joint_name(n) for n in names}
+    if not all(normalise_joint_name(m) in have for m in PLUGIN_GAIT_MARKERS):
+        return False
+    return {"lpsi", "rpsi"} <= have or "sacr" in have

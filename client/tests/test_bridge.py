@@ -18,7 +18,7 @@ import mvalign
 from mvalign.bridge.frames import FrameMapper, FrameNumbers
 from mvalign.bridge.points import Channel, LayoutError, point_layout
 from mvalign.bridge.run import parse_joint_map
-from mvalign.joints import JOINT_ALIASES, JOINT_NAMES, normalise_joint_name
+from mvalign.joints import JOINT_ALIASES, JOINT_NAMES, PLUGIN_GAIT_MARKERS, has_plugin_gait_markers, normalise_joint_name
 from bridge_tools import CLIENT, Bridge
 from sim_tools import ROOT, free_port, free_ports
 
@@ -32,6 +32,16 @@ def test_joint_aliases_are_the_cpp_ones():
         canonical = re.findall(r'"([^"]+)"', names)
         assert JOINT_ALIASES[canonical[0]] == tuple(canonical), enum
     assert normalise_joint_name("Subject1:Right_Shoulder") == "rightshoulder"
+
+
+def test_plugin_gait_markers_are_the_cpp_ones():
+    cpp = (ROOT / "daemon" / "formats" / "plugin_gait.cpp").read_text()
+    required = re.search(r"kRequired\[\] = \{([^}]*)\}", cpp).group(1)
+    assert tuple(re.findall(r'"([^"]+)"', required)) == PLUGIN_GAIT_MARKERS
+    names = [f"Subj:{m}" for m in PLUGIN_GAIT_MARKERS]
+    assert not has_plugin_gait_markers(names), "no marker behind the pelvis"
+    assert has_plugin_gait_markers(names + ["Subj:SACR"]) and has_plugin_gait_markers(names + ["LPSI", "RPSI"])
+    assert not has_plugin_gait_markers(names[1:] + ["SACR"])
 
 
 def test_channels_become_points_with_their_unit():
@@ -284,6 +294,47 @@ def test_nan_positions_are_occluded_and_a_vanished_outlet_is_waited_for_then_giv
     assert [f.occluded[head] for _, f in frames] == [5 <= i < 10 for i in range(20)]
     assert not any(f.occluded[JOINT_NAMES.index("neck")] for _, f in frames)
     assert code == 1 and any("lost" in l for l in bridge.log) and any("giving up" in l for l in bridge.log), "".join(bridge.log)
+
+
+# A standing Plug-in-Gait subject [mm], facing -y, up +z (tests/unit/plugin_gait_test.cpp's).
+STANDING_PIG_MM = {
+    "LASI": (120, -100, 1000), "RASI": (-120, -100, 1000), "LPSI": (50, 60, 1030), "RPSI": (-50, 60, 1030),
+    "LTHI": (150, -30, 750), "RTHI": (-150, -30, 750), "LKNE": (140, -20, 520), "RKNE": (-140, -20, 520),
+    "LTIB": (130, -10, 300), "RTIB": (-130, -10, 300), "LANK": (120, 0, 90), "RANK": (-120, 0, 90),
+    "LSHO": (190, 0, 1450), "RSHO": (-190, 0, 1450), "LELB": (250, 20, 1130), "RELB": (-250, 20, 1130),
+    "LWRA": (250, -20, 880), "LWRB": (220, 20, 880), "RWRA": (-250, -20, 880), "RWRB": (-220, 20, 880),
+    "LFHD": (50, -90, 1680), "RFHD": (-50, -90, 1680), "LBHD": (50, 80, 1660), "RBHD": (-50, 80, 1660),
+    "C7": (0, 80, 1500), "CLAV": (0, -70, 1440), "T10": (0, 110, 1250), "STRN": (0, -100, 1270),
+}
+
+
+def test_plug_in_gait_markers_alone_go_as_markers_and_mvalignd_makes_their_joints(tmp_path, request):
+    from daemon_tools import Daemon, synth
+    session = synth(tmp_path / "session", "--duration", "10", "--no-recording")
+    markers = list(STANDING_PIG_MM)
+    channels = [Channel(f"Subj:{m}_{a}", "mm") for m in markers for a in "XYZ"]
+    name = f"mvalign_pig_{free_port()}"
+    out = outlet(name, channels, 100.0)
+    bridge = Bridge(name)
+    request.addfinalizer(lambda: bridge.proc.kill() if bridge.proc.poll() is None else None)
+    d = Daemon(tmp_path, session / "camera.yml", f'inputs.endpoints=["{bridge.endpoint}"]')
+    request.addfinalizer(lambda: d.__exit__())
+    bridge.wait_log("points at")
+    d.pump(1.0)
+    base = np.array([STANDING_PIG_MM[m] for m in markers], np.float64)
+    rows = np.array([(base + (2.0 * i, -1.0 * i, 0)).ravel() for i in range(50)])   # walking slowly
+    push(out, rows, pylsl.local_clock() + np.arange(50) / 100.0)
+    frames = [f for _, f in bridge.receive(50)]
+    d.settle(timeout=30)
+    summary = bridge.finish()
+    assert any("joints from its Plug-in-Gait markers, in mvalignd" in l for l in bridge.log), "".join(bridge.log)
+    assert len(frames) == 50 and summary["published"] == 50
+    for i, f in enumerate(frames):
+        assert f.occluded.all() and len(f.marker_in_world_m) == len(markers)
+        np.testing.assert_allclose(f.marker_in_world_m.ravel(), rows[i] / 1000, atol=1e-6)
+    assert next(f.marker_names for f in frames if f.marker_names) == [f"Subj:{m}" for m in markers]
+    message = d.statuses[-1].message
+    assert "mocap joints from Plug-in-Gait markers (50 frames)" in message, message
 
 
 def test_a_simulated_session_s_mocap_over_lsl_into_mvalignd(tmp_path, request):

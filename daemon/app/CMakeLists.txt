@@ -6,7 +6,7 @@ add_executable(mvalign mvalign_main.cpp)
 target_link_libraries(mvalign PRIVATE mvalign_app mvalign_warnings)
 
 # The live daemon.
-add_library(mvalign_daemon STATIC daemon/daemon.cpp daemon/daemon_config.cpp)
+add_library(mvalign_daemon STATIC daemon/daemon.cpp daemon/daemon_config.cpp daemon/marker_joints.cpp)
 target_link_libraries(mvalign_daemon PUBLIC mvalign_formats mvalign_align mvalign_io PRIVATE mvalign_transport mvalign_warnings)
 add_executable(mvalignd mvalignd_main.cpp)
 target_link_libraries(mvalignd PRIVATE mvalign_daemon mvalign_warnings)

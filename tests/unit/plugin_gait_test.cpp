@@ -2,6 +2,7 @@
 
 #include <map>
 
+#include "app/daemon/marker_joints.hpp"
 #include "formats/plugin_gait.hpp"
 
 namespace mvalign {
@@ -108,6 +109,48 @@ TEST(PluginGait, JointCentresByNameTakePrecedence) {
   Result<MocapSequence> s = markers_to_mocap(m);
   ASSERT_TRUE(s) << s.status().message();
   EXPECT_EQ(s->pos(1, Joint::kNeck), Vector3d::Constant(kJointCount + 13));
+}
+
+// A live stream of the subject's markers alone (names with the first frame only), as a bridge
+// sends a Plug-in-Gait marker set: each frame gets the joints the file path computes.
+TEST(MarkerJoints, FramesOfMarkersAloneGetThePluginGaitJoints) {
+  MarkerSequence m = standing_subject(4);
+  const int lwra = m.find("Subj:LWRA");
+  m.valid[m.at(2, lwra)] = 0;  // lost in frame 2
+  Result<MocapSequence> truth = plugin_gait_joints(m);
+  ASSERT_TRUE(truth);
+  auto frame = [&](int f) {
+    MocapFrame out;
+    out.frame_number = f;
+    out.occluded.fill(true);
+    for (int i = 0; i < m.marker_count(); ++i)
+      out.markers.push_back({m.position_m[m.at(f, i)].cast<float>(), 0.001f, m.valid[m.at(f, i)] == 0});
+    if (f == 0) out.marker_names = m.names;
+    return out;
+  };
+  MarkerJoints joints;
+  EXPECT_TRUE(truth->has(1, Joint::kLWrist) && !truth->has(2, Joint::kLWrist));
+  for (int f = 0; f < 4; ++f) {
+    std::optional<MocapFrame> got = joints.joints_for(frame(f), "bridge-qtm");
+    ASSERT_TRUE(got) << "frame " << f;
+    for (int k = 0; k < kJointCount; ++k) {
+      const Joint j = joint_at(k);
+      ASSERT_EQ(got->occluded[k], !truth->has(f, j)) << joint_name(j) << " frame " << f;
+      if (got->occluded[k]) continue;
+      EXPECT_LT((got->joint_in_world_m[k].cast<double>() - truth->pos(f, j)).norm(), 1e-6) << joint_name(j);
+    }
+  }
+  MocapFrame own = frame(1);  // a frame with joints of its own is left as it is
+  own.occluded[0] = false;
+  EXPECT_FALSE(joints.joints_for(own, "bridge-qtm"));
+  EXPECT_FALSE(joints.joints_for(frame(1), "another-bridge")) << "no names from that source yet";
+  MocapFrame other = frame(0);  // names that are no Plug-in-Gait set
+  for (std::string& n : other.marker_names) n += "_x";
+  EXPECT_FALSE(joints.joints_for(other, "third"));
+  MocapFrame short_frame = frame(1);
+  short_frame.markers.pop_back();
+  EXPECT_FALSE(joints.joints_for(short_frame, "bridge-qtm")) << "a frame of fewer markers than names";
+  EXPECT_EQ(joints.frames_filled(), 4);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 """A stream's samples as MocapFrames: points that name a joint (by the joint aliases, or the
-user's --joints) become the frame's joints, every other point a labelled marker; NaN (and, by
+user's --joints) become the frame's joints, every other point a labelled marker (a stream of
+Plug-in-Gait markers alone goes as markers: mvalignd computes their joint centres); NaN (and, by
 default, exactly 0, 0, 0, which optical systems send for a marker they lost) is occluded.
 Frame numbers come from the timestamps at the stream's nominal rate."""
 
@@ -8,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from mvalign.bridge.points import PointLayout
-from mvalign.joints import JOINT_COUNT, JOINT_NAMES, assign_joints
+from mvalign.joints import JOINT_COUNT, JOINT_NAMES, assign_joints, has_plugin_gait_markers
 from mvalign.messages import MocapFrame
 
 
@@ -74,7 +75,9 @@ class FrameMapper:
     def __init__(self, layout: PointLayout, stream: str, overrides: dict | None = None, zero_is_occluded: bool = True):
         self.layout, self.stream, self.zero_is_occluded = layout, stream, zero_is_occluded
         joint_of = assign_joints(layout.names, overrides)
-        if not joint_of:
+        # Plug-in-Gait markers alone: mvalignd computes the joint centres (as from a C3D file)
+        self.plugin_gait = not joint_of and has_plugin_gait_markers(layout.names)
+        if not joint_of and not self.plugin_gait:
             raise ValueError(f"stream '{stream}': none of its points is a joint ({', '.join(layout.names[:10])}"
                              f"{' ...' if len(layout.names) > 10 else ''}): name them with --joints joint=point,...")
         self.joint_points = np.array([joint_of.get(j, -1) for j in JOINT_NAMES], np.int64)

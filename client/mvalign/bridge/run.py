@@ -127,8 +127,9 @@ def run_bridge(source: Source, o: BridgeOptions, log: Callable[[str], None] = pr
                         break
                 counts["opens"] += 1
                 gone_since, last_problem, names_sent_at = None, "", -1e9
-                log(f"mvalign-client bridge: {source.name}: {len(layout.names)} points at {rate:g} Hz, joints "
-                    f"{14 - len(mapper.missing_joints)}/14" + (f" (none for {', '.join(mapper.missing_joints)})" if mapper.missing_joints else "")
+                joints_said = ("from its Plug-in-Gait markers, in mvalignd" if mapper.plugin_gait else
+                               f"{14 - len(mapper.missing_joints)}/14" + (f" (none for {', '.join(mapper.missing_joints)})" if mapper.missing_joints else ""))
+                log(f"mvalign-client bridge: {source.name}: {len(layout.names)} points at {rate:g} Hz, joints {joints_said}"
                     + f", {len(mapper.marker_names)} markers" + (f"; channels ignored: {', '.join(layout.unused[:6])}" if layout.unused else ""))
             try:
                 samples = source.pull(0.1)

@@ -10,6 +10,7 @@
 #include <zmq.hpp>
 
 #include "align/online/online_aligner.hpp"
+#include "app/daemon/marker_joints.hpp"
 #include "app/daemon/step_worker.hpp"
 #include "formats/calibration.hpp"
 #include "formats/load.hpp"
@@ -210,7 +211,8 @@ class DaemonImpl final : public Daemon {
     }
     if (!running_) return;
     if (const auto* f = std::get_if<MocapFrame>(&m->payload)) {
-      aligner_.feed_mocap(*f, m->header.t_ns, m->header.clock);
+      const std::optional<MocapFrame> from_markers = marker_joints_.joints_for(*f, m->header.source);
+      aligner_.feed_mocap(from_markers ? *from_markers : *f, m->header.t_ns, m->header.clock);
     } else if (const auto* e = std::get_if<SyncEvent>(&m->payload)) {
       aligner_.feed_sync(*e);
     } else if (const auto* k = std::get_if<KeypointFrame>(&m->payload)) {
@@ -284,6 +286,8 @@ class DaemonImpl final : public Daemon {
       msg += line;
     }
     if (aligner_.sync_clock().seen()) msg += ", " + aligner_.sync_clock().describe();
+    if (marker_joints_.frames_filled() > 0)
+      msg += ", mocap joints from Plug-in-Gait markers (" + std::to_string(marker_joints_.frames_filled()) + " frames)";
     if (aligner_.warp_lock().breaks() > 0) msg += ", warp lock broken " + std::to_string(aligner_.warp_lock().breaks()) + " times";
     if (aligner_.reacquisitions() > 0) msg += ", warp reacquired " + std::to_string(aligner_.reacquisitions()) + " times";
     if (aligner_.confirmed_losses() > 0) msg += ", warp confirmed after " + std::to_string(aligner_.confirmed_losses()) + " rises of the residuals";
@@ -398,6 +402,7 @@ class DaemonImpl final : public Daemon {
   DaemonConfig config_;
   OnlineAlignOptions options_;
   OnlineAligner aligner_;
+  MarkerJoints marker_joints_;  // joints for frames of Plug-in-Gait markers alone
   std::optional<MocapSequence> reference_;
   std::string curve_secret_;  // 32 bytes, or empty: no CURVE
   bool running_ = true;
