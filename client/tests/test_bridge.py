@@ -173,6 +173,55 @@ def test_qtm_frames_through_the_bridge_with_losses_a_new_measurement_and_a_recon
           f"latency p50 {summary['latency_ms_p50']} ms, p99 {summary['latency_ms_p99']} ms")
 
 
+# QTM skeleton segments (QTM's Animation/Sports marker set names) at the joints their origins are.
+QTM_SEGMENTS = (("Hips", None, None), ("Spine", "Hips", None), ("Neck", "Spine", "neck"), ("Head", "Neck", "head"),
+                ("LeftShoulder", "Spine", None), ("LeftArm", "LeftShoulder", "l_shoulder"), ("LeftForeArm", "LeftArm", "l_elbow"),
+                ("LeftHand", "LeftForeArm", "l_wrist"), ("RightShoulder", "Spine", None), ("RightArm", "RightShoulder", "r_shoulder"),
+                ("RightForeArm", "RightArm", "r_elbow"), ("RightHand", "RightForeArm", "r_wrist"), ("LeftUpLeg", "Hips", "l_hip"),
+                ("LeftLeg", "LeftUpLeg", "l_knee"), ("LeftFoot", "LeftLeg", "l_ankle"), ("RightUpLeg", "Hips", "r_hip"),
+                ("RightLeg", "RightUpLeg", "r_knee"), ("RightFoot", "RightLeg", "r_ankle"))
+
+
+def test_qtm_skeleton_segments_are_the_joints_and_its_timecode_goes_with_each_frame():
+    pytest.importorskip("qtm_rt", reason="qtm-rt not installed (pip install './client[qtm]')")
+    from qtm_test_server import TIMECODE_FPS, QtmTestServer
+    rng = np.random.default_rng(5)
+    rows = 600
+    ids = {name: 10 + k for k, (name, _, _) in enumerate(QTM_SEGMENTS)}
+    segments = [(ids[n], n, ids.get(parent)) for n, parent, _ in QTM_SEGMENTS]
+    seg_mm = rng.uniform(-1000, 1000, (rows, len(segments), 3))
+    seg_mm[100:110, [n for n, _, _ in QTM_SEGMENTS].index("LeftForeArm")] = np.nan     # not solved for 10 frames
+    markers = np.zeros((rows, 1, 3))
+    markers[:, 0, 0] = np.arange(rows)                                            # "Row": each frame's row
+    server = QtmTestServer(["Row"], markers, np.full((rows, 1), 0.5), 100.0, skeleton=("Q", segments, seg_mm))
+    bridge = Bridge(None, kind=["qtm", "--host", f"127.0.0.1:{server.port}"])
+    try:
+        bridge.wait_log("points at")
+        bridge.receive(300)
+    finally:
+        summary = bridge.finish()
+        server.close()
+    assert any("joints 14/14" in l for l in bridge.log), "".join(bridge.log)
+    assert "skeleton:global" in server.components and "timecode" in server.components
+    frames = [f for _, f in bridge.frames]
+    assert len(frames) >= 300 and summary["published"] >= 300
+    names = next(f.marker_names for f in frames if f.marker_names)
+    assert "Row" in names and "Q:Hips" in names and "Q:LeftArm" not in names, "the shoulder segment is a joint"
+    joint_segment = {j: k for k, (_, _, j) in enumerate(QTM_SEGMENTS) if j}
+    l_elbow = JOINT_NAMES.index("l_elbow")
+    for f in frames:
+        row = int(round(f.marker_in_world_m[names.index("Row"), 0] * 1000))
+        for j, k in joint_segment.items():
+            i = JOINT_NAMES.index(j)
+            if i == l_elbow and 100 <= row < 110:
+                assert f.occluded[i]
+            else:
+                np.testing.assert_allclose(f.joint_in_world_m[i], seg_mm[row, k] / 1000, atol=1e-4)
+        tc = int((f.hardware_frame_number - 1) * TIMECODE_FPS / 100.0)
+        assert tuple(f.timecode) == (0, tc // (60 * TIMECODE_FPS) % 60, tc // TIMECODE_FPS % 60, tc % TIMECODE_FPS, 0)
+    assert sum(f.occluded[l_elbow] for f in frames) == 10
+
+
 # ---- LSL for real ---------------------------------------------------------------------------
 
 pylsl = pytest.importorskip("pylsl", reason="pylsl not installed (pip install './client[lsl]')")
@@ -391,9 +440,16 @@ def test_a_simulated_session_s_mocap_over_lsl_into_mvalignd(tmp_path, request):
 def test_qtm_parameters_that_cannot_be_read_are_named():
     from mvalign.bridge.qtm import parameters_of
     from mvalign.bridge.run import SourceGone
-    labels, rate = parameters_of("<QTM_Parameters_Ver_1.25><General><Frequency>120</Frequency></General><The_3D>"
-                                 "<Label><Name>LASI</Name></Label><Label><Name>RASI</Name></Label></The_3D></QTM_Parameters_Ver_1.25>", "qtm:x")
+    labels, rate, skeletons = parameters_of("<QTM_Parameters_Ver_1.25><General><Frequency>120</Frequency></General><The_3D>"
+                                            "<Label><Name>LASI</Name></Label><Label><Name>RASI</Name></Label></The_3D>"
+                                            '<Skeletons><Skeleton Name="Flat"><Segment Name="Hips" ID="1"/><Segment Name="Spine" ID="2" Parent_ID="1"/>'
+                                            '</Skeleton><Skeleton Name="Nested"><Segments><Segment Name="Hips" ID="1"><Segment Name="LeftUpLeg" ID="7">'
+                                            "</Segment></Segment></Segments></Skeleton></Skeletons></QTM_Parameters_Ver_1.25>", "qtm:x")
     assert labels == ["LASI", "RASI"] and rate == 120
+    assert skeletons == [("Flat", [(1, "Hips"), (2, "Spine")]), ("Nested", [(1, "Hips"), (7, "LeftUpLeg")])]
+    with pytest.raises(SourceGone, match="skeleton 'S' has a segment without a numeric ID"):
+        parameters_of('<P><General><Frequency>1</Frequency></General><Skeletons><Skeleton Name="S"><Segment Name="A"/>'
+                      "</Skeleton></Skeletons></P>", "qtm:x")
     with pytest.raises(SourceGone, match="qtm:x: its parameters are not XML"):
         parameters_of("Parse error", "qtm:x")
     with pytest.raises(SourceGone, match="no General/Frequency"):

@@ -1,12 +1,17 @@
 """Qualisys Track Manager in: the QTM real-time protocol through Qualisys' own Python SDK
-(pip install './client[qtm]': qtm-rt), labelled 3D markers with their residuals.
+(pip install './client[qtm]': qtm-rt), labelled 3D markers with their residuals, QTM's
+skeletons (their segments in world coordinates) and its timecode.
 
-The labels and the capture rate come from QTM's parameters (General, 3D); each frame carries
-QTM's frame number (kept increasing across a new measurement: mvalign's frame_number, QTM's as
-hardware_frame_number), its timestamp (microseconds on QTM's clock: device_t_ns) and the 3D
-component's drop and out-of-sync rates (the largest seen is in the summary). QTM gives no
-latency: a frame's host time is its arrival. Positions are in millimetres, as QTM streams them;
-an unidentified labelled marker comes as NaN (occluded)."""
+The labels, the skeletons' segments and the capture rate come from QTM's parameters (General,
+3D, Skeleton, flat or nested as QTM versions write them); a segment is a point at its origin,
+the joint at its proximal end ("Skeleton:LeftArm" is the left shoulder, as the joint aliases
+have it). Each frame carries QTM's frame number (kept increasing across a new measurement:
+mvalign's frame_number, QTM's as hardware_frame_number), its timestamp (microseconds on QTM's
+clock: device_t_ns), its SMPTE timecode where QTM has one, and the 3D component's drop and
+out-of-sync rates (the largest seen is in the summary). QTM gives no latency: a frame's host
+time is its arrival. Positions are in millimetres, as QTM streams them; an unidentified labelled
+marker or an untracked segment comes as NaN (occluded). QTM's 6DOF rigid bodies are props, not
+the performer: not read."""
 
 from __future__ import annotations
 
@@ -30,8 +35,12 @@ def _qtm_rt():
     return qtm_rt
 
 
+SMPTE = 0  # QTM's timecode types: 0 SMPTE, 1 IRIG, 2 camera time
+
+
 def parameters_of(xml: bytes | str, where: str) -> tuple:
-    """(marker labels, frequency [Hz]) from QTM's General and 3D parameters."""
+    """(marker labels, frequency [Hz], skeletons: [(name, [(segment id, segment name)])]) from
+    QTM's General, 3D and Skeleton parameters."""
     try:
         root = ET.fromstring(xml)
     except ET.ParseError as e:
@@ -40,7 +49,24 @@ def parameters_of(xml: bytes | str, where: str) -> tuple:
     labels = [(e.text or "").strip() for e in root.findall(".//The_3D/Label/Name")]
     if frequency is None:
         raise SourceGone(f"{where}: its parameters have no General/Frequency")
-    return labels, float(frequency)
+    skeletons = []
+    for sk in root.iter("Skeleton"):
+        try:
+            segments = [(int(seg.get("ID")), seg.get("Name") or f"segment{seg.get('ID')}") for seg in sk.iter("Segment")]
+        except (TypeError, ValueError):
+            raise SourceGone(f"{where}: skeleton '{sk.get('Name')}' has a segment without a numeric ID") from None
+        if segments:
+            skeletons.append((sk.get("Name") or f"skeleton{len(skeletons)}", segments))
+    return labels, float(frequency), skeletons
+
+
+def smpte_of(timecodes) -> tuple:
+    """(hours, minutes, seconds, frames, 0) from the first SMPTE entry of QTM's timecode
+    component (its low word: hours 5 bits, minutes 6, seconds 6, frame 5)."""
+    for t in timecodes or ():
+        if t.type == SMPTE:
+            return (t.lo & 0x1F, (t.lo >> 5) & 0x3F, (t.lo >> 11) & 0x3F, (t.lo >> 17) & 0x1F, 0)
+    return (0, 0, 0, 0, 0)
 
 
 class QtmSource:
@@ -53,6 +79,7 @@ class QtmSource:
         self._connection = None
         self._gone = ""
         self._markers = 0
+        self._segments: list = []   # (skeleton index, segment id) of each segment point
         self.drop_rate_max = self.out_of_sync_rate_max = 0
 
     def _run(self, coroutine, timeout_s: float):
@@ -72,10 +99,20 @@ class QtmSource:
                                                 timeout=self.timeout_s)
         if self._connection is None:
             raise SourceGone(f"no QTM answering at {self.name}")
-        labels, frequency = parameters_of(await self._connection.get_parameters(parameters=["general", "3d"]), self.name)
+        try:
+            xml = await self._connection.get_parameters(parameters=["general", "3d", "skeleton"])
+        except qtm_rt.QRTCommandException:  # a QTM before skeletons
+            xml = await self._connection.get_parameters(parameters=["general", "3d"])
+        labels, frequency, skeletons = parameters_of(xml, self.name)
         self._markers = len(labels)
+        self._segments = [(i, sid) for i, (_, segments) in enumerate(skeletons) for sid, _ in segments]
         channels = [Channel(f"{label}_{a}", "mm") for label in labels for a in ("X", "Y", "Z", "Residual")]
-        await self._connection.stream_frames(components=["3dres"], on_packet=self._on_packet)
+        channels += [Channel(f"{name}:{segment}_{a}", "mm") for name, segments in skeletons for _, segment in segments for a in "XYZ"]
+        components = ["3dres"] + (["skeleton:global"] if skeletons else [])
+        try:
+            await self._connection.stream_frames(components=components + ["timecode"], on_packet=self._on_packet)
+        except qtm_rt.QRTCommandException:  # no timecode component here
+            await self._connection.stream_frames(components=components, on_packet=self._on_packet)
         return channels, frequency
 
     def _on_disconnect(self, reason) -> None:
@@ -89,7 +126,22 @@ class QtmSource:
         self.drop_rate_max = max(self.drop_rate_max, header.drop_rate)
         self.out_of_sync_rate_max = max(self.out_of_sync_rate_max, header.out_of_sync_rate)
         values = np.array([(m.x, m.y, m.z, m.residual) for m in markers], np.float64).ravel()
-        self._samples.put(Sample(values, packet.timestamp * 1e-6, time.monotonic_ns(), packet.framenumber))
+        if self._segments:
+            values = np.concatenate([values, self._segment_values(packet.get_skeletons())])
+        timecode = packet.get_timecode()
+        self._samples.put(Sample(values, packet.timestamp * 1e-6, time.monotonic_ns(), packet.framenumber,
+                                 smpte_of(timecode[1]) if timecode else (0, 0, 0, 0, 0)))
+
+    def _segment_values(self, got) -> np.ndarray:
+        """The skeletons' segment origins in the parameters' order; NaN for what the frame lacks."""
+        out = np.full((len(self._segments), 3), np.nan)
+        if got is not None:
+            by_id = [{sid: p for sid, p, _ in segments} for segments in got[1]]
+            for k, (skeleton, sid) in enumerate(self._segments):
+                p = by_id[skeleton].get(sid) if skeleton < len(by_id) else None
+                if p is not None:
+                    out[k] = (p.x, p.y, p.z)
+        return out.ravel()
 
     def pull(self, timeout_s: float) -> list:
         out = []
