@@ -100,6 +100,7 @@ void bind_offline_options(SettingsTable* t, const std::string& p, OfflineAlignOp
 void bind_online_options(SettingsTable* t, OnlineAlignOptions* o) {
   const std::string a = "alignment";
   t->add(a + ".lag_frames", &o->lag_frames, "committed results trail the newest video frame by this: the latency", "video frames");
+  t->add(a + ".mocap_wait_s", &o->mocap_wait_s, "video ahead of its live mocap: a frame's result waits this much more for its mocap, then goes out on the newest", "s of video");
   t->add(a + ".commit_smoothing_s", &o->commit_smoothing_s, "a result's warp is a line fitted to the committed warp over +- this, within the lag (at most half of it)", "s");
   t->add(a + ".acquire_s", &o->acquire_s, "video before the first alignment", "s");
   t->add(a + ".sync_acquire_s", &o->sync_acquire_s, "... with a sync box's timestamps (only the camera to fit)", "s");

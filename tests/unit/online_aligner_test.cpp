@@ -43,8 +43,9 @@ enum class Reference { kNone, kInMemory, kFromFile };  // kFromFile: as mvalignd
 
 // Feeds a session's mocap and keypoint messages in log-time order, as the daemon would.
 // With a reference, the mocap is a recorded performance given whole (another take or performer).
+// `mocap_delay_s`: the live mocap reaches the aligner this much after the video of its moment.
 OnlineRun run_online(const sim::SessionOptions& so, OnlineAlignOptions oo, Reference reference = Reference::kNone,
-                     std::optional<Workers> workers = {}) {
+                     std::optional<Workers> workers = {}, double mocap_delay_s = 0) {
   OnlineRun run{{}, {}, *sim::synthesize_session(so)};
   oo.intrinsics = run.session.rig.nominal.intrinsics;
   oo.video_rate_hz = so.clock.rate_hz;
@@ -72,7 +73,13 @@ OnlineRun run_online(const sim::SessionOptions& so, OnlineAlignOptions oo, Refer
     if (workers->stalled_from >= 0 && newest >= workers->stalled_from && newest < workers->stalled_until) return workers->stalled_until;
     return newest + delay;
   };
-  for (const auto& m : sim::session_messages(run.session)) {
+  std::vector<recording::RecordedMessage> messages = sim::session_messages(run.session);
+  if (mocap_delay_s > 0) {
+    for (auto& m : messages)
+      if (m.topic == "/mocap") m.log_time_ns += static_cast<std::uint64_t>(mocap_delay_s * 1e9);
+    std::stable_sort(messages.begin(), messages.end(), [](const auto& a, const auto& b) { return a.log_time_ns < b.log_time_ns; });
+  }
+  for (const auto& m : messages) {
     Result<Message> msg = wire::decode(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(m.envelope.data()), m.envelope.size()));
     if (!msg) continue;
     if (const auto* f = std::get_if<MocapFrame>(&msg->payload)) online.feed_mocap(*f, msg->header.t_ns, msg->header.clock);
@@ -276,6 +283,25 @@ TEST(OnlineAligner, RelocalisesAMovedCamera) {
 
 // With a sync box the warp is known: the first alignment comes after 5 s (the camera is all it
 // fits) and every committed frame shows the mocap moment it was exposed with.
+// The video reaches the aligner 3 s before the mocap of its moment (the mocap buffered on its
+// way). The window steps' open end squeezed the video beyond the mocap onto the mocap's last
+// frame, the lock broke and results projected 1 s old mocap: 46.7 px, temporal median 1572 ms
+// through mvalignd. Windows now end where the mocap does, and a result waits for its mocap
+// (alignment.mocap_wait_s): as good as with the mocap on time, its results that much later.
+TEST(OnlineAligner, VideoAheadOfItsMocapWaitsForIt) {
+  sim::SessionOptions so;
+  so.mocap.duration_s = 60;
+  const OnlineRun on_time = run_online(so, {});
+  const OnlineRun late = run_online(so, {}, Reference::kNone, {}, 3.0);
+  ASSERT_EQ(late.results.size(), late.session.frames.size());
+  const Errors a = errors(on_time), b = errors(late);
+  std::printf("  mocap 3 s behind its video: spatial mean %.2f px, temporal median %.2f ms (on time: %.2f px, %.2f ms), lock %d\n",
+              b.spatial_mean_px, b.temporal_median_ms, a.spatial_mean_px, a.temporal_median_ms, late.warp_locked);
+  EXPECT_LT(b.spatial_mean_px, a.spatial_mean_px + 1.0);
+  EXPECT_LT(b.temporal_median_ms, a.temporal_median_ms + 5.0);
+  EXPECT_TRUE(late.warp_locked);
+}
+
 TEST(OnlineAligner, TakesTheWarpFromASyncBox) {
   sim::SessionOptions so;
   so.mocap.duration_s = 60;

@@ -46,6 +46,7 @@ Status OnlineAlignOptions::check() const {
   MVALIGN_RETURN_IF_ERROR(acquire.check());
   if (!(acquire_s >= 2 && sync_acquire_s >= 2)) return invalid_argument("alignment.acquire_s and alignment.sync_acquire_s must be >= 2 s");
   if (lag_frames < 1 || lag_frames > 100000) return invalid_argument("alignment.lag_frames must be in [1, 100000]");
+  if (!(mocap_wait_s >= 0 && mocap_wait_s <= 600)) return invalid_argument("alignment.mocap_wait_s must be in [0, 600]");
   if (!(window_s > 1)) return invalid_argument("alignment.window_s must be > 1 s");
   if (step_frames < 1) return invalid_argument("alignment.step_frames must be >= 1");
   if (!(refine_s >= 0)) return invalid_argument("alignment.refine_s must be >= 0");
@@ -258,8 +259,10 @@ void OnlineAligner::update_lock(const WindowSolution& w, std::int64_t last) {
   // steps come every step_frames); departures: the ones about to be committed.
   const auto back = static_cast<std::int64_t>(std::lround(options_.lock_evidence_back_s * options_.video_rate_hz));
   const std::int64_t rows_end = w.anchor + static_cast<std::int64_t>(w.mocap_time_s.size());  // one past the last row
+  // Back from the window's last row: short of its step's frame when the mocap lags the video.
+  const std::int64_t solved = rows_end - 1;
   auto estimate = [&](std::int64_t index) { return w.mocap_time_s[static_cast<std::size_t>(index - w.anchor)]; };
-  for (std::int64_t index = std::max({w.anchor, ledger_.warp_from(), w.end - back - options_.step_frames + 1}); index <= w.end - back && index < rows_end; ++index)
+  for (std::int64_t index = std::max({w.anchor, ledger_.warp_from(), solved - back - options_.step_frames + 1}); index <= solved - back; ++index)
     lock_.add_evidence(index, estimate(index));
   lock_.refit();
   for (std::int64_t index = std::max(w.anchor, ledger_.committed_until()); index <= last && index < rows_end; ++index) lock_.check_departure(index, estimate(index));
@@ -315,7 +318,9 @@ AlignmentResult OnlineAligner::result_for(int row, double mocap_time_s, int moca
 
 std::vector<AlignmentResult> OnlineAligner::commit_until(std::int64_t last, std::int64_t mocap_at) {
   if (state_ == OnlineState::kAcquiring || !camera_.camera()) return {};
-  ledger_.commit_until(std::min(last, newest_frame()), lock_, mocap().start_time_s);
+  last = std::min(last, newest_frame());
+  if (mocap_at != kAllHeld) last = mocap_ready_until(last, mocap_held_at(mocap_at));
+  ledger_.commit_until(last, lock_, mocap().start_time_s);
   std::vector<AlignmentResult> out = publish(mocap_at, false);
   trim();
   return out;
@@ -324,7 +329,7 @@ std::vector<AlignmentResult> OnlineAligner::commit_until(std::int64_t last, std:
 std::vector<AlignmentResult> OnlineAligner::publish(std::int64_t mocap_at, bool all) {
   std::vector<AlignmentResult> out;
   if (!camera_.camera()) return out;
-  const int mocap_limit = arrived_mocap(std::min(mocap_at, newest_frame()));
+  const int mocap_limit = mocap_held_at(mocap_at);
   ledger_.publish(all, [&](std::int64_t frame, double mocap_time_s) {
     out.push_back(result_for(row_of(frame), mocap_time_s, mocap_limit));
     loss_.watch(median_joint_residual_px(out.back()), frame);
@@ -356,8 +361,8 @@ std::vector<AlignmentResult> OnlineAligner::flush() {
       append(&out, run_steps_inline());
     }
   }
-  append(&out, commit_until(newest, newest));
-  append(&out, publish(newest, true));
+  append(&out, commit_until(newest, kAllHeld));  // the input has ended: all the mocap there is
+  append(&out, publish(kAllHeld, true));
   return out;
 }
 
@@ -371,6 +376,28 @@ void OnlineAligner::finish_in_flight() {
     camera->epoch = epoch_;
     camera_.hold(std::move(*camera));
   }
+}
+
+int OnlineAligner::mocap_held_at(std::int64_t mocap_at) const {
+  return mocap_at == kAllHeld ? mocap().frame_count : arrived_mocap(std::min(mocap_at, newest_frame()));
+}
+
+std::int64_t OnlineAligner::mocap_ready_until(std::int64_t last, int mocap_held) const {
+  if (mocap_.fixed()) return last;
+  // Frames this far behind the newest go out whatever the mocap (it may have stalled).
+  const std::int64_t forced = newest_frame() - commit_lag() - static_cast<std::int64_t>(std::lround(options_.mocap_wait_s * options_.video_rate_hz));
+  double before = std::numeric_limits<double>::quiet_NaN();
+  std::int64_t f = ledger_.committed_until();
+  if (f > ledger_.first()) before = ledger_.warp_s(f - 1);
+  for (; f <= last; ++f) {
+    // The warp the ledger will commit (commit_until's fallbacks): the frame's, the lock's, or a frame on from the last.
+    double w = ledger_.warp_s(f);
+    if (!std::isfinite(w) && lock_.locked()) w = lock_.at(f);
+    if (!std::isfinite(w)) w = std::isfinite(before) ? before + 1.0 / options_.video_rate_hz : mocap().start_time_s;
+    if (f > forced && mocap_frame_of(w) + 1 >= mocap_held) break;  // its mocap (and the next frame, to interpolate) is not here
+    before = w;
+  }
+  return f - 1;
 }
 
 int OnlineAligner::arrived_mocap(std::int64_t index) const {

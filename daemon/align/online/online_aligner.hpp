@@ -28,6 +28,7 @@
 
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -61,6 +62,10 @@ struct OnlineAlignOptions {
   double min_inliers = 0.5;
   double acquire_retry_s = 5;       // how often to try again meanwhile [s of video]
   int lag_frames = 60;              // results trail the newest video frame [video frames]
+  // Video that reaches us ahead of its live mocap (the mocap arrives later): a frame's result
+  // waits for the mocap of its moment, up to this much video beyond lag_frames; then it goes
+  // out on the newest mocap held (a mocap stream that stalled must not stop the results) [s].
+  double mocap_wait_s = 5;
   // Until the first alignment, each frame lag_frames old gets a result saying "acquiring" (its
   // detections, nothing projected); its committed result follows the
   // alignment. Clients keep a frame's last result.
@@ -194,7 +199,12 @@ class OnlineAligner {
   std::optional<WindowJob> window_job(std::int64_t end);
   void start_epoch();               // in-flight steps belong to the old state
   // Commits frames up to `last_index` and publishes the ones whose smoothing span is committed.
+  // Commits up to last_index with the mocap held when frame mocap_at arrived (kAllHeld: all of
+  // it, at the end), but no frame whose mocap has not arrived (see mocap_wait_s).
   std::vector<AlignmentResult> commit_until(std::int64_t last_index, std::int64_t mocap_at);
+  static constexpr std::int64_t kAllHeld = std::numeric_limits<std::int64_t>::max();
+  int mocap_held_at(std::int64_t mocap_at) const;
+  std::int64_t mocap_ready_until(std::int64_t last_index, int mocap_held) const;
   std::vector<AlignmentResult> commit_burst(std::int64_t last_index, std::int64_t mocap_at);  // after an acquisition
   AlignmentResult result_for(int row, double mocap_time_s, int mocap_limit) const;
   // Committed frames whose smoothing span is committed (all: every one, at the end of input or

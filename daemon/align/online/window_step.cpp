@@ -78,7 +78,8 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
   if (committed > ledger_.first()) anchor = std::min(anchor, committed - 1);
   anchor = std::max(anchor, ledger_.warp_from());
   while (anchor < end && !std::isfinite(ledger_.warp_s(anchor))) ++anchor;
-  const int a = row_of(anchor), n = static_cast<int>(end - anchor + 1);
+  const int a = row_of(anchor);
+  int n = static_cast<int>(end - anchor + 1);
   if (n < 10) return std::nullopt;
   // The performer's recent tempo [mocap s per video s]: the line's rate when locked, else the
   // slope of the last committed stretch (the open end of the last window bends: its mocap stops
@@ -127,11 +128,22 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
     job.known = true;
   }
   const int band = std::max(2, static_cast<int>(options_.band_s * rate));
-  int m = static_cast<int>(std::ceil(job.predicted.back())) + band + 1;
   // Only the mocap that had arrived with the step's frame: the same window however late it runs.
   const int arrived = arrived_mocap(end);
-  m = std::min(m, static_cast<int>(std::floor((arrived - 1 - job.f0) / per_video)) + 1);
-  if (m < n / 2 || m < 10) return std::nullopt;  // the mocap is not there yet
+  const double arrived_rows = (arrived - 1 - job.f0) / per_video;  // Y rows of it from f0
+  // Video that reaches us ahead of its mocap: the window ends at the last row whose predicted
+  // mocap has arrived. Its open end would otherwise squeeze the rows beyond onto the mocap's
+  // last frame; they are solved by a later step, or committed on the prediction.
+  int solvable = n;
+  while (solvable > 0 && job.predicted[static_cast<std::size_t>(solvable - 1)] > arrived_rows) --solvable;
+  if (solvable < 10) return std::nullopt;  // the mocap is not there yet
+  if (solvable < n) {
+    n = solvable;
+    job.predicted.resize(static_cast<std::size_t>(n));
+  }
+  int m = static_cast<int>(std::ceil(job.predicted.back())) + band + 1;
+  m = std::min(m, static_cast<int>(std::floor(arrived_rows)) + 1);
+  if (m < n / 2 || m < 10) return std::nullopt;
   job.rows = rows_of(video_, a, n);
   job.clean = options_.acquire.clean;
   if (job.known) {  // solve_window only cleans and clamps the warp to the mocap's m rows: nothing to project
