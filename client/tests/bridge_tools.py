@@ -45,6 +45,18 @@ class Bridge:
                 self.frames.append((m.header, m.payload))
         return self.frames
 
+    def wait_reopened(self, opens=2, timeout=20.0):
+        """Until the bridge has opened its source `opens` times (it lost it and connected again)."""
+        end = time.monotonic() + timeout
+        while sum("points at" in l for l in self.log) < opens and time.monotonic() < end:
+            time.sleep(0.05)
+
+    def wait_exit(self, timeout=30):
+        """(exit code, summary) of a bridge that stops by itself (its source gone for --lost-exit)."""
+        code = self.proc.wait(timeout=timeout)
+        out = self.proc.stdout.read()
+        return code, json.loads(out.strip().splitlines()[-1])
+
     def finish(self, timeout=30):
         self.proc.send_signal(2)
         out, _ = self.proc.communicate(timeout=timeout)

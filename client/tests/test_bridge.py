@@ -142,18 +142,14 @@ def test_qtm_frames_through_the_bridge_with_losses_a_new_measurement_and_a_recon
         bridge.receive(300)
         server.drop_clients()                                        # the connection closes ...
         bridge.wait_log("lost")
-        end = time.monotonic() + 20
-        while sum("points at" in l for l in bridge.log) < 2 and time.monotonic() < end:
-            time.sleep(0.05)                                         # ... and the bridge connects again
+        bridge.wait_reopened()                                       # ... and the bridge connects again
         bridge.receive(len(bridge.frames) + 100)
         server.close()                                               # QTM gone: given up after 2 s
-        code = bridge.proc.wait(timeout=30)
-        out = bridge.proc.stdout.read()
+        code, summary = bridge.wait_exit()
     finally:
         if bridge.proc.poll() is None:
             bridge.proc.kill()
         bridge.sub.close()
-    summary = json.loads(out.strip().splitlines()[-1])
     frames = [f for _, f in bridge.frames]
     numbers = [f.frame_number for f in frames]
     assert code == 1 and any("giving up" in l for l in bridge.log), "".join(bridge.log)
@@ -269,9 +265,7 @@ def test_lsl_stream_through_the_bridge_with_gaps_a_restart_and_jitter(rate):
         del first                                                  # the outlet stops ...
         bridge.wait_log("lost")
         second = outlet(name, channels, rate)                      # ... and comes back
-        end = time.monotonic() + 20
-        while sum("points at" in l for l in bridge.log) < 2 and time.monotonic() < end:
-            time.sleep(0.05)
+        bridge.wait_reopened()
         time.sleep(0.3)
         # later than the last timestamp: the numbering counts the time the source was away
         resumed = max(0, int(np.ceil((pylsl.local_clock() - base) * rate)) + 2)

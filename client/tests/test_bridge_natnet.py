@@ -5,9 +5,7 @@ on synthetic data with known answers."""
 
 from __future__ import annotations
 
-import json
 import subprocess
-import time
 
 import numpy as np
 import pytest
@@ -56,19 +54,15 @@ def test_natnet_frames_through_the_bridge_with_losses_a_restart_and_the_server_g
         bridge.receive(300)
         server.restart(pause_s=1.0)                                  # Motive restarts: silent, then from frame 1
         bridge.wait_log("lost")
-        end = time.monotonic() + 20
-        while sum("points at" in l for l in bridge.log) < 2 and time.monotonic() < end:
-            time.sleep(0.05)                                         # the bridge connects again
+        bridge.wait_reopened()                                       # the bridge connects again
         bridge.receive(len(bridge.frames) + 150)
         server.close()                                               # Motive gone: given up after 4 s
-        code = bridge.proc.wait(timeout=30)
-        out = bridge.proc.stdout.read()
+        code, summary = bridge.wait_exit()
     finally:
         if bridge.proc.poll() is None:
             bridge.proc.kill()
         bridge.sub.close()
         server.close()
-    summary = json.loads(out.strip().splitlines()[-1])
     frames = [f for _, f in bridge.frames]
     numbers = [f.frame_number for f in frames]
     assert code == 1 and any("giving up" in l for l in bridge.log), "".join(bridge.log)

@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import signal
 import subprocess
 import sys
 import threading
@@ -18,6 +17,8 @@ import time
 
 import numpy as np
 import pylsl
+
+from bridge_process import cpu_s, interrupt, summary_figures
 
 PIG = ("LFHD RFHD LBHD RBHD C7 T10 CLAV STRN RBAK LSHO LUPA LELB LFRM LWRA LWRB LFIN RSHO RUPA RELB RFRM RWRA RWRB RFIN "
        "LASI RASI LPSI RPSI LTHI LKNE LTIB LANK LHEE LTOE RTHI RKNE RTIB RANK RHEE RTOE").split()
@@ -39,11 +40,6 @@ while True:
         break
 """
 
-
-def cpu_s(pid: int) -> float:
-    with open(f"/proc/{pid}/stat") as f:
-        fields = f.read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def outlet(name: str, rate: float):
@@ -81,19 +77,9 @@ def measure(cmd: list, ready: str, name: str, rate: float, seconds: float) -> di
             c0, w0 = cpu_s(proc.pid), time.monotonic()
     c1, w1 = cpu_s(proc.pid), time.monotonic()
     time.sleep(0.3)
-    proc.send_signal(signal.SIGINT)
-    try:
-        stdout, _ = proc.communicate(timeout=20)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        stdout, _ = proc.communicate()
+    stdout = interrupt(proc)
     del out
-    result = {"cpu_percent_of_a_core": round(100 * (c1 - c0) / (w1 - w0), 2)}
-    lines = [l for l in (stdout or "").splitlines() if l.startswith("{")]
-    if lines:
-        summary = json.loads(lines[-1])
-        result.update({k: summary[k] for k in ("published", "latency_ms_p50", "latency_ms_p99") if k in summary})
-    return result
+    return {"cpu_percent_of_a_core": round(100 * (c1 - c0) / (w1 - w0), 2), **summary_figures(stdout)}
 
 
 def main() -> int:

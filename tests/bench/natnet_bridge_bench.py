@@ -11,9 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import pathlib
-import signal
 import subprocess
 import sys
 import threading
@@ -23,6 +21,7 @@ import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "client" / "tests"))
 from natnet_test_server import TRANSMIT_AFTER_S, NatNetTestServer  # noqa: E402
+from bridge_process import cpu_s, interrupt, summary_figures  # noqa: E402
 from mvalign.joints import JOINT_NAMES  # noqa: E402
 
 PEER = """
@@ -44,11 +43,6 @@ except KeyboardInterrupt:
 """
 
 
-def cpu_s(pid: int) -> float:
-    with open(f"/proc/{pid}/stat") as f:
-        fields = f.read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
 
 def recording(frames: int) -> dict:
     t = np.arange(frames)[:, None] / 100.0
@@ -69,21 +63,12 @@ def measure(cmd: list, ready_on_stderr: bool, rate: float, seconds: float) -> di
     c0, w0 = cpu_s(proc.pid), time.monotonic()
     time.sleep(seconds)
     c1, w1 = cpu_s(proc.pid), time.monotonic()
-    proc.send_signal(signal.SIGINT)
-    try:
-        stdout, _ = proc.communicate(timeout=20)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        stdout, _ = proc.communicate()
+    stdout = interrupt(proc)
     server.close()
-    result = {"cpu_percent_of_a_core": round(100 * (c1 - c0) / (w1 - w0), 2)}
-    lines = [l for l in (stdout or "").splitlines() if l.startswith("{")]
-    if lines:
-        summary = json.loads(lines[-1])
-        result.update({k: summary[k] for k in ("published", "latency_ms_p50", "latency_ms_p99") if k in summary})
-        if "latency_ms_p50" in summary:
-            result["added_by_bridge_ms_p50"] = round(summary["latency_ms_p50"] - TRANSMIT_AFTER_S * 1e3, 3)
-            result["added_by_bridge_ms_p99"] = round(summary["latency_ms_p99"] - TRANSMIT_AFTER_S * 1e3, 3)
+    result = {"cpu_percent_of_a_core": round(100 * (c1 - c0) / (w1 - w0), 2), **summary_figures(stdout)}
+    for p in ("p50", "p99"):  # the server's own mid-exposure to transmit taken off
+        if f"latency_ms_{p}" in result:
+            result[f"added_by_bridge_ms_{p}"] = round(result[f"latency_ms_{p}"] - TRANSMIT_AFTER_S * 1e3, 3)
     return result
 
 
