@@ -257,6 +257,7 @@ class NatNetSource:
         self._frames: queue.Queue = queue.Queue()
         self._descriptions: queue.Queue = queue.Queue()
         self._layout: NatNetLayout | None = None
+        self._index = np.zeros(0, np.int64)   # the layout's channel_index()
         self._local: bool | None = None
         self._last_frame_at = 0.0
         self._clock_first = None        # (mid-exposure stamp, timestamp [s]) of the first frame with stamps

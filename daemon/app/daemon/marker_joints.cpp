@@ -8,7 +8,9 @@ namespace mvalign {
 
 std::optional<MocapFrame> MarkerJoints::joints_for(const MocapFrame& frame, const std::string& source) {
   if (frame.markers.empty()) return std::nullopt;
-  Stream& s = streams_[source + "/" + frame.subject];
+  const std::string key = source + "/" + frame.subject;
+  if (streams_.size() >= kMaxStreams && !streams_.contains(key)) streams_.clear();  // input inventing subjects: bounded
+  Stream& s = streams_[key];
   if (!frame.marker_names.empty() && frame.marker_names != s.markers.names) {
     s.markers.names = frame.marker_names;
     s.markers.source.path = source;

@@ -27,6 +27,7 @@ class MarkerJoints {
     MarkerSequence markers;  // one frame: the names, and the current frame's markers
     bool plugin_gait = false;
   };
+  static constexpr std::size_t kMaxStreams = 64;
   std::map<std::string, Stream> streams_;
   std::int64_t filled_ = 0;
 };
