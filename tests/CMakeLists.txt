@@ -48,7 +48,7 @@ gtest_discover_tests(mvalign_unit_tests DISCOVERY_TIMEOUT 60)
 add_executable(mvalign_real_data_tests integration/bandai_chain_test.cpp integration/real_data_test.cpp)
 target_include_directories(mvalign_real_data_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(mvalign_real_data_tests PRIVATE MVALIGN_SHARED_DATA="${MVALIGN_SHARED_DATA}")
-target_link_libraries(mvalign_real_data_tests PRIVATE mvalign_app mvalign_sim GTest::gtest_main mvalign_warnings)
+target_link_libraries(mvalign_real_data_tests PRIVATE mvalign_app mvalign_daemon mvalign_sim GTest::gtest_main mvalign_warnings)
 gtest_discover_tests(mvalign_real_data_tests DISCOVERY_TIMEOUT 60)
 
 # Wire format evolution: every change must conform to the kept baseline (append-only).

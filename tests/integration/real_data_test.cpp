@@ -8,15 +8,18 @@
 #include <cmath>
 #include <filesystem>
 #include <numeric>
+#include <optional>
 
 #include "align/pipeline/offline_aligner.hpp"
 #include "align/triangulate.hpp"
+#include "app/daemon/marker_joints.hpp"
 #include "formats/bvh.hpp"
 #include "formats/c3d.hpp"
 #include "formats/calibration.hpp"
 #include "formats/load.hpp"
 #include "formats/file_bytes.hpp"
 #include "formats/openpose_json.hpp"
+#include "formats/plugin_gait.hpp"
 
 namespace mvalign {
 namespace {
@@ -111,6 +114,43 @@ TEST(RealC3d, TennisServeJointsHaveConstantBoneLengths) {
     EXPECT_LT(robust_mm, 12.0) << joint_name(a) << "-" << joint_name(b);
     EXPECT_LT(sd_mm, 15.0) << joint_name(a) << "-" << joint_name(b);
   }
+}
+
+// The serve's 39 markers streamed live as a bridge sends them (names with the first frame, gaps
+// as occluded markers): mvalignd's joints are the file loader's, frame for frame.
+TEST(RealC3d, TennisServeMarkersStreamedLiveGetTheFileJoints) {
+  REQUIRE_DATA("mocap/c3d/kinematics_tennis_serve.c3d");
+  Result<MarkerSequence> m = load_markers(path);
+  ASSERT_TRUE(m) << m.status().message();
+  Result<MocapSequence> file = plugin_gait_joints(*m);
+  ASSERT_TRUE(file) << file.status().message();
+  MarkerJoints live;
+  int gaps = 0, joints_missing = 0;
+  for (int f = 0; f < m->frame_count; ++f) {
+    MocapFrame frame;
+    frame.frame_number = f;
+    frame.subject = "Derrick";
+    frame.occluded.fill(true);
+    for (int i = 0; i < m->marker_count(); ++i) {
+      const bool lost = m->valid[m->at(f, i)] == 0;
+      gaps += lost;
+      frame.markers.push_back({m->position_m[m->at(f, i)].cast<float>(), m->residual_m[m->at(f, i)], lost});
+    }
+    if (f % 50 == 0) frame.marker_names = m->names;  // once a second at 50 Hz
+    std::optional<MocapFrame> got = live.joints_for(frame, "bridge-qtm");
+    ASSERT_TRUE(got) << "frame " << f;
+    for (int k = 0; k < kJointCount; ++k) {
+      const Joint j = joint_at(k);
+      ASSERT_EQ(got->occluded[k], !file->has(f, j)) << joint_name(j) << " frame " << f;
+      joints_missing += got->occluded[k];
+      // float markers in, float joints out: to a few micrometres of the file's double path
+      if (!got->occluded[k]) {
+        EXPECT_LT((got->joint_in_world_m[k].cast<double>() - file->pos(f, j)).norm(), 2e-5) << joint_name(j);
+      }
+    }
+  }
+  std::printf("  tennis serve live: %d frames, %d marker gaps, %d joints missing as in the file\n", m->frame_count, gaps, joints_missing);
+  EXPECT_EQ(live.frames_filled(), m->frame_count);
 }
 
 TEST(RealBvh, EveryBandaiAndCmuFileYieldsTheJointSet) {
