@@ -211,6 +211,7 @@ class OnlineAligner {
   // before a restart) go out, projecting the mocap that had arrived with frame `mocap_at`.
   std::vector<AlignmentResult> publish(std::int64_t mocap_at, bool all);
   int commit_lag() const { return ledger_.commit_lag(); }  // [video frames]
+  double window_tempo(std::int64_t anchor, int n) const;  // the performer's recent tempo [mocap s per video s]
   int arrived_mocap(std::int64_t index) const;  // live mocap frames held when frame `index` arrived
   int row_of(std::int64_t index) const { return static_cast<int>(index - ledger_.first()); }
   double mocap_frame_of(double mocap_time_s) const { return mocap_.frame_of(mocap_time_s); }

@@ -68,24 +68,15 @@ std::optional<WindowJob> OnlineAligner::prepare_window() {
   return job;
 }
 
-std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
-  const CameraCalibration& cam = camera_.camera()->camera;
+// The performer's recent tempo [mocap s per video s], over the window of n frames from anchor:
+// the line's rate when locked, else the slope of the last committed stretch (the open end of the
+// last window bends: its mocap stops there). The window's mocap is sampled at it, so that the
+// DTW's diagonal is that tempo and its step penalty holds the warp to it, not to the video's rate
+// (another performer's faster or slower routine; a penalty toward the video's rate made the open
+// end lag).
+double OnlineAligner::window_tempo(std::int64_t anchor, int n) const {
   const double rate = options_.video_rate_hz;
-  const int window = static_cast<int>(options_.window_s * rate);
-  // Anchor: a frame whose warp is final (the last committed) or known (acquisition).
   const std::int64_t committed = ledger_.committed_until();
-  std::int64_t anchor = std::max(ledger_.first(), end - window + 1);
-  if (committed > ledger_.first()) anchor = std::min(anchor, committed - 1);
-  anchor = std::max(anchor, ledger_.warp_from());
-  while (anchor < end && !std::isfinite(ledger_.warp_s(anchor))) ++anchor;
-  const int a = row_of(anchor);
-  int n = static_cast<int>(end - anchor + 1);
-  if (n < 10) return std::nullopt;
-  // The performer's recent tempo [mocap s per video s]: the line's rate when locked, else the
-  // slope of the last committed stretch (the open end of the last window bends: its mocap stops
-  // there). The mocap is sampled at it, so that the DTW's diagonal is that tempo and its step
-  // penalty holds the warp to it, not to the video's rate (another performer's faster or slower
-  // routine; a penalty toward the video's rate made the open end lag).
   double tempo = 1;
   const auto tempo_frames = static_cast<std::int64_t>(options_.tempo_s * rate);
   const std::int64_t slope_to = committed - 1, slope_from = std::max(ledger_.current_from(), slope_to - tempo_frames);
@@ -99,7 +90,23 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
     for (int i = 0; i < n; ++i) if (std::isfinite(ledger_.warp_s(anchor + i))) last = i;
     if (last >= 30) tempo = std::clamp((ledger_.warp_s(anchor + last) - ledger_.warp_s(anchor + last - 30)) * rate / 30.0, 0.5, 2.0);
   }
-  const double per_video = mocap().rate_hz / rate * tempo;  // mocap frames per Y row
+  return tempo;
+}
+
+std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
+  const CameraCalibration& cam = camera_.camera()->camera;
+  const double rate = options_.video_rate_hz;
+  const int window = static_cast<int>(options_.window_s * rate);
+  // Anchor: a frame whose warp is final (the last committed) or known (acquisition).
+  const std::int64_t committed = ledger_.committed_until();
+  std::int64_t anchor = std::max(ledger_.first(), end - window + 1);
+  if (committed > ledger_.first()) anchor = std::min(anchor, committed - 1);
+  anchor = std::max(anchor, ledger_.warp_from());
+  while (anchor < end && !std::isfinite(ledger_.warp_s(anchor))) ++anchor;
+  const int a = row_of(anchor);
+  int n = static_cast<int>(end - anchor + 1);
+  if (n < 10) return std::nullopt;
+  const double per_video = mocap().rate_hz / rate * window_tempo(anchor, n);  // mocap frames per Y row
   WindowJob job;
   job.anchor = anchor;
   job.end = end;
