@@ -238,6 +238,14 @@ def _parsed_option(parse, text, command: str):
         raise SystemExit(2) from None
 
 
+def _host_port(text: str, default_port: int) -> tuple:
+    """'HOST[:PORT]' -> (host, port)."""
+    host, _, port = text.partition(":")
+    if not host or (port and not (port.isdigit() and 0 < int(port) < 65536)):
+        raise ValueError(f"--host {text}: not HOST[:PORT] (a port is 1-65535)")
+    return host, int(port) if port else default_port
+
+
 def cmd_bridge(a) -> int:
     """A studio's mocap stream to MocapFrames for mvalignd (one more of its inputs.endpoints)."""
     import json
@@ -255,15 +263,13 @@ def cmd_bridge(a) -> int:
             print("mvalign-client bridge qtm: give --host HOST[:PORT] (QTM's RT server, port 22223 by default)", file=sys.stderr)
             return 2
         from mvalign.bridge.qtm import QtmSource
-        host, _, port = a.host.partition(":")
-        source = QtmSource(host, int(port) if port else 22223)
+        source = QtmSource(*_parsed_option(lambda t: _host_port(t, 22223), a.host, "bridge qtm"))
     elif a.kind == "natnet":
         if not a.host:
             print("mvalign-client bridge natnet: give --host HOST[:PORT] (Motive's NatNet command port, 1510 by default)", file=sys.stderr)
             return 2
         from mvalign.bridge.natnet import NatNetSource
-        host, _, port = a.host.partition(":")
-        source = NatNetSource(host, int(port) if port else 1510, bones=a.bones)
+        source = NatNetSource(*_parsed_option(lambda t: _host_port(t, 1510), a.host, "bridge natnet"), bones=a.bones)
     else:  # argparse allows only the kinds above
         return 2
     stopping = []  # Ctrl-C or SIGTERM: stop, and say what was done

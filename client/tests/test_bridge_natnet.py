@@ -122,3 +122,5 @@ def test_no_natnet_server_is_named_and_given_up():
     assert p.returncode == 1 and f"no NatNet server answering at natnet:127.0.0.1:{port}" in p.stderr, p.stderr
     p = subprocess.run([*CLIENT, "bridge", "natnet"], capture_output=True, text=True, timeout=60)
     assert p.returncode == 2 and "give --host" in p.stderr
+    p = subprocess.run([*CLIENT, "bridge", "natnet", "--host", "127.0.0.1:motive"], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2 and "--host 127.0.0.1:motive: not HOST[:PORT]" in p.stderr, p.stderr
