@@ -302,6 +302,40 @@ TEST(OnlineAligner, VideoAheadOfItsMocapWaitsForIt) {
   EXPECT_TRUE(late.warp_locked);
 }
 
+// The live mocap stops for good at 30 s while the video goes on: results wait for mocap that
+// will not come for alignment.mocap_wait_s beyond the lag, then go out on the newest mocap held.
+TEST(OnlineAligner, ResultsGoOnWhenTheMocapStops) {
+  sim::SessionOptions so;
+  so.mocap.duration_s = 60;
+  sim::Session s = *sim::synthesize_session(so);
+  OnlineAlignOptions oo;
+  oo.intrinsics = s.rig.nominal.intrinsics;
+  oo.video_rate_hz = so.clock.rate_hz;
+  OnlineAligner online(oo);
+  const std::vector<recording::RecordedMessage> messages = sim::session_messages(s);
+  const std::uint64_t stop_ns = messages.front().log_time_ns + 30'000'000'000ULL;
+  std::int64_t newest_out = -1, most_behind = 0, after_stop = 0;
+  for (const auto& m : messages) {
+    if (m.topic == "/mocap" && m.log_time_ns > stop_ns) continue;
+    Result<Message> msg = wire::decode(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(m.envelope.data()), m.envelope.size()));
+    if (const auto* f = std::get_if<MocapFrame>(&msg->payload)) online.feed_mocap(*f, msg->header.t_ns, msg->header.clock);
+    const auto* k = std::get_if<KeypointFrame>(&msg->payload);
+    if (!k) continue;
+    for (const AlignmentResult& r : online.feed_keypoints(*k)) {
+      if (r.state != ResultState::kCommitted) continue;
+      newest_out = std::max(newest_out, r.video_frame_index);
+      after_stop += m.log_time_ns > stop_ns;
+    }
+    if (newest_out >= 0) most_behind = std::max(most_behind, online.newest_frame() - newest_out);
+  }
+  const auto wait_frames = static_cast<std::int64_t>(oo.mocap_wait_s * oo.video_rate_hz);
+  std::printf("  mocap stopped at 30 s: results at most %lld frames behind the newest (lag %d + wait %lld), %lld went out after the stop\n",
+              static_cast<long long>(most_behind), oo.lag_frames, static_cast<long long>(wait_frames), static_cast<long long>(after_stop));
+  EXPECT_LE(most_behind, oo.lag_frames + wait_frames + 2 * oo.step_frames) << "the results never stopped";
+  EXPECT_GT(most_behind, oo.lag_frames + wait_frames / 2) << "they waited for the mocap first";
+  EXPECT_GT(after_stop, 500) << "most of the 30 s of video after the stop was committed before the end";
+}
+
 TEST(OnlineAligner, TakesTheWarpFromASyncBox) {
   sim::SessionOptions so;
   so.mocap.duration_s = 60;
