@@ -15,8 +15,9 @@ proximal end (Motive's convention), the spine and clavicles between them, every 
 own smooth rotation; --bones local sends each bone relative to its parent (Motive's "local"
 skeleton coordinates), global in world coordinates.
 
-Test controls: lose(n) (Motive skips n frames), restart(pause_s) (Motive restarts: it forgets its
-clients, is silent for pause_s, and counts frames from 1 again), close()."""
+Test controls: lose(n) (Motive skips n frames), change_models() (the next frame says its tracked
+models changed), restart(pause_s) (Motive restarts: it forgets its clients, is silent for
+pause_s, and counts frames from 1 again), close()."""
 
 from __future__ import annotations
 
@@ -111,6 +112,7 @@ class NatNetTestServer:
         self.untracked_rows = range(30, 40)    # LFArm not tracked
         self.occluded_rows = range(50, 60)     # HeadTop occluded
         self._skip = 0
+        self._models_changed = False
         self._silent_until = 0.0
         self._stop = False
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -165,7 +167,7 @@ class NatNetTestServer:
     def _section(self, count: int, body: bytes) -> bytes:
         return struct.pack("<I", count) + (struct.pack("<I", len(body)) if self.version >= (4, 1) else b"") + body
 
-    def frame(self, number: int, row: int) -> bytes:
+    def frame(self, number: int, row: int, models_changed: bool = False) -> bytes:
         markers = np.array([(row / 1000.0, 0.0, 0.0), self.origins[row][self.head] + (0, 0, 0.2)])
         occluded = row in self.occluded_rows
         set_body = b"".join(cstr(n) + struct.pack("<I", len(markers)) + markers.astype("<f4").tobytes() for n in ("all", "Performer"))
@@ -189,7 +191,7 @@ class NatNetTestServer:
         frames_30 = (number - 1) // 4      # 30 fps timecode, 4 subframes at 120 Hz
         tc = ((frames_30 // 108000) << 24) | (((frames_30 // 1800) % 60) << 16) | (((frames_30 // 30) % 60) << 8) | (frames_30 % 30)
         body += struct.pack("<IId3QH", tc, (number - 1) % 4, t_s, exposure, exposure + int(RECEIVED_AFTER_S * CLOCK_HZ),
-                            exposure + int(TRANSMIT_AFTER_S * CLOCK_HZ), 0)
+                            exposure + int(TRANSMIT_AFTER_S * CLOCK_HZ), 0x02 if models_changed else 0)
         return packet(FRAMEOFDATA, body)
 
     # -- the server's threads ------------------------------------------------------------------
@@ -226,11 +228,12 @@ class NatNetTestServer:
                     self.frame_number += self._skip
                     self._skip = 0
                 number, row = self.frame_number, self.row % self.rows
+                changed, self._models_changed = self._models_changed and bool(clients), self._models_changed and not clients
                 self.frame_number += 1
                 self.row += 1
             if not clients:
                 continue
-            data = self.frame(number, row)
+            data = self.frame(number, row, changed)
             self.sent.append((number, row))
             for c in clients:
                 try:
@@ -242,6 +245,10 @@ class NatNetTestServer:
     def lose(self, n: int) -> None:
         with self._lock:
             self._skip += n
+
+    def change_models(self) -> None:
+        with self._lock:
+            self._models_changed = True
 
     def restart(self, pause_s: float = 3.0) -> None:
         with self._lock:

@@ -55,7 +55,10 @@ def test_natnet_frames_through_the_bridge_with_losses_a_restart_and_the_server_g
         server.restart(pause_s=1.0)                                  # Motive restarts: silent, then from frame 1
         bridge.wait_log("lost")
         bridge.wait_reopened()                                       # the bridge connects again
-        bridge.receive(len(bridge.frames) + 150)
+        bridge.receive(len(bridge.frames) + 100)
+        server.change_models()                                       # a model added in Motive ...
+        bridge.wait_reopened(opens=3)                                # ... its descriptions read again
+        bridge.receive(len(bridge.frames) + 100)
         server.close()                                               # Motive gone: given up after 4 s
         code, summary = bridge.wait_exit()
     finally:
@@ -68,6 +71,7 @@ def test_natnet_frames_through_the_bridge_with_losses_a_restart_and_the_server_g
     assert code == 1 and any("giving up" in l for l in bridge.log), "".join(bridge.log)
     assert summary["natnet_protocol"].startswith(version) and summary["natnet_bones"] == bones, summary
     assert summary["natnet_clock_hz"] == CLOCK_HZ and summary["source_restarts"] == 1 and summary["frames_skipped"] >= 7, summary
+    assert summary["natnet_models_changed"] == 1 and summary["opens"] == 3 == server.connects, summary
     assert len(frames) >= 450 and all(b > a for a, b in zip(numbers, numbers[1:])), "increasing through the loss and the restart"
     names = next(f.marker_names for f in frames if f.marker_names)   # sent once a second
     row_marker, top_marker = names.index("Performer:Row"), names.index("Performer:HeadTop")

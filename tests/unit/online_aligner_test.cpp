@@ -39,6 +39,10 @@ struct Workers {
   int acquire_delay = 0;  // an acquisition comes back this many frames after it was handed out
 };
 
+Result<Message> decoded(const recording::RecordedMessage& m) {
+  return wire::decode(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(m.envelope.data()), m.envelope.size()));
+}
+
 enum class Reference { kNone, kInMemory, kFromFile };  // kFromFile: as mvalignd reads it (the session's mocap.c3d: joints from markers)
 
 // Feeds a session's mocap and keypoint messages in log-time order, as the daemon would.
@@ -80,7 +84,7 @@ OnlineRun run_online(const sim::SessionOptions& so, OnlineAlignOptions oo, Refer
     std::stable_sort(messages.begin(), messages.end(), [](const auto& a, const auto& b) { return a.log_time_ns < b.log_time_ns; });
   }
   for (const auto& m : messages) {
-    Result<Message> msg = wire::decode(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(m.envelope.data()), m.envelope.size()));
+    Result<Message> msg = decoded(m);
     if (!msg) continue;
     if (const auto* f = std::get_if<MocapFrame>(&msg->payload)) online.feed_mocap(*f, msg->header.t_ns, msg->header.clock);
     if (const auto* e = std::get_if<SyncEvent>(&msg->payload)) online.feed_sync(*e);
@@ -317,7 +321,7 @@ TEST(OnlineAligner, ResultsGoOnWhenTheMocapStops) {
   std::int64_t newest_out = -1, most_behind = 0, after_stop = 0;
   for (const auto& m : messages) {
     if (m.topic == "/mocap" && m.log_time_ns > stop_ns) continue;
-    Result<Message> msg = wire::decode(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(m.envelope.data()), m.envelope.size()));
+    Result<Message> msg = decoded(m);
     if (const auto* f = std::get_if<MocapFrame>(&msg->payload)) online.feed_mocap(*f, msg->header.t_ns, msg->header.clock);
     const auto* k = std::get_if<KeypointFrame>(&msg->payload);
     if (!k) continue;
@@ -392,7 +396,7 @@ TEST(OnlineAligner, MemoryStaysBoundedOnALongStream) {
   OnlineAligner online(oo);
   std::size_t max_mocap = 0, max_rows = 0, committed = 0;
   for (const auto& m : sim::session_messages(s)) {
-    Result<Message> msg = wire::decode(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(m.envelope.data()), m.envelope.size()));
+    Result<Message> msg = decoded(m);
     if (const auto* f = std::get_if<MocapFrame>(&msg->payload)) online.feed_mocap(*f, msg->header.t_ns, msg->header.clock);
     if (const auto* k = std::get_if<KeypointFrame>(&msg->payload))
       for (const AlignmentResult& r : online.feed_keypoints(*k)) committed += r.state == ResultState::kCommitted;
@@ -419,7 +423,7 @@ TEST(OnlineAligner, AcquiresAgainWhenLost) {
   std::map<std::int64_t, KeypointFrame> frames;
   std::vector<Message> messages;
   for (const auto& m : sim::session_messages(s))
-    messages.push_back(*wire::decode(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(m.envelope.data()), m.envelope.size())));
+    messages.push_back(*decoded(m));
   for (const Message& m : messages)
     if (const auto* k = std::get_if<KeypointFrame>(&m.payload)) frames[k->video_frame_index] = *k;
   for (const Message& m : messages) {

@@ -16,14 +16,15 @@ Time: NatNet's frame number (hardware_frame_number; kept increasing across a res
 timestamp [s since Motive started] as device_t_ns, its SMPTE timecode, and its latency: transmit
 less mid-exposure on Motive's high-resolution clock, whose rate this client library does not give:
 it is measured against the timestamp over the stream (from its first second on, again after
-each reconnection; until the first measurement the latency is taken as 0). NatNet gives no frame rate either: it is measured from the first frames' numbers and
-timestamps (or given with --rate)."""
+each reconnection; until the first measurement the latency is taken as 0). NatNet gives no
+frame rate either: it is measured from the first frames' numbers and timestamps (or given with
+--rate). A frame flagged "tracked models changed" ends the stream's layout: the descriptions are
+read again (the source reopens)."""
 
 from __future__ import annotations
 
 import queue
 import socket
-import threading
 import time
 from dataclasses import dataclass, field
 
