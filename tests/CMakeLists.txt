@@ -38,7 +38,9 @@ add_executable(mvalign_unit_tests
   unit/temporal_warp_test.cpp
   unit/warp_smoothing_test.cpp
   unit/text_parsers_test.cpp
-  unit/transport_test.cpp)
+  unit/transport_test.cpp
+  unit/input_gate_test.cpp
+  unit/curve_access_test.cpp)
 target_include_directories(mvalign_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(mvalign_unit_tests PRIVATE
   MVALIGN_TEST_DATA="${MVALIGN_TEST_DATA}" MVALIGN_SHARED_DATA="${MVALIGN_SHARED_DATA}")

@@ -12,7 +12,7 @@ from typing import Optional
 
 import zmq
 
-from mvalign.live import ControlClient, CurveKeys, DaemonError, Endpoints, Subscriber
+from mvalign.live import ControlClient, CurveKeys, DaemonError, Endpoints, KeyFileError, Subscriber, write_key_file
 from mvalign.messages import AlignmentResult, Status
 from mvalign import topics
 
@@ -26,7 +26,19 @@ def _endpoints(a) -> Endpoints:
 
 
 def _curve(a) -> Optional[CurveKeys]:
-    return CurveKeys(a.server_key) if a.server_key else None
+    if not a.server_key:
+        return None
+    return CurveKeys.from_file(a.server_key, a.key_file) if a.key_file else CurveKeys(a.server_key)
+
+
+def cmd_keygen(a) -> int:
+    try:
+        public = write_key_file(a.out)
+    except OSError as e:
+        print(f"mvalign-client keygen: {a.out}: {e.strerror}", file=sys.stderr)
+        return 1
+    print(f"public {public}")
+    return 0
 
 
 def _camera_text(s: Status) -> str:
@@ -321,7 +333,12 @@ def main(argv=None) -> int:
     for name in ("control", "results", "status", "preview"):
         daemon.add_argument(f"--{name}", help=f"the daemon's {name} endpoint, e.g. tcp://host:port")
     daemon.add_argument("--server-key", help="the daemon's CURVE public key (Z85), if it has one")
+    daemon.add_argument("--key-file", type=pathlib.Path, help="this client's CURVE key pair (mvalign-client keygen), "
+                        "for a daemon with an allow-list (security.client_keys); default: a new pair each run")
     sub = ap.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("keygen", help="a new CURVE key pair into a file (mode 0600); prints its public key for the daemon's allow-list")
+    p.add_argument("out", type=pathlib.Path)
+    p.set_defaults(run=cmd_keygen)
     p = sub.add_parser("status", parents=[daemon], help="the daemon's state and its latest Status")
     p.add_argument("--timeout", type=float, default=3.0)
     p.set_defaults(run=cmd_status)
@@ -384,7 +401,11 @@ def main(argv=None) -> int:
     p.set_defaults(run=cmd_detect)
     a = ap.parse_args(argv)
     signal.signal(signal.SIGTERM, _interrupt)  # SIGTERM stops watch, record, dashboard as Ctrl-C does
-    return a.run(a)
+    try:
+        return a.run(a)
+    except KeyFileError as e:
+        print(f"mvalign-client {a.command}: {e}", file=sys.stderr)
+        return 2
 
 
 def _interrupt(signum, frame):

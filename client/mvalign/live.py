@@ -1,12 +1,14 @@
 """Talking to a running mvalignd: the control channel, and subscribers to its results, status and
 preview frames that yield typed messages, count gaps from sequence numbers, notice a restarted
 daemon, and reconnect by themselves (ZeroMQ does; a restart is told apart by its sequence numbers).
-Optional CURVE encryption when the daemon has a key pair (daemon.curve_secret_key)."""
+Optional CURVE encryption when the daemon has a key pair (security.curve_key_file); a client on
+the daemon's allow-list (security.client_keys) brings its own pair from a key file."""
 
 from __future__ import annotations
 
 import itertools
 import os
+import pathlib
 import time
 from dataclasses import dataclass
 from typing import Iterator, Optional
@@ -43,10 +45,61 @@ class CurveKeys:
             pub, sec = zmq.curve_keypair()
             self.public, self.secret = pub.decode(), sec.decode()
 
+    @classmethod
+    def from_file(cls, server_public: str, path) -> "CurveKeys":
+        """This client's pair from a key file (mvalign-client keygen), which others must not read."""
+        public, secret = read_key_file(path)
+        return cls(server_public, public, secret)
+
     def apply(self, socket: zmq.Socket) -> None:
         socket.curve_serverkey = self.server_public.encode()
         socket.curve_publickey = self.public.encode()
         socket.curve_secretkey = self.secret.encode()
+
+
+class KeyFileError(MvalignError, ValueError):
+    """A CURVE key file that is missing, malformed or readable by others."""
+
+
+def _key_line(line: str, name: str) -> Optional[str]:
+    key, eq, value = line.partition("=")
+    if not eq or key.strip() != name:
+        return None
+    return value.strip().strip('"')
+
+
+def read_key_file(path) -> tuple:
+    """(public, secret) Z85 keys of a key file (`public-key = "..."`, `secret-key = "..."`, as
+    mvalignd --curve-keypair FILE writes it); refused when its group or others may read it."""
+    path = pathlib.Path(path)
+    try:
+        mode = path.stat().st_mode
+        text = path.read_text()
+    except OSError as e:
+        raise KeyFileError(f"{path}: {e.strerror}") from e
+    if mode & 0o077:
+        raise KeyFileError(f"{path}: a secret key file that its group or others can read or write (mode {mode & 0o7777:04o}): chmod 600 {path}")
+    found = {}
+    for n, line in enumerate(text.splitlines(), 1):
+        for name in ("public-key", "secret-key"):
+            value = _key_line(line, name)
+            if value is None:
+                continue
+            if len(value) != 40:
+                raise KeyFileError(f"{path}:{n}: {name} is not 40 Z85 characters")
+            found[name] = value
+    if "secret-key" not in found or "public-key" not in found:
+        raise KeyFileError(f"{path}: needs both public-key = \"...\" and secret-key = \"...\" lines")
+    return found["public-key"], found["secret-key"]
+
+
+def write_key_file(path) -> str:
+    """A new pair into `path` (mode 0600, never over an existing file); returns the public key."""
+    public, secret = (k.decode() for k in zmq.curve_keypair())
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    with os.fdopen(fd, "w") as f:
+        f.write(f"# CURVE key pair (mvalign): keep this file private\npublic-key = \"{public}\"\nsecret-key = \"{secret}\"\n")
+    return public
 
 
 class DaemonError(MvalignError, RuntimeError):

@@ -21,8 +21,9 @@ def synth(out, *args):
 class Daemon:
     """mvalignd on free loopback ports, with subscribers to its results and status."""
 
-    def __init__(self, tmp, calibration, *settings, ports=None):
-        """`ports`: the input and output ports of an earlier Daemon (a restart); default free ones."""
+    def __init__(self, tmp, calibration, *settings, ports=None, extra_inputs=(), preexec_fn=None):
+        """`ports`: the input and output ports of an earlier Daemon (a restart); default free ones.
+        `extra_inputs`: more endpoints to subscribe to; `preexec_fn`: run in the child (limits)."""
         names = ("input", "results", "status", "preview", "control")
         ports = dict(ports) if ports else dict(zip(names, free_ports(len(names))))
         self.ports = dict(ports)
@@ -30,13 +31,13 @@ class Daemon:
         self.endpoints = mvalign.Endpoints(**{k: f"tcp://127.0.0.1:{p}" for k, p in ports.items()})
         self.recording = tmp / "daemon.mcap"
         args = [program("mvalignd", "daemon/app/mvalignd"), "--set", f"camera.calibration={calibration}",
-                "--set", f'inputs.endpoints=["{self.input}"]', "--set", f"recording.path={self.recording}",
+                "--set", "inputs.endpoints=[" + ", ".join(f'"{e}"' for e in (self.input, *extra_inputs)) + "]", "--set", f"recording.path={self.recording}",
                 "--set", "inputs.stall_s=0.5"]
         for k, p in ports.items():
             args += ["--set", f"outputs.{k}=tcp://127.0.0.1:{p}"]
         for s in settings:
             args += ["--set", s]
-        self.proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        self.proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, preexec_fn=preexec_fn)
         ctx = zmq.Context.instance()
         self.results = ctx.socket(zmq.SUB)
         self.results.setsockopt(zmq.RCVHWM, 0)

@@ -1,6 +1,7 @@
 // mvalignd: the live daemon (see app/daemon/daemon.hpp).
 #include <atomic>
 #include <csignal>
+#include <optional>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -8,17 +9,19 @@
 #include "app/daemon/daemon.hpp"
 #include "app/stop_signals.hpp"
 #include "app/daemon/daemon_config.hpp"
+#include "io/transport/curve_keys.hpp"
 
 namespace {
 
 void usage(std::FILE* out) {
   std::fputs(
-      "usage: mvalignd [--config FILE] [--set section.key=value]... [--check-config] [--print-config] [--curve-keypair]\n"
+      "usage: mvalignd [--config FILE] [--set section.key=value]... [--check-config] [--print-config] [--curve-keypair [FILE]]\n"
       "  --config FILE     TOML configuration (mvalignd --print-config shows every key and its default)\n"
       "  --set K=V         override one key, e.g. --set alignment.lag_frames=15 (repeatable)\n"
       "  --check-config    validate the configuration and exit (0: valid)\n"
       "  --print-config    print the configuration in effect as TOML and exit\n"
-      "  --curve-keypair   print a new CURVE key pair (for security.curve_secret_key and the clients) and exit\n"
+      "  --curve-keypair [FILE]  a new CURVE key pair: printed, or written to FILE (mode 0600, for\n"
+      "                    security.curve_key_file) with its public key printed; then exit\n"
       "SIGTERM or SIGINT: commit what is pending, close the recording, exit 0.\n",
       out);
 }
@@ -39,12 +42,21 @@ int main(int argc, char** argv) {
     } else if (a == "--print-config") {
       print = true;
     } else if (a == "--curve-keypair") {
-      const auto keys = daemon::curve_keypair();
+      const std::optional<transport::CurveKeyPair> keys = transport::new_key_pair();
       if (!keys) {
         std::fprintf(stderr, "mvalignd: this libzmq has no CURVE support\n");
         return 1;
       }
-      std::printf("public %s\nsecret %s\n", keys->first.c_str(), keys->second.c_str());
+      if (i + 1 < argc && argv[i + 1][0] != '-') {  // into a key file (mode 0600), the public key printed
+        const std::string path = argv[i + 1];
+        if (Status st = transport::write_key_file(path, *keys); !st) {
+          std::fprintf(stderr, "mvalignd: %s\n", st.message().c_str());
+          return 1;
+        }
+        std::printf("public %s\n", keys->public_z85.c_str());
+        return 0;
+      }
+      std::printf("public %s\nsecret %s\n", keys->public_z85.c_str(), keys->secret_z85.c_str());
       return 0;
     } else if (a == "--help" || a == "-h") {
       usage(stdout);

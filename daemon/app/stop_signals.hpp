@@ -1,5 +1,6 @@
 // SIGTERM and SIGINT set one flag that the programs' loops watch (they then finish what is
-// pending and exit 0); SIGPIPE is ignored (a closed pipe is an error to report, not a death).
+// pending and exit 0); SIGPIPE and SIGXFSZ are ignored (a closed pipe, or a file at its size
+// limit, is a write error to report, not a death).
 #pragma once
 
 #include <atomic>
@@ -19,6 +20,7 @@ inline const std::atomic<bool>& stop_on_signals() {
   sigaction(SIGTERM, &sa, nullptr);
   sigaction(SIGINT, &sa, nullptr);
   std::signal(SIGPIPE, SIG_IGN);
+  std::signal(SIGXFSZ, SIG_IGN);
   return stop;
 }
 

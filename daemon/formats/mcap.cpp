@@ -146,7 +146,12 @@ Status Writer::emit(std::uint8_t opcode, const std::string& body) {
   while (done < record.size()) {
     const ssize_t n = ::write(fd_, record.data() + done, record.size() - done);
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return io_error(path_, "cannot write record at byte " + std::to_string(offset_ + done));
+    if (n <= 0) {  // a full disk: the file is cut back to its last whole record, readable as it is
+      const int err = n < 0 ? errno : ENOSPC;
+      if (::ftruncate(fd_, static_cast<off_t>(offset_)) != 0) {}
+      errno = err;
+      return io_error(path_, "cannot write record at byte " + std::to_string(offset_ + done));
+    }
     done += static_cast<std::size_t>(n);
   }
   offset_ += record.size();

@@ -1,5 +1,6 @@
 add_library(mvalign_io STATIC
   recording/session_recording.cpp
+  transport/input_gate.cpp
   transport/stream_monitor.cpp
   transport/topics.cpp
   wire/describe.cpp
@@ -10,7 +11,7 @@ add_dependencies(mvalign_io mvalign_bfbs_gen)
 set_source_files_properties(${MVALIGN_BFBS_SOURCE} PROPERTIES GENERATED TRUE SKIP_PRECOMPILE_HEADERS ON)
 
 # The ZeroMQ ends of every stream (publisher, input hub): shared by mvalignd, the replayer and capture.
-add_library(mvalign_transport STATIC transport/input_hub.cpp transport/publisher.cpp)
+add_library(mvalign_transport STATIC transport/curve_keys.cpp transport/input_hub.cpp transport/publisher.cpp transport/zap_authenticator.cpp)
 target_link_libraries(mvalign_transport PUBLIC mvalign_io PkgConfig::ZMQ PRIVATE mvalign_warnings)
 
 # Capture sources behind one FrameSource (V4L2 always; GStreamer and Aravis by option).

@@ -53,7 +53,7 @@ std::vector<zmq::message_t> parts_of(const std::string& topic, const std::string
 TEST(InputHub, RefusesBadBuffersByNameAndDropsDuplicates) {
   std::vector<std::string> notes;
   zmq::context_t ctx(1);
-  Result<InputHub> hub = InputHub::open(ctx, {}, 10, [&](const std::string& kind, const std::string& detail) { notes.push_back(kind + ": " + detail); });
+  Result<InputHub> hub = InputHub::open(ctx, {}, {.receive_hwm = 10}, [&](const std::string& kind, const std::string& detail) { notes.push_back(kind + ": " + detail); });
   ASSERT_TRUE(hub);
   int delivered = 0;
   auto count = [&](const Delivery& d) { delivered += d.stream.has_value(); };
@@ -75,7 +75,7 @@ TEST(Publisher, NumbersEachKindAndKeepsAllForItsSubscriber) {
   Result<Publisher> pub = Publisher::open(ctx, {.endpoint = "inproc://transport-test", .send_hwm = 4, .keep_all = true}, "cam0");
   ASSERT_TRUE(pub) << pub.status().message();
   std::vector<std::string> notes;
-  Result<InputHub> hub = InputHub::open(ctx, {"inproc://transport-test"}, 1000, [&](const std::string& k, const std::string&) { notes.push_back(k); });
+  Result<InputHub> hub = InputHub::open(ctx, {"inproc://transport-test"}, {.receive_hwm = 1000}, [&](const std::string& k, const std::string&) { notes.push_back(k); });
   ASSERT_TRUE(hub);
   ASSERT_TRUE(pub->wait_for_subscriber(5));
   std::vector<std::uint64_t> video_seq;

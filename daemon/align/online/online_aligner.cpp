@@ -148,14 +148,18 @@ std::vector<AlignmentResult> OnlineAligner::feed_keypoints(const KeypointFrame& 
     video_.image_width_px = options_.intrinsics.width_px;
     video_.image_height_px = options_.intrinsics.height_px;
   }
-  if (index < ledger_.committed_until()) return {};  // late: already committed
-  int row = row_of(index);
-  if (row >= video_.frame_count() + options_.max_video_gap_frames) {  // a long gap: start again
+  // A long gap, or a numbering that went far back (a restarted source): start again. Late frames
+  // (already committed) are dropped. In 64 bits: any jump.
+  const std::int64_t ahead = index - ledger_.first() - video_.frame_count();
+  const bool far_back = index < ledger_.committed_until() - options_.max_video_gap_frames;
+  if (!far_back && index < ledger_.committed_until()) return {};
+  if (far_back || ahead >= options_.max_video_gap_frames) {
     std::vector<AlignmentResult> out = publish(newest_frame(), true);
     reset();
     append(&out, feed_keypoints(frame));
     return out;
   }
+  const int row = row_of(index);
   const std::int64_t mocap_end = mocap_.end_number();
   while (video_.frame_count() <= row) {
     video_.frame_index.push_back(ledger_.first() + video_.frame_count());

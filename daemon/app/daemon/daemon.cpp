@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <ctime>
 #include <map>
+#include <set>
 #include <optional>
 #include <zmq.hpp>
 
@@ -15,8 +16,10 @@
 #include "formats/calibration.hpp"
 #include "formats/load.hpp"
 #include "io/recording/session_recording.hpp"
+#include "io/transport/curve_keys.hpp"
 #include "io/transport/input_hub.hpp"
 #include "io/transport/publisher.hpp"
+#include "io/transport/zap_authenticator.hpp"
 #include "io/wire/envelope_codec.hpp"
 
 namespace mvalign::daemon {
@@ -42,6 +45,30 @@ DaemonState state_of(OnlineState s) {
   return DaemonState::kIdle;
 }
 
+// `path`, or the first of path-2, path-3 ... (before the extension) that does not exist.
+std::string unused_path(const std::string& path) {
+  namespace fs = std::filesystem;
+  const fs::path p(path);
+  for (int n = 2; fs::exists(p) && n < 100000; ++n) {
+    const fs::path next = p.parent_path() / (p.stem().string() + "-" + std::to_string(n) + p.extension().string());
+    if (!fs::exists(next)) return next.string();
+  }
+  return path;
+}
+
+const char* command_name(ControlCommand c) {
+  switch (c) {
+    case ControlCommand::kStateQuery: return "state query";
+    case ControlCommand::kStart: return "start";
+    case ControlCommand::kStop: return "stop";
+    case ControlCommand::kReset: return "reset";
+    case ControlCommand::kLoadReference: return "load reference";
+    case ControlCommand::kRecordingStart: return "recording start";
+    case ControlCommand::kRecordingStop: return "recording stop";
+  }
+  return "unknown command";
+}
+
 constexpr const char* kStepsDoneEndpoint = "inproc://mvalignd-steps-done";
 
 class DaemonImpl final : public Daemon {
@@ -65,7 +92,13 @@ class DaemonImpl final : public Daemon {
  private:
   Status loop(const std::atomic<bool>& stop) {
     zmq::context_t& ctx = ctx_;
-    Result<transport::InputHub> hub = transport::InputHub::open(ctx, config_.input_endpoints, 100000,
+    transport::InputHub::Options in;
+    in.max_message_bytes = config_.max_message_bytes;
+    in.limits.follow_stall_s = config_.stall_s;
+    in.limits.mocap_source = config_.mocap_source;
+    in.limits.keypoints_source = config_.keypoints_source;
+    in.limits.max_video_rate_hz = std::max(in.limits.max_video_rate_hz, config_.alignment.video_rate_hz);
+    Result<transport::InputHub> hub = transport::InputHub::open(ctx, config_.input_endpoints, in,
                                                                 [this](const std::string& kind, const std::string& detail) { note(kind, detail); });
     if (!hub) return hub.status();
     inputs_ = std::move(*hub);
@@ -73,12 +106,23 @@ class DaemonImpl final : public Daemon {
     // follow as fast as the window steps catch up: the queue must hold that burst. The longest is
     // an acquisition that waited for a confident offset (3 x acquire_s) on a replay faster than
     // real time.
+    if (!curve_secret_.empty()) {  // who may connect: answered before any CURVE socket binds
+      std::set<std::string> allowed;
+      if (!config_.client_keys.empty()) {
+        allowed.insert(config_.client_keys.begin(), config_.client_keys.end());
+        allowed.insert(config_.control_keys.begin(), config_.control_keys.end());
+      }
+      Result<std::unique_ptr<transport::ZapAuthenticator>> zap = transport::ZapAuthenticator::start(ctx, std::move(allowed));
+      if (!zap) return zap.status();
+      zap_ = std::move(*zap);
+    }
     const int burst = static_cast<int>(2 * (3 * config_.alignment.acquire_s + 5) * config_.alignment.video_rate_hz);
     MVALIGN_RETURN_IF_ERROR(bind_output(&results_, config_.results_endpoint, std::max(config_.send_hwm, burst)));
     MVALIGN_RETURN_IF_ERROR(bind_output(&status_, config_.status_endpoint, 100));
     MVALIGN_RETURN_IF_ERROR(bind_output(&preview_, config_.preview_endpoint, 2));  // latest-frame semantics: a slow viewer skips
     zmq::socket_t control(ctx, zmq::socket_type::router);
     control.set(zmq::sockopt::linger, 0);
+    control.set(zmq::sockopt::maxmsgsize, std::int64_t{1} << 20);  // a ControlRequest is a few hundred bytes
     transport::make_curve_server(control, curve_secret_);  // as the outputs: only clients with its public key
     control.bind(config_.control_endpoint);
     if (config_.record) MVALIGN_RETURN_IF_ERROR(open_recording(config_.recording_path));
@@ -108,6 +152,7 @@ class DaemonImpl final : public Daemon {
         // Drain, but let the status and control in regularly.
         inputs_.drain(i, monotonic_ns(), 1000, [this](const transport::Delivery& d) { on_input(d); });
       }
+      inputs_.check_connections();
       if (items[inputs_.size()].revents & ZMQ_POLLIN)
         for (zmq::message_t m; steps_done.recv(m, zmq::recv_flags::dontwait);) {}
       if (items.back().revents & ZMQ_POLLIN) on_control(control);
@@ -200,7 +245,7 @@ class DaemonImpl final : public Daemon {
     const Message* m = &d.message;
     if (!d.stream) {  // not an input: another process's Status (a capture's camera lost ...) is passed on in ours
       if (const auto* s = std::get_if<DaemonStatus>(&m->payload); s && m->header.source != config_.source_name)
-        upstream_[m->header.source] = s->message;
+        if (upstream_.size() < 16 || upstream_.count(m->header.source)) upstream_[m->header.source] = s->message;
       return;
     }
     const bool is_video = *d.stream == InputStream::kVideo;
@@ -291,6 +336,10 @@ class DaemonImpl final : public Daemon {
     if (aligner_.warp_lock().breaks() > 0) msg += ", warp lock broken " + std::to_string(aligner_.warp_lock().breaks()) + " times";
     if (aligner_.reacquisitions() > 0) msg += ", warp reacquired " + std::to_string(aligner_.reacquisitions()) + " times";
     if (aligner_.confirmed_losses() > 0) msg += ", warp confirmed after " + std::to_string(aligner_.confirmed_losses()) + " rises of the residuals";
+    if (zap_ && zap_->refused() > 0) {
+      const transport::Refusal r = zap_->last_refusal();
+      msg += "; connections refused x" + std::to_string(zap_->refused()) + " (last: key " + r.key_z85 + " from " + r.address + ")";
+    }
     for (const auto& [kind, seen] : problems_) msg += "; " + kind + " x" + std::to_string(seen.first) + " (last: " + seen.second + ")";
     for (const auto& [source, message] : upstream_) msg += "; " + source + ": " + message;
     s.message = msg;
@@ -307,6 +356,10 @@ class DaemonImpl final : public Daemon {
       if (!m || !std::holds_alternative<ControlRequest>(m->payload)) {
         reply.ok = false;
         reply.message = m ? "not a ControlRequest" : m.status().message();
+      } else if (const std::string key = transport::user_id_of(parts.back()); !may_command(std::get<ControlRequest>(m->payload).command, key)) {
+        reply = {std::get<ControlRequest>(m->payload).request_id, false, "refused: this client's key is not in security.control_keys", DaemonState::kIdle};
+        note("commands refused", "key " + key + ": " + command_name(std::get<ControlRequest>(m->payload).command));
+        std::fprintf(stderr, "mvalignd: refused a command from key %s\n", key.c_str());
       } else {
         reply = handle(std::get<ControlRequest>(m->payload));
         if (recorder_) record(transport::kControlTopic, bytes_of(parts.back()));
@@ -318,6 +371,12 @@ class DaemonImpl final : public Daemon {
       if (recorder_) record(transport::kControlTopic, bytes_of(bytes));
       parts.clear();
     }
+  }
+
+  // With control keys, only they command; everyone who may connect may ask the state.
+  bool may_command(ControlCommand command, const std::string& key) const {
+    if (command == ControlCommand::kStateQuery || config_.control_keys.empty()) return true;
+    return std::find(config_.control_keys.begin(), config_.control_keys.end(), key) != config_.control_keys.end();
   }
 
   ControlReply handle(const ControlRequest& r) {
@@ -371,6 +430,7 @@ class DaemonImpl final : public Daemon {
       std::strftime(name, sizeof name, "mvalign-%Y%m%d-%H%M%S.mcap", &tm);
       path = (std::filesystem::path(config_.recording_dir) / name).string();
     }
+    path = unused_path(path);  // a restarted daemon never writes over what the last one recorded
     Result<recording::Recorder> r = recording::Recorder::create(path, {{"tool", "mvalignd"}});
     if (!r) return r.status();
     recorder_ = std::move(*r);
@@ -379,17 +439,22 @@ class DaemonImpl final : public Daemon {
 
   void record(const char* topic, std::span<const std::uint8_t> bytes) {
     Status st = recorder_->record(topic, static_cast<std::uint64_t>(wall_ns()), bytes);
-    if (!st) {  // a full disk must not stop alignment: say so, stop recording
-      note("recording stopped", st.message());
+    if (!st) {  // a full disk must not stop alignment: say so, keep the whole records, stop recording
+      const std::uint64_t kept = recorder_->message_count();
+      (void)recorder_->close();  // its summary may not fit either: the file then ends at its last whole record
+      note("recording stopped", st.message() + " (" + std::to_string(kept) + " messages kept)");
+      std::fprintf(stderr, "mvalignd: recording stopped: %s\n", st.message().c_str());
       recorder_.reset();
     }
   }
 
   // Problems seen, by kind: how often, and the latest detail (reported in every Status).
+  // Logged too: the first ten of each kind, then every thousandth (a flood must not flood the log).
   void note(const std::string& kind, const std::string& detail) {
     auto& [count, last] = problems_[kind];
     ++count;
     last = detail;
+    if (count <= 10 || count % 1000 == 0) std::fprintf(stderr, "mvalignd: %s (%llu): %s\n", kind.c_str(), static_cast<unsigned long long>(count), detail.c_str());
   }
 
   void close_recording() {
@@ -407,6 +472,7 @@ class DaemonImpl final : public Daemon {
   std::string curve_secret_;  // 32 bytes, or empty: no CURVE
   bool running_ = true;
   zmq::context_t ctx_{1};  // before the sockets: destroyed after them
+  std::unique_ptr<transport::ZapAuthenticator> zap_;  // with CURVE: who may connect
   transport::InputHub inputs_;
   transport::Publisher results_, status_, preview_;
   std::optional<recording::Recorder> recorder_;
@@ -456,20 +522,18 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& c) {
     std::filesystem::create_directories(c.recording_dir, ec);
     if (ec) return Status(ErrorCode::kIo, "recording.directory: " + c.recording_dir + ": " + ec.message());
   }
+  std::string secret_z85 = c.curve_secret_key;
+  if (!c.curve_key_file.empty()) {
+    Result<transport::CurveKeyPair> keys = transport::read_key_file(c.curve_key_file);
+    if (!keys) return keys.status().with_context("security.curve_key_file");
+    secret_z85 = keys->secret_z85;
+  }
   std::string curve_secret;
-  if (!c.curve_secret_key.empty()) {
-    if (!zmq_has("curve")) return Status(ErrorCode::kFailedPrecondition, "security.curve_secret_key: this libzmq has no CURVE support");
-    curve_secret.resize(32);
-    if (!zmq_z85_decode(reinterpret_cast<std::uint8_t*>(curve_secret.data()), c.curve_secret_key.c_str()))
-      return invalid_argument("security.curve_secret_key: not a Z85 key");
+  if (!secret_z85.empty()) {
+    if (!zmq_has("curve")) return Status(ErrorCode::kFailedPrecondition, "security: this libzmq has no CURVE support");
+    curve_secret = transport::key_of_z85(secret_z85);
   }
   return std::unique_ptr<Daemon>(new DaemonImpl(c, o, std::move(reference), std::move(curve_secret)));
-}
-
-std::optional<std::pair<std::string, std::string>> curve_keypair() {
-  char pub[41], sec[41];
-  if (!zmq_has("curve") || zmq_curve_keypair(pub, sec) != 0) return std::nullopt;
-  return std::pair<std::string, std::string>(pub, sec);
 }
 
 }  // namespace mvalign::daemon

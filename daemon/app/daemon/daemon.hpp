@@ -27,7 +27,4 @@ class Daemon {
   virtual Status run(const std::atomic<bool>& stop) = 0;
 };
 
-// A fresh CURVE key pair (public, secret), Z85; nullopt without CURVE support in libzmq.
-std::optional<std::pair<std::string, std::string>> curve_keypair();
-
 }  // namespace mvalign::daemon

@@ -19,6 +19,8 @@ struct DaemonConfig {
   // [inputs]
   std::vector<std::string> input_endpoints{"tcp://127.0.0.1:5601"};
   double stall_s = 1.0;
+  std::string mocap_source, keypoints_source;  // the Envelope sources followed; empty: the first plausible one
+  int max_message_bytes = 64 << 20;  // a larger input message drops its connection
   // [outputs]
   std::string results_endpoint = "tcp://127.0.0.1:5701";
   std::string status_endpoint = "tcp://127.0.0.1:5702";
@@ -47,6 +49,9 @@ struct DaemonConfig {
   bool record_video = false;        // video frames are big: off unless asked
   // [security]
   std::string curve_secret_key;     // Z85 (40 characters); set: the outputs are CURVE servers (mvalignd --curve-keypair)
+  std::string curve_key_file;       // or a key file (mode 0600) holding it
+  std::vector<std::string> client_keys;   // Z85 public keys that may connect to the outputs (empty: any that knows ours)
+  std::vector<std::string> control_keys;  // those that may also command (empty: every client that may connect)
   // [daemon]
   double status_period_s = 1.0;
   bool start_running = true;        // false: wait for a Start command

@@ -1,7 +1,7 @@
 // The receiving end of a daemon's inputs: SUB sockets connected to every input endpoint, each
 // message verified and decoded (io/wire), booked by the monitor of its stream (sequence gaps,
-// duplicates, restarts, rejected buffers, stalls) and its sender's clock watched for jumps.
-// What is new is handed on; what is wrong is counted and named through the `note` callback,
+// duplicates, restarts, rejected buffers, stalls), passed by the input gate (one source per
+// stream, plausible frames) and its sender's clock watched for jumps. What is new is handed on; what is wrong is counted and named through the `note` callback,
 // never thrown: the daemon does not stop for bad input.
 #pragma once
 
@@ -17,6 +17,7 @@
 
 #include "core/messages.hpp"
 #include "core/status.hpp"
+#include "io/transport/input_gate.hpp"
 #include "io/transport/stream_monitor.hpp"
 #include "io/transport/topics.hpp"
 
@@ -46,7 +47,12 @@ class InputHub {
 
   InputHub() = default;
   // SUB sockets connected (not bound) to each endpoint, subscribed to every topic.
-  static Result<InputHub> open(zmq::context_t& ctx, const std::vector<std::string>& endpoints, int receive_hwm, Note note);
+  struct Options {
+    int receive_hwm = 100000;                  // messages queued per input
+    int max_message_bytes = 64 << 20;   // a larger message drops its connection (ZMQ_MAXMSGSIZE)
+    InputLimits limits;
+  };
+  static Result<InputHub> open(zmq::context_t& ctx, const std::vector<std::string>& endpoints, const Options& options, Note note);
 
   // One poll item per endpoint, for the caller's loop.
   void append_poll_items(std::vector<zmq::pollitem_t>* items);
@@ -56,13 +62,19 @@ class InputHub {
   // One message as it came off a socket (its parts): what drain() does with each. Public for tests.
   void take(const std::vector<zmq::message_t>& parts, std::int64_t now_ns, const Deliver& deliver);
 
+  // Connections ZeroMQ dropped since the last call (a publisher gone, or a message over the size
+  // limit, which ZeroMQ answers by closing the connection): each named through `note`.
+  void check_connections();
+
   const StreamMonitor& monitor(InputStream s) const { return monitors_[static_cast<std::size_t>(s)]; }
   std::vector<StreamStats> stats(std::int64_t now_ns, double stall_s) const;
   void close();
 
  private:
   std::vector<zmq::socket_t> sockets_;
+  std::vector<zmq::socket_t> connection_events_;  // per input: its socket monitor's disconnections
   Note note_;
+  InputGate gate_;
   std::array<StreamMonitor, 4> monitors_{StreamMonitor("mocap"), StreamMonitor("keypoints"), StreamMonitor("video"), StreamMonitor("sync")};
   std::array<ClockWatch, 4> clocks_;
 };
