@@ -22,7 +22,7 @@ add_library(mvalign_warnings INTERFACE)
 # Designated initializers that leave members at their defaults are idiomatic C++20, not a mistake.
 # GCC 12 reports -Wfree-nonheap-object falsely inside std::vector when it inlines deeply (GCC bug
 # 108088 and kin), so that one is off for GCC.
-target_compile_options(mvalign_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local -Wno-missing-field-initializers
+target_compile_options(mvalign_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-missing-field-initializers $<$<CXX_COMPILER_ID:GNU>:-Wshadow=local>
   $<$<CXX_COMPILER_ID:GNU>:-Wno-free-nonheap-object>)
 if(MVALIGN_WERROR)
   target_compile_options(mvalign_warnings INTERFACE -Werror)

@@ -27,7 +27,7 @@ if [ ! -x "$venv/bin/python" ] || [ "$top/client/pyproject.toml" -nt "$stamp" ];
   echo "== creating the Python venv in $venv"
   python3 -m venv "$venv"
   "$venv/bin/pip" install -q --upgrade pip
-  "$venv/bin/pip" install -q -e "$top/client[test,detect,lsl,qtm,natnet]"
+  "$venv/bin/pip" install -q -e "$top/client[test,detect,lsl,qtm,natnet,batch]"
   touch "$stamp"
 fi
 

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Every test: set up, build, then ctest (C++ unit, integration, real-data, schema checks),
-# pytest (Python client) and a bounded libFuzzer run of every parser.
+# pytest (Python client), a bounded libFuzzer run of every parser, and sanitizer builds.
 set -uo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 source "$top/.ci/setup.sh" || exit 1
@@ -17,6 +17,15 @@ MVALIGN_BIN="$top/build/daemon/app/mvalign" MVALIGN_BUILD="$top/build" "$top/.ve
 if [ "${CI:-}" = true ]; then fuzz_seconds=${FUZZ_SECONDS:-20}; else fuzz_seconds=${FUZZ_SECONDS:-5}; fi
 echo "== fuzz ($fuzz_seconds s per parser)"
 FUZZ_SECONDS=$fuzz_seconds bash "$top/tests/fuzz/run.sh" || status=1
+
+# The unit tests and a daemon session again under AddressSanitizer + UBSan, then ThreadSanitizer
+# (tests/sanitize/run.sh; MVALIGN_SANITIZE=0 leaves them out of a local run).
+if [ "${MVALIGN_SANITIZE:-1}" != 0 ]; then
+  for mode in asan tsan; do
+    echo "== sanitizer: $mode"
+    bash "$top/tests/sanitize/run.sh" "$mode" || status=1
+  done
+fi
 
 if [ $status -eq 0 ]; then echo "== all tests passed"; else echo "== some tests FAILED"; fi
 exit $status

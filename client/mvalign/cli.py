@@ -4,6 +4,7 @@ finished session (a recording or an `mvalign align` output folder)."""
 from __future__ import annotations
 
 import argparse
+import os
 import pathlib
 import signal
 import sys
@@ -325,6 +326,53 @@ def cmd_detect(a) -> int:
     return 0
 
 
+def _mvalign_program(given: Optional[str]) -> Optional[str]:
+    """The mvalign CLI for batch tasks: --mvalign, $MVALIGN_BIN, PATH, or this checkout's build."""
+    import shutil
+    for candidate in (given, os.environ.get("MVALIGN_BIN"), shutil.which("mvalign"),
+                      str(pathlib.Path(__file__).resolve().parents[2] / "build" / "daemon" / "app" / "mvalign")):
+        if candidate and pathlib.Path(candidate).is_file():
+            return str(pathlib.Path(candidate).resolve())
+    return None
+
+
+def cmd_batch(a) -> int:
+    try:
+        from mvalign.batch import BatchError, find_sessions, run_batch
+    except ImportError as e:
+        print(f"mvalign-client batch: {e.name} is missing: pip install './client[batch]'", file=sys.stderr)
+        return 2
+    program = _mvalign_program(a.mvalign)
+    if program is None:
+        print("mvalign-client batch: no mvalign program (give --mvalign PATH or set MVALIGN_BIN)", file=sys.stderr)
+        return 2
+    try:
+        sessions = find_sessions(a.source)
+    except BatchError as e:
+        print(f"mvalign-client batch: {e}", file=sys.stderr)
+        return 2
+    client = None
+    if a.scheduler:
+        from dask.distributed import Client
+        try:
+            client = Client(a.scheduler, timeout=a.connect_timeout)
+        except OSError as e:
+            print(f"mvalign-client batch: scheduler {a.scheduler}: {e}", file=sys.stderr)
+            return 1
+    try:
+        rows = run_batch(sessions, a.out, program, client=client, workers=a.workers, retries=a.retries, progress=not a.quiet)
+    finally:
+        if client is not None:
+            client.close()
+    counts = {k: sum(r["status"] == k for r in rows) for k in ("aligned", "not credible", "failed")}
+    print(f"{len(rows)} sessions: {counts['aligned']} aligned, {counts['not credible']} not credible, {counts['failed']} failed; "
+          f"summary {a.out / 'summary.csv'} and summary.parquet")
+    for r in rows:
+        if r["status"] == "failed":
+            print(f"  {r['session']}: {r['reason']}", file=sys.stderr)
+    return 1 if counts["failed"] else 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="mvalign-client", description=__doc__)
     daemon = argparse.ArgumentParser(add_help=False)
@@ -399,6 +447,17 @@ def main(argv=None) -> int:
                    "goes with each frame, for mvalignd to read the box's frame code (sync.camera_offset=auto)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(run=cmd_detect)
+    p = sub.add_parser("batch", help="align a corpus of sessions as tasks on Dask distributed (pip install './client[batch]')")
+    p.add_argument("source", type=pathlib.Path, help="a folder of session folders (as mvalign-sim synth writes them) or a CSV manifest "
+                   "(name, mocap, keypoints or video, camera, truth, args)")
+    p.add_argument("--out", type=pathlib.Path, required=True, help="a folder per session, summary.csv and summary.parquet")
+    p.add_argument("--scheduler", help="an existing Dask scheduler (tcp://host:8786); default: a local cluster")
+    p.add_argument("--workers", type=int, help="local cluster: worker processes (default: one per core)")
+    p.add_argument("--retries", type=int, default=2, help="times a task that raised is tried again")
+    p.add_argument("--connect-timeout", type=float, default=10.0, help="seconds to reach --scheduler")
+    p.add_argument("--mvalign", help="the mvalign program (default: $MVALIGN_BIN, PATH, this checkout's build)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(run=cmd_batch)
     a = ap.parse_args(argv)
     signal.signal(signal.SIGTERM, _interrupt)  # SIGTERM stops watch, record, dashboard as Ctrl-C does
     try:

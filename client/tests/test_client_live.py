@@ -272,3 +272,52 @@ def test_curve_keys(session, tmp_path, request):
     bad = subprocess.run([program("mvalignd", "daemon/app/mvalignd"), "--check-config", "--set", 'security.curve_secret_key="short"',
                           "--set", f"camera.calibration={session / 'camera.yml'}"], capture_output=True, text=True, timeout=30)
     assert bad.returncode == 2 and "security.curve_secret_key" in bad.stderr
+
+
+def test_curve_allow_lists_for_outputs_and_commands(session, tmp_path, request):
+    """With CURVE on and allow-lists, a listed client subscribes and asks the state; only a key on
+    the control list commands; an unlisted key gets nothing at all. The daemon counts and names
+    both refusals in its Status. A key file others can read is refused by the daemon and the client."""
+    mvalignd, client = program("mvalignd", "daemon/app/mvalignd"), [sys.executable, "-m", "mvalign.cli"]
+    server_key = tmp_path / "server.key"
+    made = subprocess.run([mvalignd, "--curve-keypair", str(server_key)], capture_output=True, text=True, timeout=30)
+    assert made.returncode == 0, made.stderr
+    server_public = made.stdout.split()[1]
+    assert server_key.stat().st_mode & 0o777 == 0o600 and "secret-key" in server_key.read_text()
+    keys = {}
+    for name in ("viewer", "operator", "stranger"):
+        out = subprocess.run([*client, "keygen", str(tmp_path / f"{name}.key")], capture_output=True, text=True, timeout=30)
+        assert out.returncode == 0, out.stderr
+        keys[name] = out.stdout.split()[1]
+    d = Daemon(tmp_path, session / "camera.yml", f'security.curve_key_file="{server_key}"',
+               f'security.client_keys=["{keys["viewer"]}"]', f'security.control_keys=["{keys["operator"]}"]')
+    request.addfinalizer(d.__exit__)
+    as_ = {n: mvalign.CurveKeys.from_file(server_public, tmp_path / f"{n}.key") for n in keys}
+    with mvalign.ControlClient(d.endpoints.control, curve=as_["viewer"]) as viewer:
+        assert viewer.state().ok
+        refused = viewer.request("stop", check=False)
+        assert not refused.ok and "security.control_keys" in refused.message
+    with mvalign.ControlClient(d.endpoints.control, curve=as_["operator"]) as operator:
+        assert operator.stop().ok and operator.start().ok
+    with mvalign.ControlClient(d.endpoints.control, curve=as_["stranger"], timeout_s=1.0) as stranger:
+        with pytest.raises(mvalign.DaemonError):
+            stranger.state()
+    with mvalign.Subscriber(d.endpoints.results, "/results", curve=as_["viewer"]) as results, \
+            mvalign.Subscriber(d.endpoints.results, "/results", curve=as_["stranger"]) as eavesdropper, \
+            mvalign.Subscriber(d.endpoints.status, "/status", curve=as_["operator"]) as status:
+        time.sleep(0.5)
+        sent = replay(session / "session.mcap", d.input, "--speed", "20")["sent"]["/keypoints"]
+        assert len(collect(results, sent, keep=committed)) == sent
+        assert eavesdropper.receive(timeout_s=0.5) is None
+        message = collect(status, 2, timeout_s=4.0)[-1].payload.message
+    assert "connections refused x" in message and keys["stranger"] in message, message
+    assert "commands refused x1" in message and keys["viewer"] in message, message
+    # Secret keys that others can read are refused, by name.
+    server_key.chmod(0o644)
+    bad = subprocess.run([mvalignd, "--check-config", "--set", f'security.curve_key_file="{server_key}"',
+                          "--set", f"camera.calibration={session / 'camera.yml'}"], capture_output=True, text=True, timeout=30)
+    assert bad.returncode == 2 and "mode 0644" in bad.stderr and str(server_key) in bad.stderr, bad.stderr
+    (tmp_path / "viewer.key").chmod(0o640)
+    bad = subprocess.run([*client, "status", "--server-key", server_public, "--key-file", str(tmp_path / "viewer.key"),
+                          "--control", d.endpoints.control], capture_output=True, text=True, timeout=30)
+    assert bad.returncode == 2 and "mode 0640" in bad.stderr, bad.stderr

@@ -281,8 +281,18 @@ int run_eval(const std::vector<std::string>& argv) {
   std::vector<double> absdt;
   for (double d : dt) absdt.push_back(std::abs(d));
   std::nth_element(absdt.begin(), absdt.begin() + static_cast<long>(absdt.size() / 2), absdt.end());
+  const double median = absdt[absdt.size() / 2];
   std::printf("Temporal error over %zu frames [ms]: mean %.1f, sd %.1f, median |error| %.1f, max |error| %.1f\n", dt.size(), mean, sd,
-              absdt[absdt.size() / 2], mx);
+              median, mx);
+  // The same figures for programs (mvalign-client batch): DIR/eval.json.
+  char text[640];
+  std::snprintf(text, sizeof text,
+                "{\n  \"format\": \"mvalign-eval\",\n  \"spatial_px\": {\"mean\": %.4f, \"sd\": %.4f, \"median\": %.4f, \"located_percent\": %.2f},\n"
+                "  \"detections_px\": {\"mean\": %.4f, \"median\": %.4f, \"located_percent\": %.2f},\n"
+                "  \"temporal_ms\": {\"frames\": %zu, \"mean\": %.4f, \"sd\": %.4f, \"median_abs\": %.4f, \"max_abs\": %.4f}\n}\n",
+                table.all.mean, table.all.sd, table.all.median, table.all.located_percent, raw ? raw->all.mean : -1.0,
+                raw ? raw->all.median : -1.0, raw ? raw->all.located_percent : -1.0, dt.size(), mean, sd, median, mx);
+  if (Status st = write_file_atomic(dir / "eval.json", text); !st) return fail(st.message());
   return 0;
 }
 

@@ -28,6 +28,11 @@ assert ours_mean < raw_mean, (ours_mean, raw_mean)
 assert ours_mean < 8.5, ours_mean
 assert ours_located == 100.0, ours_located
 assert median_ms < 33.4, median_ms
+# eval.json holds the same figures as the text.
+import json, pathlib
+e = json.loads((pathlib.Path(sys.argv[1]).parent / "aligned" / "eval.json").read_text())
+assert abs(e["spatial_px"]["mean"] - ours_mean) < 0.05 and abs(e["detections_px"]["mean"] - raw_mean) < 0.05, e
+assert abs(e["temporal_ms"]["median_abs"] - median_ms) < 0.05, e
 print("cli_align: ok")
 PY
 # Recorded together, decided from the data, said on the terminal and in the report.

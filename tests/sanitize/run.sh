@@ -39,7 +39,7 @@ status=0
 
 # TSan slows code 5-15 x: it runs the tests that have threads; ASan all but the long accuracy runs.
 if [ "$mode" = tsan ]; then
-  filter='Transport*:Publisher*:InputHub*:StepWorker*:ZapAuthenticator*:Syncbox*:SyncBox*:Capture*:FrameSource*:OnlineAligner.ResultsGoOn*'
+  filter='StreamMonitor*:InputHub*:Publisher*:ZapAuthenticator*:SyncBoxLink*:SimSyncBox*:GstSource*:AravisSource*:V4l2Source*:FrameSequence*'
 else
   filter='*'
 fi

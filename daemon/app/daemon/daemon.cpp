@@ -102,10 +102,6 @@ class DaemonImpl final : public Daemon {
                                                                 [this](const std::string& kind, const std::string& detail) { note(kind, detail); });
     if (!hub) return hub.status();
     inputs_ = std::move(*hub);
-    // An acquisition commits its whole window at once, and the frames that came while it ran
-    // follow as fast as the window steps catch up: the queue must hold that burst. The longest is
-    // an acquisition that waited for a confident offset (3 x acquire_s) on a replay faster than
-    // real time.
     if (!curve_secret_.empty()) {  // who may connect: answered before any CURVE socket binds
       std::set<std::string> allowed;
       if (!config_.client_keys.empty()) {
@@ -116,6 +112,10 @@ class DaemonImpl final : public Daemon {
       if (!zap) return zap.status();
       zap_ = std::move(*zap);
     }
+    // An acquisition commits its whole window at once, and the frames that came while it ran
+    // follow as fast as the window steps catch up: the queue must hold that burst. The longest is
+    // an acquisition that waited for a confident offset (3 x acquire_s) on a replay faster than
+    // real time.
     const int burst = static_cast<int>(2 * (3 * config_.alignment.acquire_s + 5) * config_.alignment.video_rate_hz);
     MVALIGN_RETURN_IF_ERROR(bind_output(&results_, config_.results_endpoint, std::max(config_.send_hwm, burst)));
     MVALIGN_RETURN_IF_ERROR(bind_output(&status_, config_.status_endpoint, 100));
@@ -356,10 +356,9 @@ class DaemonImpl final : public Daemon {
       if (!m || !std::holds_alternative<ControlRequest>(m->payload)) {
         reply.ok = false;
         reply.message = m ? "not a ControlRequest" : m.status().message();
-      } else if (const std::string key = transport::user_id_of(parts.back()); !may_command(std::get<ControlRequest>(m->payload).command, key)) {
-        reply = {std::get<ControlRequest>(m->payload).request_id, false, "refused: this client's key is not in security.control_keys", DaemonState::kIdle};
-        note("commands refused", "key " + key + ": " + command_name(std::get<ControlRequest>(m->payload).command));
-        std::fprintf(stderr, "mvalignd: refused a command from key %s\n", key.c_str());
+      } else if (const auto& request = std::get<ControlRequest>(m->payload); !may_command(request.command, transport::user_id_of(parts.back()))) {
+        reply = {request.request_id, false, "refused: this client's key is not in security.control_keys", DaemonState::kIdle};
+        note("commands refused", "key " + transport::user_id_of(parts.back()) + ": " + command_name(request.command));
       } else {
         reply = handle(std::get<ControlRequest>(m->payload));
         if (recorder_) record(transport::kControlTopic, bytes_of(parts.back()));
