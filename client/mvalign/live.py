@@ -223,9 +223,14 @@ class StreamHealth:
         return "old"
 
 
+MAX_MESSAGE_BYTES = 64 << 20  # as mvalignd's inputs.max_message_bytes: a raw 4K frame fits
+
+
 def subscribe(socket: zmq.Socket, endpoint: str, topic: str, curve: Optional[CurveKeys], latest_only: bool) -> zmq.Socket:
-    """A SUB socket set up as every subscriber here wants it, connected and subscribed."""
+    """A SUB socket set up as every subscriber here wants it, connected and subscribed; a message
+    over MAX_MESSAGE_BYTES makes ZeroMQ drop the connection (it reconnects)."""
     socket.linger = 0
+    socket.maxmsgsize = MAX_MESSAGE_BYTES
     socket.rcvhwm = 2 if latest_only else 0  # results: keep all; preview: a slow reader skips
     socket.reconnect_ivl = 100               # [ms] a restarted daemon is found again quickly
     socket.reconnect_ivl_max = 2000

@@ -37,15 +37,21 @@ export UBSAN_OPTIONS="log_path=$logs/ubsan:print_stacktrace=1:halt_on_error=1"
 export TSAN_OPTIONS="log_path=$logs/tsan:suppressions=$here/tsan.supp:halt_on_error=0:second_deadlock_stack=1"
 status=0
 
-# TSan slows code 5-15 x: it runs the tests that have threads; ASan all but the long accuracy runs.
+# Sanitizers slow code 2-15 x. ASan runs every unit test but the long accuracy runs of the
+# aligners (their code runs in the daemon session below, and one session of each here); TSan the
+# tests that have threads.
 if [ "$mode" = tsan ]; then
-  filter='StreamMonitor*:InputHub*:Publisher*:ZapAuthenticator*:SyncBoxLink*:SimSyncBox*:GstSource*:AravisSource*:V4l2Source*:FrameSequence*'
+  filters=('StreamMonitor*:InputHub*:Publisher*:ZapAuthenticator*:SyncBoxLink*:SimSyncBox*:GstSource*:AravisSource*:V4l2Source*:FrameSequence*')
 else
-  filter='*'
+  filters=('*:-OnlineAligner.*:OfflineAligner.*:Credibility.DifferentRoutinesAreNotCredible:Pairing.AnotherTakeIsApartAndTogetherAskedForIsQuestioned:CameraPose.McmcBeatsEpnpUnderOutliersAndSwaps'
+           'OnlineAligner.CommitsEveryFrameOnceInOrderAndMatchesTheTruth:OfflineAligner.SimultaneousPairingMeetsThePaper')
 fi
-echo "== $mode: unit tests ($filter)"
-(cd "$build/tests" && ./mvalign_unit_tests --gtest_filter="$filter" --gtest_brief=1) > "$build/unit.log" 2>&1 || { status=1; tail -60 "$build/unit.log"; }
-grep -E "^\[  (PASSED|FAILED) " "$build/unit.log" || true
+: > "$build/unit.log"
+for filter in "${filters[@]}"; do
+  echo "== $mode: unit tests ($filter)"
+  (cd "$build/tests" && ./mvalign_unit_tests --gtest_filter="$filter" --gtest_brief=1) >> "$build/unit.log" 2>&1 || { status=1; tail -60 "$build/unit.log"; }
+  grep -E "^\[  (PASSED|FAILED) " "$build/unit.log" | tail -2 || true
+done
 tested=$(date +%s)
 echo "== $mode: unit tests took $((tested - built)) s"
 

@@ -53,6 +53,20 @@ TEST(Codec, DecodedFieldsMatch) {
   EXPECT_NEAR(r.camera.calibration.cam_from_world.rotation.w(), 0.5, 1e-12);
 }
 
+// ZeroMQ hands over bytes at any address: an Envelope at an odd one decodes as at an aligned one
+// (FlatBuffers reads scalars in place; the sanitizer build caught the misaligned loads).
+TEST(Codec, DecodesFromAnyAddress) {
+  for (const auto& [name, m] : testing::golden_messages()) {
+    SCOPED_TRACE(name);
+    const std::string bytes = wire::encode(m);
+    std::vector<std::uint8_t> shifted(bytes.size() + 3);
+    std::memcpy(shifted.data() + 3, bytes.data(), bytes.size());
+    Result<Message> back = wire::decode(std::span<const std::uint8_t>(shifted.data() + 3, bytes.size()));
+    ASSERT_TRUE(back) << back.status().message();
+    EXPECT_EQ(wire::encode(*back), bytes);
+  }
+}
+
 // Golden bytes: the C++ encoder must keep producing exactly the committed buffers (set
 // MVALIGN_WRITE_GOLDEN=1 to rewrite them after an intended schema change).
 TEST(Codec, GoldenBuffersAreStable) {

@@ -63,7 +63,7 @@ TEST(InputGate, ALeapIsRefusedUntilFramesInStepConfirmIt) {
   const std::int64_t leap = std::int64_t{1} << 40;
   const std::optional<std::string> why = gate.refuse_content(InputStream::kKeypoints, keypoints(leap), 330 * kMs);
   ASSERT_TRUE(why);
-  EXPECT_NE(why->find("jumps by 1099511627767"), std::string::npos) << *why;
+  EXPECT_NE(why->find("jumps by +1099511627767"), std::string::npos) << *why;
   // Interleaved with the real stream, lone leaps stay refused and the real frames pass.
   for (int i = 10; i < 100; ++i) {
     EXPECT_FALSE(gate.refuse_content(InputStream::kKeypoints, keypoints(i), i * 33 * kMs));

@@ -1,6 +1,9 @@
 #include "io/wire/envelope_codec.hpp"
 
 #include <cmath>
+#include <cstddef>
+#include <cstring>
+#include <vector>
 
 #include "mvalign_generated.h"
 
@@ -340,7 +343,24 @@ std::string encode_video(const EnvelopeHeader& header, const VideoFrame& frame, 
   return finish_envelope(b, header, w::Payload::VideoFrame, encode_video_frame(b, frame, pixels).Union());
 }
 
+namespace {
+Result<Message> decode_aligned(std::span<const std::uint8_t> bytes);
+}  // namespace
+
+// FlatBuffers reads its scalars in place, aligned to their size; a ZeroMQ message's bytes may sit
+// at any address (small messages live inside the message object, batched ones at any offset of
+// the receive buffer), so a misaligned one is decoded from an aligned copy (every field is copied
+// out of the buffer anyway).
 Result<Message> decode(std::span<const std::uint8_t> bytes) {
+  if (reinterpret_cast<std::uintptr_t>(bytes.data()) % alignof(std::uint64_t) == 0) return decode_aligned(bytes);  // the widest scalar
+  thread_local std::vector<std::uint64_t> scratch;
+  scratch.resize(bytes.size() / sizeof(std::uint64_t) + 1);
+  std::memcpy(scratch.data(), bytes.data(), bytes.size());
+  return decode_aligned({reinterpret_cast<const std::uint8_t*>(scratch.data()), bytes.size()});
+}
+
+namespace {
+Result<Message> decode_aligned(std::span<const std::uint8_t> bytes) {
   if (bytes.size() < 8) return parse_error("message of " + std::to_string(bytes.size()) + " bytes is too short for an Envelope");
   if (bytes.size() > kMaxMessageBytes)
     return parse_error("message of " + std::to_string(bytes.size()) + " bytes exceeds the limit of " + std::to_string(kMaxMessageBytes));
@@ -386,6 +406,7 @@ Result<Message> decode(std::span<const std::uint8_t> bytes) {
   m.payload = std::move(*payload);
   return m;
 }
+}  // namespace
 
 const char* payload_name(const Payload& payload) {
   static constexpr const char* kNames[] = {"MocapFrame",      "KeypointFrame", "VideoFrame",
