@@ -2,6 +2,7 @@
 loopback ports with subscribers to its outputs, replay into it."""
 
 import json
+import os
 import signal
 import subprocess
 import time
@@ -10,6 +11,10 @@ import zmq
 
 import mvalign
 from sim_tools import free_ports, program
+
+# Sanitizer builds run several times slower (tests/sanitize/run.sh sets this): replays go slower
+# and waits last longer by this factor, so that the daemon's results are those of a normal build.
+TIME_SCALE = float(os.environ.get("MVALIGN_TEST_TIME_SCALE", "1"))
 
 
 def synth(out, *args):
@@ -81,6 +86,7 @@ class Daemon:
         """Pumps until the daemon has digested its input: no new results over half a second and its
         two newest statuses count the same input. (A loaded machine digests a 20 x replay seconds
         after it ends, and statuses published meanwhile arrive late.)"""
+        timeout *= TIME_SCALE
         end = time.time() + timeout
         counts = lambda s: [(x["name"], x["received"], x["rejected"]) for x in s.streams]
         while time.time() < end:
@@ -106,7 +112,7 @@ class Daemon:
 
     def stop(self):
         self.proc.send_signal(signal.SIGTERM)
-        _, err = self.proc.communicate(timeout=30)
+        _, err = self.proc.communicate(timeout=30 * TIME_SCALE)
         for s in (self.results, self.status, self.control):
             s.close(linger=0)
         return self.proc.returncode, err
@@ -114,7 +120,11 @@ class Daemon:
 
 def replay(source, endpoint, *args, topics="/mocap,/keypoints"):
     sim = program("mvalign-sim", "sim/mvalign-sim")
+    args = list(args)
+    if "--speed" in args and TIME_SCALE != 1:
+        at = args.index("--speed") + 1
+        args[at] = str(float(args[at]) / TIME_SCALE)
     out = subprocess.run([sim, "replay", str(source), "--endpoint", endpoint, "--topics", topics, *args],
-                         capture_output=True, text=True, timeout=300)
+                         capture_output=True, text=True, timeout=300 * TIME_SCALE)
     assert out.returncode == 0, out.stderr
     return json.loads(out.stdout)

@@ -56,7 +56,9 @@ tested=$(date +%s)
 echo "== $mode: unit tests took $((tested - built)) s"
 
 echo "== $mode: an mvalignd session end to end (test_daemon_e2e.py::test_simultaneous_session_live)"
-MVALIGN_BUILD="$build" "$top/.venv/bin/python" -m pytest -q -x "$top/client/tests/test_daemon_e2e.py::test_simultaneous_session_live" \
+# Replayed and waited for at 1/5 (ASan) or 1/10 (TSan) of the usual pace: the code runs slower.
+scale=5; [ "$mode" = tsan ] && scale=10
+MVALIGN_TEST_TIME_SCALE=$scale MVALIGN_BUILD="$build" "$top/.venv/bin/python" -m pytest -q -x "$top/client/tests/test_daemon_e2e.py::test_simultaneous_session_live" \
   > "$build/e2e.log" 2>&1 || { status=1; tail -60 "$build/e2e.log"; }
 tail -1 "$build/e2e.log"
 echo "== $mode: the session took $(( $(date +%s) - tested )) s"
