@@ -208,19 +208,18 @@ def flood_kinds(real_mocap, real_keypoints):
     }
 
 
-def flood_messages(real_mocap, real_keypoints, kinds=None, variants=20):
-    """(topic, bytes) of the flood, each kind in turn (`variants` messages of each, made once and
-    sent again and again); every 50 turns one message over the size limit (ZeroMQ closes the
-    connection on it: what follows waits for the reconnection)."""
+def flood_messages(real_mocap, real_keypoints, kinds=None, variants=8):
+    """The flood as a list of turns: in each, one (topic, bytes) of every kind (`variants` messages
+    of each, made once), and every 400th turn one message over the size limit (ZeroMQ closes the
+    connection on it: what follows waits for the reconnection). Sent again and again."""
     seq = iter(range(1 << 50, (1 << 50) + 10_000_000))
     rng = np.random.default_rng(7)
     made = [[m(next(seq), rng) for _ in range(variants)]
             for name, m in flood_kinds(real_mocap, real_keypoints).items() if kinds is None or name in kinds]
-    for cycle in range(10 ** 9):
-        for messages in made:
-            yield messages[cycle % variants]
-        if cycle % 50 == 49 and (kinds is None or "oversized" in kinds):
-            yield b"/video", b"\x00" * (2 << 20)
+    turns = [[messages[t % variants] for messages in made] for t in range(400)]
+    if kinds is None or "oversized" in kinds:
+        turns[-1].append((b"/video", b"\x00" * (2 << 20)))
+    return turns
 
 
 def test_a_flood_of_bad_input_is_counted_and_refused_and_the_results_do_not_change(session, tmp_path, request):
@@ -256,9 +255,11 @@ def test_a_flood_of_bad_input_is_counted_and_refused_and_the_results_do_not_chan
     stop = threading.Event()
     flooded, flood_s = [0], [0.0]
 
+    turns = flood_messages(sources["/mocap"], sources["/keypoints"])  # made before the session starts
+
     def send_flood():
         t0 = time.monotonic()
-        for topic, body in flood_messages(sources["/mocap"], sources["/keypoints"]):
+        for topic, body in (m for n in range(10 ** 9) for m in turns[n % len(turns)]):
             if stop.is_set():
                 flood_s[0] = time.monotonic() - t0
                 return
@@ -289,7 +290,10 @@ def test_a_flood_of_bad_input_is_counted_and_refused_and_the_results_do_not_chan
     d.settle()
     status = d.statuses[-1]
     rss = peak_rss_mb(d.proc.pid)
-    print(f"flood: {flooded[0]} bad messages in {flood_s[0]:.1f} s; peak RSS {rss:.0f} MB; status: {status.message}")
+    refused = sum(s["rejected"] for s in status.streams)
+    print(f"flood: {flooded[0]} bad messages sent in {flood_s[0]:.1f} s, {refused} refused by the daemon (the rest dropped by "
+          f"ZeroMQ at the high-water mark and with the closed connections); peak RSS {rss:.0f} MB; status: {status.message}")
+    assert flooded[0] > 1000, "the flood was sent"
     assert len(d.by_frame) == sent, "a result for every real frame"
     shift_ms = np.array([abs(d.by_frame[i].mocap_time_s - clean.by_frame[i].mocap_time_s) * 1e3 for i in clean.by_frame])
     assert np.mean(shift_ms < 1.0) > 0.99, f"the warp moved under the flood: median {np.median(shift_ms):.2f} ms"
