@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import os
 import pathlib
+import shutil
 import signal
 import sys
 import time
@@ -328,7 +329,6 @@ def cmd_detect(a) -> int:
 
 def _mvalign_program(given: Optional[str]) -> Optional[str]:
     """The mvalign CLI for batch tasks: --mvalign, $MVALIGN_BIN, PATH, or this checkout's build."""
-    import shutil
     for candidate in (given, os.environ.get("MVALIGN_BIN"), shutil.which("mvalign"),
                       str(pathlib.Path(__file__).resolve().parents[2] / "build" / "daemon" / "app" / "mvalign")):
         if candidate and pathlib.Path(candidate).is_file():
@@ -338,6 +338,8 @@ def _mvalign_program(given: Optional[str]) -> Optional[str]:
 
 def cmd_batch(a) -> int:
     try:
+        import distributed  # noqa: F401  (the extra; mvalign.batch imports it when it runs)
+        import pyarrow  # noqa: F401
         from mvalign.batch import BatchError, find_sessions, run_batch
     except ImportError as e:
         print(f"mvalign-client batch: {e.name} is missing: pip install './client[batch]'", file=sys.stderr)
