@@ -148,7 +148,7 @@ Status Writer::emit(std::uint8_t opcode, const std::string& body) {
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) {  // a full disk: the file is cut back to its last whole record, readable as it is
       const int err = n < 0 ? errno : ENOSPC;
-      if (::ftruncate(fd_, static_cast<off_t>(offset_)) != 0) {}
+      if (::ftruncate(fd_, static_cast<off_t>(offset_)) != 0) {}  // nothing more to do if even that fails
       errno = err;
       return io_error(path_, "cannot write record at byte " + std::to_string(offset_ + done));
     }

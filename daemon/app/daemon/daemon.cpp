@@ -441,8 +441,7 @@ class DaemonImpl final : public Daemon {
     if (!st) {  // a full disk must not stop alignment: say so, keep the whole records, stop recording
       const std::uint64_t kept = recorder_->message_count();
       (void)recorder_->close();  // its summary may not fit either: the file then ends at its last whole record
-      note("recording stopped", st.message() + " (" + std::to_string(kept) + " messages kept)");
-      std::fprintf(stderr, "mvalignd: recording stopped: %s\n", st.message().c_str());
+      note("recording stopped", st.message() + " (" + std::to_string(kept) + " messages kept)");  // logged there
       recorder_.reset();
     }
   }
