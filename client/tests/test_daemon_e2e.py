@@ -10,7 +10,7 @@ import pytest
 from mcap.reader import make_reader
 
 import mvalign
-from daemon_tools import Daemon, replay, synth
+from daemon_tools import TIME_SCALE, Daemon, replay, synth
 from sim_tools import program
 
 
@@ -210,3 +210,53 @@ def test_config_errors_name_the_key(tmp_path):
     out = subprocess.run([daemon, "--config", str(good), "--set", "camera.width_px=1280", "--set", "camera.height_px=720", "--check-config"],
                          capture_output=True, text=True, timeout=30)
     assert out.returncode == 0, out.stderr
+
+
+def longest_wrong_s(t, truth_t, rate_hz, tolerance_s=0.5):
+    """The longest run of consecutive results more than `tolerance_s` from the true warp [s]."""
+    longest = run = 0
+    for wrong in np.abs(t - truth_t) > tolerance_s:
+        run = run + 1 if wrong else 0
+        longest = max(longest, run)
+    return longest / rate_hz
+
+
+# Sessions made to fool the live aligner, the mocap a reference file, each against `mvalign align`
+# on the same session: the routine done twice (recorded together: 20 s of video fit either
+# repetition; another take: a reacquisition could jump to the other repetition), and another take
+# whose tempo swings by up to +-50% (the windows lose the tempo where it turns fast; the loss is
+# seen and the video aligned afresh 6 s later). Held: the spatial ratio to offline, the temporal
+# median within a video frame of offline's, and no stretch tracked at a wrong place for more
+# than 10 s. Measured (session 15): 1.09 x / 5 ms against 0.1 ms / 0 s; 1.22 x / 15 ms against
+# 15 ms / 4.4 s; 1.29 x / 26 ms against 37 ms / 4.1 s (before: 2.29 x and 63 s, 1.94 x and 43 s,
+# 2.0 x and 18 s).
+@pytest.mark.parametrize("name, args, rate_hz, spatial_ratio", [
+    ("repeated_together", ["--duration", "60", "--repeat", "2"], 30, 1.2),
+    ("repeated_other_take", ["--duration", "60", "--repeat", "2", "--pairing", "intra"], 30, 1.35),
+    ("tempo_swings", ["--duration", "120", "--pairing", "intra", "--tempo-variation", "0.5", "--fps", "25"], 25, 1.45),
+])
+def test_sessions_made_to_fool_it(name, args, rate_hz, spatial_ratio, tmp_path, request):
+    session = synth(tmp_path / name, *args)
+    d = Daemon(tmp_path, session / "camera.yml", f"alignment.reference={session / 'mocap.c3d'}", f"camera.video_rate_hz={rate_hz}")
+    request.addfinalizer(lambda: d.__exit__())
+    d.pump(1.0)
+    frames = replay(session / "session.mcap", d.input, "--speed", "20", topics="/keypoints")["sent"]["/keypoints"]
+    for _ in range(int(90 * TIME_SCALE)):
+        d.pump(1.0)
+        if len(d.by_frame) == frames:
+            break
+    assert len(d.by_frame) == frames
+    message = " ".join(s.message for s in d.statuses if "video on mocap" in s.message)[-400:]
+    d.stop()
+    spatial, median_ms, t_live = errors(d.by_frame, session / "truth.csv")
+    offline, offline_warp = offline_alignment(session, tmp_path / "offline")
+    truth = np.genfromtxt(session / "truth.csv", delimiter=",", skip_header=1)
+    indices = np.array(sorted(d.by_frame))
+    offline_ms = np.median(np.abs(offline_warp[indices] - truth[indices, 1])) * 1e3
+    wrong_s = longest_wrong_s(t_live, truth[indices, 1], rate_hz)
+    print(f"live {name}: spatial mean {spatial:.2f} px (offline {offline:.2f}, {spatial / offline:.2f} x), temporal median "
+          f"{median_ms:.1f} ms (offline {offline_ms:.1f}), longest at a wrong place {wrong_s:.1f} s; {message}")
+    assert spatial <= spatial_ratio * offline
+    assert median_ms <= offline_ms + 1e3 / rate_hz
+    assert wrong_s <= 10
+    assert "alignment, " in message and "video on mocap" in message, "Status says what the acquisition chose"

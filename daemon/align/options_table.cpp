@@ -106,6 +106,8 @@ void bind_online_options(SettingsTable* t, OnlineAlignOptions* o) {
   t->add(a + ".sync_acquire_s", &o->sync_acquire_s, "... with a sync box's timestamps (only the camera to fit)", "s");
   t->add(a + ".min_confidence", &o->min_confidence, "a first alignment whose head-height offset is less confident waits for more video (up to 3 x acquire_s)");
   t->add(a + ".min_inliers", &o->min_inliers, "... and one whose camera fits a smaller share of the joints within a quarter of the clamp");
+  t->add(a + ".ambiguous_fit_ratio", &o->ambiguous_fit_ratio, "a runner-up start fitting within this ratio of the best at another place: wait for more video");
+  t->add(a + ".ambiguous_apart_s", &o->ambiguous_apart_s, "... another place: this far away in mocap time", "s");
   t->add(a + ".acquire_retry_s", &o->acquire_retry_s, "how often a waiting first alignment tries again", "s of video");
   t->add(a + ".announce_acquiring", &o->announce_acquiring, "until the first alignment, each frame lag_frames old gets an 'acquiring' result");
   t->add(a + ".window_s", &o->window_s, "sliding CTW window", "s");
@@ -124,7 +126,10 @@ void bind_online_options(SettingsTable* t, OnlineAlignOptions* o) {
   t->add(a + ".relocalise_ratio", &o->relocalise_ratio, "a residual this far over its running level means the camera moved");
   t->add(a + ".lost_ratio", &o->lost_ratio, "committed residuals this far above their level after acquisition: lost, acquire again");
   t->add(a + ".lost_floor_px", &o->lost_floor_px, "... and above this", "px");
-  t->add(a + ".reacquire_s", &o->reacquire_s, "video since a loss that the new alignment uses", "s");
+  t->add(a + ".reacquire_s", &o->reacquire_s, "video after a loss before it is aligned afresh", "s");
+  t->add(a + ".reacquire_before_s", &o->reacquire_before_s, "... on that video and up to this much before the loss", "s");
+  t->add(a + ".reacquire_reach_s", &o->reacquire_reach_s, "... in the mocap within this of where the warp in use put that video", "s");
+  t->add(a + ".reacquire_again_s", &o->reacquire_again_s, "if that kept the warp: the video since the loss alone, this long, against all the mocap", "s");
   t->add(a + ".reacquire_agree_s", &o->reacquire_agree_s, "a reacquired warp within this of the warp in use confirms it", "s");
   t->add(a + ".reacquire_better", &o->reacquire_better, "... else its fit must be below this share of the warp in use's to replace it");
   t->add(a + ".mocap_keep_s", &o->mocap_keep_s, "live mocap kept in memory", "s");

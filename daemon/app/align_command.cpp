@@ -219,6 +219,9 @@ int run_align(const std::vector<std::string>& argv) {
                 rec->global.scale, rec->global.offset_s, rec->global.confidence, rec->history.size(), rec->converged ? "" : " (not converged)");
   }
   if (!pairing.reason.empty()) std::printf("  pairing: %s\n", pairing.reason.c_str());
+  if (std::count_if(rec->hypotheses.begin(), rec->hypotheses.end(), [](const StartHypothesis& h) { return std::isfinite(h.final_px); }) > 1)
+    for (std::size_t i = 0; i < rec->hypotheses.size(); ++i)
+      std::printf("  %s %s\n", i == 0 ? "start:" : "tried:", describe_hypothesis(rec->hypotheses[i]).c_str());
   for (const auto& w : rec->warnings) std::printf("warning: %s\n", w.c_str());
   for (const CredibilityPart& p : rec->credibility.parts)
     std::printf("  %s %-7s %s\n", p.ok ? "ok " : "NOT", p.name.c_str(), p.detail.c_str());

@@ -80,6 +80,14 @@ std::string alignment_json(const AlignmentRecord& rec, const std::string& inputs
     o += i ? ", " : "";
     json::append_quoted(&o, rec.warnings[i]);
   }
+  o += "],\n  \"hypotheses\": [";
+  for (std::size_t i = 0; i < rec.hypotheses.size(); ++i) {
+    const StartHypothesis& h = rec.hypotheses[i];
+    o += std::string(i ? ", " : "") + "{\"name\": ";
+    json::append_quoted(&o, h.name);
+    o += ", \"first_mocap_s\": " + num(h.first_mocap_s) + ", \"last_mocap_s\": " + num(h.last_mocap_s) + ", \"screen_px\": " + num(h.screen_px) +
+         ", \"final_px\": " + num(h.final_px) + "}";
+  }
   o += "],\n  \"cleaning\": {\"rejected\": " + std::to_string(rec.cleaned.rejected) + ", \"swapped\": " +
        std::to_string(rec.cleaned.swapped) + ", \"filled\": " + std::to_string(rec.cleaned.filled) + "},\n";
   o += "  \"joints\": [";
@@ -98,6 +106,13 @@ std::string alignment_json(const AlignmentRecord& rec, const std::string& inputs
   }
   o += "  ]\n}\n";
   return o;
+}
+
+std::string describe_hypothesis(const StartHypothesis& h) {
+  std::string d = h.name + ": video on mocap " + fmt("%.2f", h.first_mocap_s) + "-" + fmt("%.2f", h.last_mocap_s) + " s";
+  if (std::isfinite(h.screen_px)) d += ", screened " + fmt("%.2f", h.screen_px) + " px";
+  d += std::isfinite(h.final_px) ? ", final fit " + fmt("%.2f", h.final_px) + " px" : ", not run";
+  return d;
 }
 
 std::string alignment_report(const AlignmentRecord& rec, const std::string& title) {
@@ -137,6 +152,11 @@ std::string alignment_report(const AlignmentRecord& rec, const std::string& titl
   if (!rec.warnings.empty()) {
     r += "**Warnings**\n\n";
     for (const auto& w : rec.warnings) r += "- " + w + "\n";
+    r += "\n";
+  }
+  if (rec.hypotheses.size() > 1) {
+    r += "**Starting warps tried** (the first won)\n\n";
+    for (const StartHypothesis& h : rec.hypotheses) r += "- " + describe_hypothesis(h) + "\n";
     r += "\n";
   }
   r += "## Credibility: " + std::string(rec.credibility.credible ? "credible" : "**not credible**") + "\n\n| part | | figure |\n|---|---|---|\n";

@@ -16,6 +16,8 @@ namespace mvalign::app {
 std::string alignment_csv(const AlignmentRecord& record);
 std::string alignment_json(const AlignmentRecord& record, const std::string& inputs_json);
 std::string alignment_report(const AlignmentRecord& record, const std::string& title);
+// One line for a starting warp tried: where it put the video and how well it fitted.
+std::string describe_hypothesis(const StartHypothesis& h);
 
 
 // Per-joint error statistics in the layout of the paper's Table 1.

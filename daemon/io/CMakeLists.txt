@@ -1,6 +1,7 @@
 add_library(mvalign_io STATIC
   recording/session_recording.cpp
   transport/input_gate.cpp
+  transport/frame_rate_check.cpp
   transport/stream_monitor.cpp
   transport/topics.cpp
   wire/describe.cpp

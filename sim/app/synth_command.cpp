@@ -59,6 +59,7 @@ SessionOptions session_options_from(Args* a) {
   if (auto v = a->number("amplitude", 0.3, 1.3)) o.mocap.amplitude = *v;
   if (auto v = a->number("stature", 0.8, 2.4)) o.mocap.body.stature_m = *v;
   if (auto v = a->number("tempo", 0.25, 4)) o.mocap.tempo = *v;
+  if (auto v = a->number("tempo-variation", 0, 0.8)) o.mocap.tempo_variation = *v;
   return o;
 }
 

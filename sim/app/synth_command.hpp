@@ -14,7 +14,7 @@ namespace mvalign::sim {
 SessionOptions session_options_from(Args* args);
 inline const std::vector<std::string> kSessionOptionNames = {
     "pairing", "mistake", "mistake-by", "duration", "repeat", "fps", "seed", "detector", "width", "height", "focal", "pan", "zoom", "bump-at", "bump-deg",
-    "drift-ppm", "jitter-ms", "drop", "duplicate", "amplitude", "stature", "tempo", "video-start", "mocap-start", "azimuth",
+    "drift-ppm", "jitter-ms", "drop", "duplicate", "amplitude", "stature", "tempo", "tempo-variation", "video-start", "mocap-start", "azimuth",
     "mocap", "video-mocap"};
 inline constexpr const char* kSessionOptionsHelp =
     "  --pairing simultaneous|intra|inter   who the camera sees (default simultaneous)\n"
@@ -34,6 +34,8 @@ inline constexpr const char* kSessionOptionsHelp =
     "  --video-start S                       first video frame on the video performer's timeline [s]\n"
     "  --mocap-start S                       simultaneous: the mocap starts S s after the video (default 0)\n"
     "  --amplitude A --stature M --tempo T   the mocap performer (1 master, 0.6 beginner; 1.70 m; 1)\n"
+    "  --tempo-variation V                   each performer's tempo swings within +-V of its mean, over\n"
+    "                                        20-90 s (default 0.12; at most 0.8)\n"
     "  --mocap F1[,F2...]                    recorded mocap (C3D, BVH, TRC, CSV) instead of the Taiji\n"
     "                                        performer; several files are chained as one routine\n"
     "  --video-mocap F1[,F2...]              the video performer's files (intra/inter): the same clips\n";

@@ -155,7 +155,7 @@ Status TaijiOptions::check() const {
   MVALIGN_RETURN_IF_ERROR(body.check());
   if (!(amplitude >= 0.3 && amplitude <= 1.3)) return invalid_argument("amplitude must be in [0.3, 1.3]");
   if (!(tempo > 0.25 && tempo < 4)) return invalid_argument("tempo must be in (0.25, 4)");
-  if (!(tempo_variation >= 0 && tempo_variation < 0.5)) return invalid_argument("tempo_variation must be in [0, 0.5)");
+  if (!(tempo_variation >= 0 && tempo_variation <= 0.8)) return invalid_argument("tempo_variation must be in [0, 0.8]");
   if (!(pose_variation >= 0 && pose_variation <= 3)) return invalid_argument("pose_variation must be in [0, 3]");
   if (!(duration_s >= 10 && duration_s <= 3600)) return invalid_argument("duration_s must be in [10, 3600]");
   if (repetitions < 1 || repetitions > 100) return invalid_argument("repetitions must be in [1, 100]");

@@ -4,6 +4,9 @@
 // are followed at a time, another taking over only after the first fell silent.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
+#include "io/transport/frame_rate_check.hpp"
 #include "io/transport/input_gate.hpp"
 
 namespace mvalign::transport {
@@ -107,3 +110,31 @@ TEST(InputGate, FollowsOneSourcePerStreamUntilItFallsSilent) {
 
 }  // namespace
 }  // namespace mvalign::transport
+
+// The video's rate from its frames' capture times, against the configured one.
+TEST(FrameRateCheck, SaysOnceWhenTheCameraRunsAtAnotherRate) {
+  mvalign::transport::FrameRateCheck at_30(30);
+  std::optional<double> said;
+  int times = 0;
+  // 25 fps with 1 ms of jitter, a dropped frame in every 20 and one frame delivered late.
+  for (std::int64_t i = 0; i < 300; ++i) {
+    if (i % 20 == 7) continue;
+    const std::int64_t t_ns = i * 40'000'000 + ((i * 7919) % 3 - 1) * 1'000'000;
+    if (auto hz = at_30.add(i, t_ns)) said = hz, ++times;
+  }
+  ASSERT_TRUE(said);
+  EXPECT_EQ(times, 1);
+  EXPECT_NEAR(*said, 25.0, 0.5);
+  EXPECT_NEAR(at_30.measured_hz(), 25.0, 0.5);
+}
+
+TEST(FrameRateCheck, IsQuietAtTheConfiguredRateAndThroughRestarts) {
+  mvalign::transport::FrameRateCheck at_30(30);
+  for (std::int64_t i = 0; i < 300; ++i) EXPECT_FALSE(at_30.add(i, i * 33'333'333 + (i % 2) * 2'000'000));
+  // A publisher restart (numbers back to 0) and a clock jump measure afresh, and say nothing.
+  for (std::int64_t i = 0; i < 100; ++i) EXPECT_FALSE(at_30.add(i, 5'000'000'000'000 + i * 33'333'333));
+  EXPECT_NEAR(at_30.measured_hz(), 30.0, 0.1);
+  mvalign::transport::FrameRateCheck few(30);
+  for (std::int64_t i = 0; i < 30; ++i) EXPECT_FALSE(few.add(i, i * 40'000'000));  // too few frames to tell
+  EXPECT_TRUE(std::isnan(few.measured_hz()));
+}

@@ -110,6 +110,32 @@ TEST(OfflineAligner, AlignsTheFirstSecondsOfALiveSession) {
   EXPECT_LT(dt[dt.size() * 9 / 10], 0.3) << "no stretch of seconds placed early (it was 2.9 s)";
 }
 
+// The routine done twice, recorded together, the first 20 s of video against the whole mocap:
+// both repetitions fit, the one filmed better (the global map's rate, fitted on 20 s, read 0.97
+// and lost the screen to the other repetition at rate 1). Every start is reported.
+TEST(OfflineAligner, PlacesAStretchOfARepeatedRoutineInItsOwnRepetition) {
+  sim::SessionOptions so;
+  so.mocap.duration_s = 60;
+  so.mocap.repetitions = 2;
+  const sim::Session s = *sim::synthesize_session(so);
+  const KeypointSequence video = rows_of(s.seen.detected, 0, 600);
+  AlignInput in{&s.mocap.mocap, &video, so.clock.rate_hz, s.rig.nominal.intrinsics, std::nullopt};
+  Result<AlignmentRecord> rec = align_offline(in);
+  ASSERT_TRUE(rec) << rec.status().message();
+  std::vector<double> dt;
+  for (int r = 0; r < 600; ++r) dt.push_back(std::abs(rec->frames[static_cast<std::size_t>(r)].mocap_time_s - s.true_mocap_time_s[static_cast<std::size_t>(r)]));
+  std::sort(dt.begin(), dt.end());
+  EXPECT_LT(dt[dt.size() / 2], 0.02) << "in the first repetition, not 80 s later";
+  ASSERT_GE(rec->hypotheses.size(), 2u);
+  EXPECT_EQ(rec->hypotheses[0].name, rec->start);
+  EXPECT_TRUE(std::isfinite(rec->hypotheses[0].final_px));
+  EXPECT_NEAR(rec->hypotheses[0].first_mocap_s, s.true_mocap_time_s[0], 0.1);
+  bool other_repetition = false;
+  for (const StartHypothesis& h : rec->hypotheses)
+    other_repetition |= std::isfinite(h.final_px) && h.first_mocap_s > s.true_mocap_time_s[0] + 30 && h.final_px > rec->hypotheses[0].final_px;
+  EXPECT_TRUE(other_repetition) << "the other repetition was weighed, and fitted worse";
+}
+
 // Sync-box timestamps give the warp (here the true one, a slow nonlinear warp): the method only
 // fits the camera, and the warp comes out as it went in.
 TEST(OfflineAligner, AKnownWarpIsKept) {

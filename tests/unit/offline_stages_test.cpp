@@ -154,6 +154,15 @@ TEST(OfflineStages, CandidatesAndTheirScreen) {
   EXPECT_NE(finalists[0], 0u) << "the wrong offset screens worst";
   EXPECT_LT(candidates[1].screen, candidates[0].screen);
   EXPECT_LE(finalists.size(), static_cast<std::size_t>(c.options->max_finalists));
+  // A fitted rate off 1 (20 s of a routine that repeats, a short stretch) could lose the best
+  // peak the screen against its alternatives at rate 1: it competes at rate 1 too.
+  global.scale = 0.97;
+  std::vector<StartCandidate> rated = start_candidates(c, global, linear_warp(c, 0.97, 8.0));
+  ASSERT_EQ(rated.size(), 4u);
+  EXPECT_EQ(rated[1].name, rated[0].name + " at rate 1");
+  EXPECT_NEAR(rated[1].warp.back() - rated[1].warp.front(), (rated[1].warp.size() - 1) * c.mocap.rate_hz / c.video_rate_hz, 1e-6);
+  EXPECT_EQ(rated[2].name.rfind("head-height offset 3", 0), 0u);
+  global.scale = 1.0;
   // A confident map has no alternatives; one candidate is not screened.
   global.confidence = 0.9;
   OfflineAlignOptions no_coarse;

@@ -12,6 +12,50 @@
 #include "align/pipeline/warp_tools.hpp"
 
 namespace mvalign {
+namespace {
+
+// Frames [first, first + count) of a mocap sequence, on its clock.
+MocapSequence mocap_span(const MocapSequence& m, int first, int count) {
+  MocapSequence out;
+  out.source = m.source;
+  out.rate_hz = m.rate_hz;
+  out.start_time_s = m.start_time_s + first / m.rate_hz;
+  out.frame_count = count;
+  const auto a = static_cast<std::ptrdiff_t>(first) * kJointCount, b = a + static_cast<std::ptrdiff_t>(count) * kJointCount;
+  out.joint_in_world_m.assign(m.joint_in_world_m.begin() + a, m.joint_in_world_m.begin() + b);
+  out.valid.assign(m.valid.begin() + a, m.valid.begin() + b);
+  return out;
+}
+
+std::string fit_at(const StartHypothesis& h) {
+  char b[96];
+  std::snprintf(b, sizeof b, "video on mocap %.1f-%.1f s, fit %.1f px", h.first_mocap_s, h.last_mocap_s, h.final_px);
+  return b;
+}
+
+// The finalist that fits about as well as the winner at another place in the mocap, if any.
+const StartHypothesis* rival(const AlignmentRecord& rec, double fit_ratio, double apart_s) {
+  if (rec.hypotheses.empty() || !std::isfinite(rec.hypotheses[0].final_px)) return nullptr;
+  const StartHypothesis& best = rec.hypotheses[0];
+  for (std::size_t i = 1; i < rec.hypotheses.size(); ++i) {
+    const StartHypothesis& h = rec.hypotheses[i];
+    if (std::isfinite(h.final_px) && h.final_px <= fit_ratio * best.final_px &&
+        std::max(std::abs(h.first_mocap_s - best.first_mocap_s), std::abs(h.last_mocap_s - best.last_mocap_s)) >= apart_s)
+      return &h;
+  }
+  return nullptr;
+}
+
+// What the acquisition weighed: the winner, and each other finalist with its fit.
+std::string choice_of(const AlignmentRecord& rec) {
+  if (rec.hypotheses.empty()) return "";
+  std::string s = fit_at(rec.hypotheses[0]);
+  for (std::size_t i = 1; i < rec.hypotheses.size(); ++i)
+    if (std::isfinite(rec.hypotheses[i].final_px)) s += (i == 1 ? " over " : ", ") + fit_at(rec.hypotheses[i]);
+  return s;
+}
+
+}  // namespace
 
 void OnlineAligner::schedule_acquire() {
   const int rows = video_.frame_count();
@@ -44,6 +88,8 @@ AcquireJob OnlineAligner::acquire_job(std::int64_t at, std::int64_t first, Keypo
   if (again) job.align.max_finalists = 1;
   job.min_confidence = options_.min_confidence;
   job.min_inliers = options_.min_inliers;
+  job.ambiguous_fit_ratio = options_.ambiguous_fit_ratio;
+  job.ambiguous_apart_s = options_.ambiguous_apart_s;
   return job;
 }
 
@@ -56,19 +102,33 @@ void OnlineAligner::maybe_reacquire() {
   // At a fixed frame, once the steps before it are done: the same data whatever the timing.
   const std::int64_t at = reacquire_at();
   if (newest_frame() < at || next_step() <= at) return;
-  const int rows = static_cast<int>(at - std::max(ledger_.first(), *loss_.lost_since()) + 1);
+  const bool first_look = !second_look_;
+  const std::int64_t before = first_look ? static_cast<std::int64_t>(options_.reacquire_before_s * options_.video_rate_hz) : 0;
+  const int rows = static_cast<int>(at - std::max(ledger_.first(), *loss_.lost_since() - before) + 1);
   start_epoch();  // what is in flight belongs to the warp that was lost
   windows_.start_at(at);
-  // The mocap that had arrived with frame `at`, not what came in since.
-  MocapSequence arrived_then = mocap();
-  if (const int arrived = arrived_mocap(at); arrived < arrived_then.frame_count) {
-    arrived_then.frame_count = arrived;
-    arrived_then.joint_in_world_m.resize(static_cast<std::size_t>(arrived) * kJointCount);
-    arrived_then.valid.resize(static_cast<std::size_t>(arrived) * kJointCount);
-  }
   const int first = row_of(at) - rows + 1;
-  acquisitions_.push(acquire_job(at, ledger_.first() + first, rows_of(video_, first, rows), std::move(arrived_then), true, true));
+  // The mocap that had arrived with frame `at` (not what came in since), within reach of where
+  // the warp in use put these frames: a routine that repeats similar movements fits its other
+  // repetitions about as well, and a warp that lost its tempo is seconds off, not minutes.
+  double lo_s = INFINITY, hi_s = -INFINITY;
+  for (std::int64_t index = ledger_.first() + first; index <= at; ++index)
+    if (ledger_.holds(index) && std::isfinite(ledger_.warp_s(index))) {
+      lo_s = std::min(lo_s, ledger_.warp_s(index));
+      hi_s = std::max(hi_s, ledger_.warp_s(index));
+    }
+  const int arrived = arrived_mocap(at);
+  int from = 0, to = arrived;
+  if (first_look && std::isfinite(lo_s)) {
+    from = std::clamp(static_cast<int>(std::floor(mocap_frame_of(lo_s - options_.reacquire_reach_s))), 0, arrived);
+    to = std::clamp(static_cast<int>(std::ceil(mocap_frame_of(hi_s + options_.reacquire_reach_s))) + 1, from, arrived);
+  }
+  AcquireJob job = acquire_job(at, ledger_.first() + first, rows_of(video_, first, rows), mocap_span(mocap(), from, to - from), true, true);
+  job.lost_since = *loss_.lost_since();
+  job.first_look = first_look;
+  acquisitions_.push(std::move(job));
 }
+
 
 std::optional<AcquireJob> OnlineAligner::prepare_acquire() {
   return acquisitions_.hand_out();  // a copy: the end of input may have to solve it here
@@ -79,7 +139,17 @@ AcquireSolution OnlineAligner::solve_acquire(const AcquireJob& job) {
   const AlignInput in{&job.mocap, &job.video, job.video_rate_hz, job.intrinsics, job.start,
                       job.known_mocap_time_s.empty() ? nullptr : &job.known_mocap_time_s};
   Result<AlignmentRecord> rec = align_offline(in, job.align);
-  if (!rec) return out;
+  if (!rec) {
+    out.choice = "failed: " + rec.status().message();
+    return out;
+  }
+  const std::string seconds = std::to_string(job.video.frame_count() / static_cast<int>(std::lround(job.video_rate_hz))) + " s of video: ";
+  out.choice = seconds + choice_of(*rec);
+  // Two places that fit about as well: wait for the video that tells them apart.
+  if (!job.accept_any && rival(*rec, job.ambiguous_fit_ratio, job.ambiguous_apart_s)) {
+    out.choice = seconds + "ambiguous, waiting for more video: " + choice_of(*rec);
+    return out;
+  }
   // A head-height offset of low confidence may be a wrong peak: wait for more video.
   if (!job.accept_any && rec->global.confidence < job.min_confidence && rec->start.rfind("head-height", 0) == 0) return out;
   // A camera that fits few joints: the warp is wrong somewhere (too little video to tell).
@@ -92,9 +162,14 @@ std::vector<AlignmentResult> OnlineAligner::apply_acquire(AcquireSolution soluti
   std::optional<AcquireJob> taken = acquisitions_.take(solution, epoch_);
   if (!taken) return {};  // stale
   const AcquireJob job = std::move(*taken);
+  acquisition_choice_ = (job.again ? "reacquisition, " : "first alignment, ") + solution.choice;
   if (!job.again && !solution.record) return {};  // still acquiring: the next attempt will tell
-  if (solution.record) install_acquisition(job, std::move(*solution.record));
-  return commit_burst(job.at - commit_lag(), job.at);
+  const bool replaced = solution.record && install_acquisition(job, std::move(*solution.record));
+  std::vector<AlignmentResult> out = commit_burst(job.at - commit_lag(), job.at);
+  // A first look that kept the warp in use: the loss stands, for the second look.
+  second_look_ = job.again && job.first_look && !replaced;
+  if (second_look_) loss_.mark_lost(job.lost_since);
+  return out;
 }
 
 namespace {
@@ -118,12 +193,13 @@ double stretch_fit_px(const AcquireJob& job, const CameraCalibration& cam, const
 }  // namespace
 
 bool OnlineAligner::keeps_warp(const AcquireJob& job, const AlignmentRecord& rec) const {
-  // Both over the frames the warp in use has reached.
+  // Both over the frames since the loss that the warp in use has reached (before it, the two
+  // agree: the new alignment sees them only to start from where the warp was right).
   const auto rows = static_cast<std::size_t>(job.video.frame_count());
   std::vector<double> current(rows, NAN), found(rows, NAN), gaps_s;
   for (std::size_t i = 0; i < rows; ++i) {
     const std::int64_t index = job.first + static_cast<std::int64_t>(i);
-    if (index < ledger_.current_from() || !ledger_.holds(index)) continue;
+    if (index < std::max(ledger_.current_from(), job.lost_since) || !ledger_.holds(index)) continue;
     current[i] = ledger_.warp_s(index);
     if (!std::isfinite(current[i])) continue;
     found[i] = rec.frames[i].mocap_time_s;
@@ -137,13 +213,15 @@ bool OnlineAligner::keeps_warp(const AcquireJob& job, const AlignmentRecord& rec
          options_.reacquire_better * stretch_fit_px(job, camera_.camera()->camera, current, min_confidence, clamp_px);
 }
 
-void OnlineAligner::install_acquisition(const AcquireJob& job, AlignmentRecord rec) {
+bool OnlineAligner::install_acquisition(const AcquireJob& job, AlignmentRecord rec) {
   if (job.again && keeps_warp(job, rec)) {
     // The residuals rose for another reason (another performer's pose, a stretch the mocap does
     // not match): the warp stands, and the level they are watched against is the one from now.
-    ++confirmed_losses_;
-    loss_.relevel();
-    return;
+    if (!job.first_look) {
+      ++confirmed_losses_;
+      loss_.relevel();
+    }
+    return false;
   }
   lock_.clear();  // a new warp: its line, if any, is for the windows to find
   if (job.again) {
@@ -170,6 +248,7 @@ void OnlineAligner::install_acquisition(const AcquireJob& job, AlignmentRecord r
   }
   cleaned_ = std::move(rec.cleaned);
   cleaned_first_ = job.first;
+  return true;
 }
 
 std::vector<AlignmentResult> OnlineAligner::run_acquisitions_inline() {

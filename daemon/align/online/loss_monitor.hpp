@@ -30,6 +30,7 @@ class LossMonitor {
   // The warp stood after all (a reacquisition confirmed it): the level is taken afresh.
   void relevel() { level_px_ = 0; }
   void forget_loss() { lost_since_.reset(); }  // too late to act on it (the end of input)
+  void mark_lost(std::int64_t since) { lost_since_ = since; }  // still lost: a look at it kept the warp
   void reset();
 
  private:

@@ -52,6 +52,9 @@ Status OnlineAlignOptions::check() const {
   if (!(refine_s >= 0)) return invalid_argument("alignment.refine_s must be >= 0");
   if (!(tempo_s > 0 && reacquire_agree_s >= 0 && reacquire_better > 0 && reacquire_better <= 1))
     return invalid_argument("alignment.tempo_s must be > 0, alignment.reacquire_agree_s >= 0, alignment.reacquire_better in (0, 1]");
+  if (!(ambiguous_fit_ratio >= 1 && ambiguous_apart_s > 0)) return invalid_argument("alignment.ambiguous_fit_ratio must be >= 1 and alignment.ambiguous_apart_s > 0");
+  if (!(reacquire_s >= 2 && reacquire_before_s >= 0 && reacquire_reach_s > 0 && reacquire_again_s >= reacquire_s)) return invalid_argument("alignment.reacquire_s must be >= 2 s, alignment.reacquire_before_s >= 0, alignment.reacquire_reach_s > 0 and "
+                            "alignment.reacquire_again_s >= alignment.reacquire_s");
   MVALIGN_RETURN_IF_ERROR(lock.check().with_context("alignment.lock"));
   if (!(lock_evidence_back_s >= 0 && lock_evidence_back_s < window_s)) return invalid_argument("alignment.lock_evidence_back_s must be in [0, alignment.window_s)");
   if (!(min_inliers >= 0 && min_inliers <= 1)) return invalid_argument("alignment.min_inliers must be in [0, 1]");
@@ -120,6 +123,7 @@ void OnlineAligner::reset() {
   windows_.reset();
   camera_.reset();
   loss_.reset();
+  second_look_ = false;
   confidence_ = 0;
   lock_.clear();
   state_ = OnlineState::kAcquiring;
@@ -228,7 +232,8 @@ bool OnlineAligner::window_blocked() const {
 }
 
 std::int64_t OnlineAligner::reacquire_at() const {
-  return std::max(*loss_.lost_since() + static_cast<std::int64_t>(options_.reacquire_s * options_.video_rate_hz), windows_.last());
+  const double after_s = second_look_ ? options_.reacquire_again_s : options_.reacquire_s;
+  return std::max(*loss_.lost_since() + static_cast<std::int64_t>(after_s * options_.video_rate_hz), windows_.last());
 }
 
 std::vector<AlignmentResult> OnlineAligner::apply_window(WindowSolution w) {

@@ -15,8 +15,10 @@
 //   camera    every `camera_every_s`, a warm-started MCMC on recent committed frames, taking effect
 //             `camera_delay_frames` later; a residual far above its running level means the camera
 //             moved: relocalise from scratch;
-//   lost      committed residuals far above their level after acquisition: acquire again on the
-//             video since then, `reacquire_s` later.
+//   lost      committed residuals far above their level after acquisition: acquire again
+//             `reacquire_s` later on the video through the loss, in the mocap near the warp in
+//             use; if that keeps the warp, on the video since the loss alone, `reacquire_again_s`
+//             later, in all the mocap.
 // Deterministic in data time: acquisitions, window and camera steps are data (AcquireJob,
 // WindowJob, CameraJob) that the caller may solve on worker threads and hand back whenever they
 // are done; that changes when results come out, never what they are (unless the caller commits
@@ -60,6 +62,12 @@ struct OnlineAlignOptions {
   // ... and of the camera correspondences within a quarter of the clamp (inter-subject, 20-45 s
   // of video: 14-31 %, placed seconds wrong; 60 s: 77 %; simultaneous and intra, 20 s: 85-91 %).
   double min_inliers = 0.5;
+  // Two starting warps that end as good fits at other places in the mocap (a routine that
+  // repeats similar movements fits several): the final fit of the runner-up within this ratio of
+  // the best, at least `ambiguous_apart_s` away, and the first alignment waits for more video
+  // (up to 3 x acquire_s) rather than commit to one of them.
+  double ambiguous_fit_ratio = 1.15;
+  double ambiguous_apart_s = 2;
   double acquire_retry_s = 5;       // how often to try again meanwhile [s of video]
   int lag_frames = 60;              // results trail the newest video frame [video frames]
   // Video that reaches us ahead of its live mocap (the mocap arrives later): a frame's result
@@ -109,7 +117,16 @@ struct OnlineAlignOptions {
   double relocalise_ratio = 2.5;    // residual over its running level that means a moved camera
   double lost_ratio = 3.0;          // committed residuals (median over joints) this far above their level after acquisition: lost, acquire again
   double lost_floor_px = 15;        // ... and above this [px]
-  double reacquire_s = 20;          // video since the loss that the new alignment uses [s]
+  // A loss is aligned afresh `reacquire_s` of video after it, on that video and up to
+  // `reacquire_before_s` before it (the new alignment sees 20 s, as the first one, yet the wrong
+  // warp goes out for 6 s rather than 20: a warp running at the wrong tempo), against the mocap
+  // within `reacquire_reach_s` of where the warp in use put that video. If that first look keeps
+  // the warp in use, a second one aligns the video since the loss alone, `reacquire_again_s`
+  // after it, against all the mocap (a cut in the video: no warp through the loss follows it) [s].
+  double reacquire_s = 6;
+  double reacquire_before_s = 14;
+  double reacquire_reach_s = 30;
+  double reacquire_again_s = 20;
   // A reacquired warp within this (median over the committed frames it covers) of the warp in
   // use confirms it: the warp stands (inter-subject sessions: residuals rise where the other
   // performer's pose differs, the warp right) [s].
@@ -169,6 +186,8 @@ class OnlineAligner {
   int relocalisations() const { return camera_.relocalisations(); }
   int reacquisitions() const { return reacquisitions_; }  // a new warp after a loss
   int confirmed_losses() const { return confirmed_losses_; }  // a loss after which the warp stood
+  // The latest (re)acquisition's choice between its starting warps, or why it waits; empty: none yet.
+  const std::string& acquisition_choice() const { return acquisition_choice_; }
   std::int64_t committed_until() const { return ledger_.committed_until(); }  // next frame to commit
   std::size_t mocap_frames() const { return static_cast<std::size_t>(mocap().frame_count); }
   std::size_t video_rows() const { return static_cast<std::size_t>(video_.frame_count()); }
@@ -184,7 +203,7 @@ class OnlineAligner {
   std::vector<AlignmentResult> announce_acquiring();  // "acquiring" results of the frames now lag_frames old
   AlignmentResult acquiring_result(int row) const;
   void maybe_reacquire();    // schedules the reacquisition once its frame has come
-  void install_acquisition(const AcquireJob& job, AlignmentRecord record);
+  bool install_acquisition(const AcquireJob& job, AlignmentRecord record);  // false: a reacquisition kept the warp in use
   // A reacquisition agrees with the committed warp, or does not fit its video clearly better.
   bool keeps_warp(const AcquireJob& job, const AlignmentRecord& record) const;
   std::int64_t next_step() const { return windows_.next(); }
@@ -230,6 +249,8 @@ class OnlineAligner {
   AcquireQueue acquisitions_;                     // scheduled, in order, until applied
   CameraTracker camera_;
   int reacquisitions_ = 0, confirmed_losses_ = 0;
+  std::string acquisition_choice_;
+  bool second_look_ = false;  // the loss being handled had its first look, which kept the warp
   LossMonitor loss_;                       // the published frames' residuals: is the warp lost?
   CommitLedger ledger_;                    // the warp per video frame; committed and published frames
   double confidence_ = 0;

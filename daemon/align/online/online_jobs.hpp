@@ -50,6 +50,8 @@ struct AcquireJob {
   std::int64_t at = 0;              // the newest video frame when it was scheduled
   std::int64_t first = 0;           // video frame of row 0 of `video`
   bool again = false;               // after a loss: replaces the warp of the frames not yet committed
+  std::int64_t lost_since = 0;      // again: the first frame the loss was seen in (the warp in use is judged from there)
+  bool first_look = false;          // again: the quick look (video through the loss, mocap within reach)
   bool accept_any = false;          // take the result whatever its offset's confidence
   MocapSequence mocap;              // the live mocap as it had arrived, or the reference
   KeypointSequence video;
@@ -59,11 +61,13 @@ struct AcquireJob {
   std::vector<double> known_mocap_time_s;  // per video row, from the sync box; empty: none
   OfflineAlignOptions align;
   double min_confidence = 0, min_inliers = 0;
+  double ambiguous_fit_ratio = 0, ambiguous_apart_s = 0;
 };
 struct AcquireSolution {
   std::uint64_t epoch = 0;
   std::int64_t at = 0;
   std::optional<AlignmentRecord> record;  // none: it failed, or is not confident enough yet
+  std::string choice;                     // which starting warps it weighed, and what it chose or why it waits
 };
 
 // One camera refresh (or, after a moved camera, relocalisation), as data.

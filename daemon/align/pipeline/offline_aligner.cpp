@@ -33,9 +33,28 @@ Status check_known_warp(const AlignContext& c, const Warp& warp, std::vector<std
   return Status::ok();
 }
 
+// Where a warp puts the first and last video frames in mocap time [s].
+void place(const AlignContext& c, const Warp& warp, StartHypothesis* h) {
+  if (warp.empty()) return;
+  h->first_mocap_s = c.mocap.start_time_s + warp.front() / c.mocap.rate_hz;
+  h->last_mocap_s = c.mocap.start_time_s + warp.back() / c.mocap.rate_hz;
+}
+
+// Every start as a hypothesis, screened or not; the finalists' final fits are added by best_rounds.
+std::vector<StartHypothesis> hypotheses_of(const AlignContext& c, const std::vector<StartCandidate>& candidates, std::size_t screened) {
+  std::vector<StartHypothesis> out;
+  for (const StartCandidate& s : candidates) {
+    StartHypothesis h{s.name};
+    place(c, s.warp, &h);
+    if (screened > 1) h.screen_px = s.screen > 0 ? s.screen : NAN;
+    out.push_back(std::move(h));
+  }
+  return out;
+}
+
 // Steps 3-5 from each finalist start; the best final fit wins.
 Result<Rounds> best_rounds(const AlignContext& c, std::vector<StartCandidate>& candidates, const std::vector<std::size_t>& finalists,
-                           std::size_t* winner) {
+                           std::size_t* winner, std::vector<StartHypothesis>* hypotheses) {
   std::optional<Rounds> best;
   int most_outside = 0;
   for (std::size_t i : finalists) {
@@ -48,6 +67,8 @@ Result<Rounds> best_rounds(const AlignContext& c, std::vector<StartCandidate>& c
       if (finalists.size() == 1) return r.status();
       continue;
     }
+    (*hypotheses)[i].final_px = r->score;
+    place(c, r->warp, &(*hypotheses)[i]);
     if (!best || r->score < best->score) {
       best = std::move(*r);
       *winner = i;
@@ -149,8 +170,11 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
   c.progress("choosing between " + std::to_string(candidates.size()) + " starting warps", 0.07);
   const std::vector<std::size_t> finalists = screen_starts(c, &candidates);
   std::size_t winner = 0;
-  Result<Rounds> rounds = best_rounds(c, candidates, finalists, &winner);
+  std::vector<StartHypothesis> hypotheses = hypotheses_of(c, candidates, candidates.size());
+  Result<Rounds> rounds = best_rounds(c, candidates, finalists, &winner, &hypotheses);
   if (!rounds) return rounds.status();
+  std::rotate(hypotheses.begin(), hypotheses.begin() + static_cast<std::ptrdiff_t>(winner), hypotheses.begin() + static_cast<std::ptrdiff_t>(winner) + 1);
+  rec.hypotheses = std::move(hypotheses);
   rec.camera = rounds->camera;
   rec.history = std::move(rounds->history);
   rec.converged = rounds->converged;

@@ -14,6 +14,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <functional>
 #include <optional>
 #include <string>
@@ -135,6 +136,16 @@ struct Credibility {
   double camera_inliers = 0;
 };
 
+// A starting warp the method tried (paper step 2's offset, its next-best peaks, the coarse CTW
+// warp) and where it led: a routine that repeats similar movements fits several places.
+struct StartHypothesis {
+  std::string name;
+  double first_mocap_s = NAN;  // where its final warp (or, not run, its start) puts the first and last video frames [s]
+  double last_mocap_s = NAN;
+  double screen_px = NAN;      // the screening camera's score (NaN: not screened)
+  double final_px = NAN;       // the final camera's score after every round (NaN: not a finalist)
+};
+
 struct AlignmentRecord {
   std::vector<FrameAlignment> frames;
   CameraPoseEstimate camera;
@@ -143,6 +154,7 @@ struct AlignmentRecord {
   std::vector<IterationLog> history;
   bool converged = false;
   std::string start;                  // which first warp won (head-height offset or coarse CTW)
+  std::vector<StartHypothesis> hypotheses;  // every start, the winner first
   PairingResult pairing;
   Credibility credibility;
   std::vector<std::string> warnings;  // anything that lowers trust in the result

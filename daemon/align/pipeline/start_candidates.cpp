@@ -76,10 +76,16 @@ std::vector<StartCandidate> start_candidates(const AlignContext& c, const Linear
   out.push_back({c.known_warp ? "sync-box timestamps" : "head-height offset " + std::to_string(global.offset_s) + " s", first,
                  c.initial_cam_from_world, 0});
   if (c.known_warp) return out;
-  if (global.confidence < c.options->ambiguous_confidence)
+  if (global.confidence < c.options->ambiguous_confidence) {
+    // The peaks compete on equal terms: each at rate 1, the best one too (its fitted rate, from
+    // a short or repetitive stretch, may be the reason it loses).
+    if (global.scale != 1.0)
+      out.push_back({"head-height offset " + std::to_string(global.offset_s) + " s at rate 1", linear_warp(c, 1.0, global.offset_s),
+                     c.initial_cam_from_world, 0});
     for (const auto& alternative : global.alternatives)
       out.push_back({"head-height offset " + std::to_string(alternative.first) + " s", linear_warp(c, 1.0, alternative.first),
                      c.initial_cam_from_world, 0});
+  }
   if (c.options->coarse_rate_hz > 0)
     if (std::optional<Warp> coarse = coarse_warp(c)) out.push_back({"coarse CTW", std::move(*coarse), c.initial_cam_from_world, 0});
   return out;

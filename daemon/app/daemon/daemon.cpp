@@ -17,6 +17,7 @@
 #include "formats/load.hpp"
 #include "io/recording/session_recording.hpp"
 #include "io/transport/curve_keys.hpp"
+#include "io/transport/frame_rate_check.hpp"
 #include "io/transport/input_hub.hpp"
 #include "io/transport/publisher.hpp"
 #include "io/transport/zap_authenticator.hpp"
@@ -28,6 +29,12 @@ namespace {
 using transport::InputStream;
 using transport::monotonic_ns;
 std::int64_t wall_ns() { return transport::realtime_ns(); }
+
+std::string format_hz(double hz) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.2f", hz);
+  return b;
+}
 
 std::span<const std::uint8_t> bytes_of(const zmq::message_t& m) {
   return {static_cast<const std::uint8_t*>(m.data()), m.size()};
@@ -262,6 +269,9 @@ class DaemonImpl final : public Daemon {
       aligner_.feed_sync(*e);
     } else if (const auto* k = std::get_if<KeypointFrame>(&m->payload)) {
       flushed_since_last_keypoints_ = false;
+      if (const std::optional<double> hz = video_rate_.add(k->video_frame_index, k->capture_t_ns))
+        note("video rate differs", "the keypoint frames' capture times say " + format_hz(*hz) + " Hz, camera.video_rate_hz is " +
+                                       format_hz(config_.alignment.video_rate_hz) + ": the alignment reads frame numbers at the configured rate; set it to the camera's");
       received_at_[k->video_frame_index] = now;
       // Entries go when their frame is committed; a stream that never gets its first alignment
       // (keypoints without mocap) must not grow this for ever.
@@ -336,6 +346,7 @@ class DaemonImpl final : public Daemon {
     if (aligner_.warp_lock().breaks() > 0) msg += ", warp lock broken " + std::to_string(aligner_.warp_lock().breaks()) + " times";
     if (aligner_.reacquisitions() > 0) msg += ", warp reacquired " + std::to_string(aligner_.reacquisitions()) + " times";
     if (aligner_.confirmed_losses() > 0) msg += ", warp confirmed after " + std::to_string(aligner_.confirmed_losses()) + " rises of the residuals";
+    if (!aligner_.acquisition_choice().empty()) msg += "; " + aligner_.acquisition_choice();
     if (zap_ && zap_->refused() > 0) {
       const transport::Refusal r = zap_->last_refusal();
       msg += "; connections refused x" + std::to_string(zap_->refused()) + " (last: key " + r.key_z85 + " from " + r.address + ")";
@@ -466,6 +477,7 @@ class DaemonImpl final : public Daemon {
   OnlineAlignOptions options_;
   OnlineAligner aligner_;
   MarkerJoints marker_joints_;  // joints for frames of Plug-in-Gait markers alone
+  transport::FrameRateCheck video_rate_{config_.alignment.video_rate_hz};  // are the keypoints at camera.video_rate_hz?
   std::optional<MocapSequence> reference_;
   std::string curve_secret_;  // 32 bytes, or empty: no CURVE
   bool running_ = true;
