@@ -246,6 +246,7 @@ def test_sessions_made_to_fool_it(name, args, rate_hz, spatial_ratio, tmp_path, 
         if len(d.by_frame) == frames:
             break
     assert len(d.by_frame) == frames
+    d.settle()
     message = " ".join(s.message for s in d.statuses if "video on mocap" in s.message)[-400:]
     d.stop()
     spatial, median_ms, t_live = errors(d.by_frame, session / "truth.csv")
@@ -259,4 +260,4 @@ def test_sessions_made_to_fool_it(name, args, rate_hz, spatial_ratio, tmp_path, 
     assert spatial <= spatial_ratio * offline
     assert median_ms <= offline_ms + 1e3 / rate_hz
     assert wrong_s <= 10
-    assert "alignment, " in message and "video on mocap" in message, "Status says what the acquisition chose"
+    assert "video on mocap" in message, "Status says what the latest acquisition chose"

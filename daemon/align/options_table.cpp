@@ -73,6 +73,9 @@ void bind_offline_options(SettingsTable* t, const std::string& p, OfflineAlignOp
   t->add(p + ".coarse_rate_hz", &o->coarse_rate_hz, "rate of the camera-free coarse CTW start; 0: off", "Hz");
   t->add(p + ".finalist_ratio", &o->finalist_ratio, "starts whose screening fit is within this ratio of the best run every round");
   t->add(p + ".max_finalists", &o->max_finalists, "... at most this many (each costs a whole alignment)");
+  t->add(p + ".rival_screen_ratio", &o->rival_screen_ratio, "... and starts at another place in the mocap within this ratio");
+  t->add(p + ".distinct_place_s", &o->distinct_place_s, "... another place: this far from the best screen's", "s");
+  t->add(p + ".earliest_within_ratio", &o->earliest_within_ratio, "finalists fitting within this ratio of the best: the earliest place wins (1: the best fit)");
   t->add(p + ".offset_camera_rounds", &o->offset_camera_rounds, "camera refits under the per-frame offsets; 0: off");
   t->add(p + ".refine_window_s", &o->refine_window_s, "sub-frame warp shift per window of this; 0: off", "s");
   t->add(p + ".refine_shift_frames", &o->refine_shift_frames, "largest sub-frame shift tried", "video frames");

@@ -46,12 +46,20 @@ const StartHypothesis* rival(const AlignmentRecord& rec, double fit_ratio, doubl
   return nullptr;
 }
 
-// What the acquisition weighed: the winner, and each other finalist with its fit.
-std::string choice_of(const AlignmentRecord& rec) {
+// What the acquisition weighed: the winner, and each finalist at another place with its fit.
+std::string choice_of(const AlignmentRecord& rec, double apart_s) {
   if (rec.hypotheses.empty()) return "";
   std::string s = fit_at(rec.hypotheses[0]);
-  for (std::size_t i = 1; i < rec.hypotheses.size(); ++i)
-    if (std::isfinite(rec.hypotheses[i].final_px)) s += (i == 1 ? " over " : ", ") + fit_at(rec.hypotheses[i]);
+  std::vector<const StartHypothesis*> listed = {&rec.hypotheses[0]};
+  for (const StartHypothesis& h : rec.hypotheses) {
+    if (!std::isfinite(h.final_px)) continue;
+    const bool elsewhere = std::all_of(listed.begin(), listed.end(), [&](const StartHypothesis* l) {
+      return std::max(std::abs(h.first_mocap_s - l->first_mocap_s), std::abs(h.last_mocap_s - l->last_mocap_s)) >= apart_s;
+    });
+    if (!elsewhere) continue;
+    s += (listed.size() == 1 ? " over " : ", ") + fit_at(h);
+    listed.push_back(&h);
+  }
   return s;
 }
 
@@ -86,6 +94,8 @@ AcquireJob OnlineAligner::acquire_job(std::int64_t at, std::int64_t first, Keypo
   // Again after a loss the camera is known and windows wait for the answer: the best screened
   // start only (each finalist is a whole alignment; an hour at 20 x fell 6 s behind with two).
   if (again) job.align.max_finalists = 1;
+  // Waited long enough for the video to tell two places apart: the earliest of them.
+  if (accept_any && !again) job.align.earliest_within_ratio = std::max(job.align.earliest_within_ratio, options_.ambiguous_fit_ratio);
   job.min_confidence = options_.min_confidence;
   job.min_inliers = options_.min_inliers;
   job.ambiguous_fit_ratio = options_.ambiguous_fit_ratio;
@@ -144,10 +154,10 @@ AcquireSolution OnlineAligner::solve_acquire(const AcquireJob& job) {
     return out;
   }
   const std::string seconds = std::to_string(job.video.frame_count() / static_cast<int>(std::lround(job.video_rate_hz))) + " s of video: ";
-  out.choice = seconds + choice_of(*rec);
+  out.choice = seconds + choice_of(*rec, job.ambiguous_apart_s);
   // Two places that fit about as well: wait for the video that tells them apart.
   if (!job.accept_any && rival(*rec, job.ambiguous_fit_ratio, job.ambiguous_apart_s)) {
-    out.choice = seconds + "ambiguous, waiting for more video: " + choice_of(*rec);
+    out.choice = seconds + "ambiguous, waiting for more video: " + choice_of(*rec, job.ambiguous_apart_s);
     return out;
   }
   // A head-height offset of low confidence may be a wrong peak: wait for more video.

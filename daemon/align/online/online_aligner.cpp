@@ -124,6 +124,7 @@ void OnlineAligner::reset() {
   camera_.reset();
   loss_.reset();
   second_look_ = false;
+  acquisition_choice_.clear();
   confidence_ = 0;
   lock_.clear();
   state_ = OnlineState::kAcquiring;

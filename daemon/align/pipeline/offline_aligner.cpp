@@ -52,10 +52,11 @@ std::vector<StartHypothesis> hypotheses_of(const AlignContext& c, const std::vec
   return out;
 }
 
-// Steps 3-5 from each finalist start; the best final fit wins.
+// Steps 3-5 from each finalist start; the best final fit wins, or with earliest_within_ratio the
+// earliest of those about as good.
 Result<Rounds> best_rounds(const AlignContext& c, std::vector<StartCandidate>& candidates, const std::vector<std::size_t>& finalists,
                            std::size_t* winner, std::vector<StartHypothesis>* hypotheses) {
-  std::optional<Rounds> best;
+  std::vector<std::pair<std::size_t, Rounds>> ran;
   int most_outside = 0;
   for (std::size_t i : finalists) {
     if (const int outside = frames_outside(c, candidates[i].warp); outside > c.rows() / 2) {
@@ -69,8 +70,16 @@ Result<Rounds> best_rounds(const AlignContext& c, std::vector<StartCandidate>& c
     }
     (*hypotheses)[i].final_px = r->score;
     place(c, r->warp, &(*hypotheses)[i]);
-    if (!best || r->score < best->score) {
-      best = std::move(*r);
+    ran.emplace_back(i, std::move(*r));
+  }
+  std::optional<Rounds> best;
+  double best_score = INFINITY;
+  for (const auto& [i, r] : ran) best_score = std::min(best_score, r.score);
+  for (auto& [i, r] : ran) {
+    const bool close = r.score <= c.options->earliest_within_ratio * best_score;
+    if (close && (!best || r.warp.front() < best->warp.front() - c.options->distinct_place_s * c.mocap.rate_hz ||
+                  (r.score < best->score && std::abs(r.warp.front() - best->warp.front()) < c.options->distinct_place_s * c.mocap.rate_hz))) {
+      best = std::move(r);
       *winner = i;
     }
   }
@@ -132,6 +141,9 @@ Status OfflineAlignOptions::check() const {
     return invalid_argument("offline.refine_window_s must be >= 0 and offline.refine_shift_frames in [0, 10]");
   if (camera_frames < 2) return invalid_argument("offline.camera_frames must be >= 2");
   if (!(finalist_ratio >= 1) || max_finalists < 1) return invalid_argument("offline.finalist_ratio must be >= 1 and offline.max_finalists >= 1");
+  if (!(rival_screen_ratio >= finalist_ratio && distinct_place_s > 0 && earliest_within_ratio >= 1))
+    return invalid_argument("offline.rival_screen_ratio must be >= offline.finalist_ratio, offline.distinct_place_s > 0 and "
+                            "offline.earliest_within_ratio >= 1");
   if (!(band_s > 0)) return invalid_argument("offline.band_s must be > 0");
   if (!(warp_smoothing_s >= 0 && warp_smoothing_s <= 10 && warp_cliff_s > 0))
     return invalid_argument("offline.warp_smoothing_s must be in [0, 10] s and offline.warp_cliff_s > 0");

@@ -60,6 +60,17 @@ struct OfflineAlignOptions {
   // best final fit wins (at most max_finalists of them: each costs a whole alignment).
   double finalist_ratio = 1.25;
   int max_finalists = 2;
+  // The best start at another place in the mocap (`distinct_place_s` from the best screen's) is
+  // a finalist within the looser `rival_screen_ratio`, ahead of the others: the screen is a short
+  // camera search, and on 20 s of a routine done twice the right repetition screened 1.4 x worse
+  // than the other and was never run; the final fits of the two places tell them apart (or say
+  // they cannot).
+  double rival_screen_ratio = 1.6;
+  double distinct_place_s = 2;
+  // Finalists whose final fit is within this ratio of the best: the earliest place wins (of a
+  // routine done twice, another take fits both repetitions about as well; the earliest is the
+  // one that more video cannot refute by running past the end of the mocap). 1: the best fit.
+  double earliest_within_ratio = 1;
   FrameOffsetOptions frame_offset;        // step 6
   int offset_camera_rounds = 8;           // camera refits under the per-frame offsets; 0: off
   double refine_window_s = 10;            // step 7: sub-frame warp shift per window [s]; 0: off

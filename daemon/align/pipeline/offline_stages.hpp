@@ -90,8 +90,9 @@ struct StartCandidate {
 // The head-height map (or the known warp) first, its next-best peaks when it is ambiguous, the
 // coarse CTW warp.
 std::vector<StartCandidate> start_candidates(const AlignContext& c, const LinearTimeMap& global, const Warp& first);
-// Indices of the candidates worth every round, best screen first: within finalist_ratio of the
-// best, at most max_finalists. With one candidate, no screening.
+// Indices of the candidates worth every round, best screen first: the best start at another
+// place within rival_screen_ratio of the best, then others within finalist_ratio, at most
+// max_finalists. With one candidate, no screening.
 std::vector<std::size_t> screen_starts(const AlignContext& c, std::vector<StartCandidate>* candidates);
 
 struct Rounds {

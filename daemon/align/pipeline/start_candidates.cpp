@@ -113,11 +113,26 @@ std::vector<std::size_t> screen_starts(const AlignContext& c, std::vector<StartC
   if (finalists.empty()) return {0};
   const auto screen = [&](std::size_t i) { return (*candidates)[i].screen; };
   std::sort(finalists.begin(), finalists.end(), [&](std::size_t a, std::size_t b) { return screen(a) < screen(b); });
-  const double cut = c.options->finalist_ratio * screen(finalists[0]);
-  while (finalists.size() > std::max<std::size_t>(1, static_cast<std::size_t>(c.options->max_finalists)) ||
-         (finalists.size() > 1 && screen(finalists.back()) > cut))
-    finalists.pop_back();
-  return finalists;
+  // Apart: the first or the last video frame this far apart in mocap time [mocap frames].
+  const double apart = c.options->distinct_place_s * c.mocap.rate_hz;
+  const auto place_of = [&](std::size_t i) { const Warp& w = (*candidates)[i].warp; return std::make_pair(w.front(), w.back()); };
+  const auto apart_from = [&](std::size_t i, std::size_t j) {
+    const auto [f1, l1] = place_of(i);
+    const auto [f2, l2] = place_of(j);
+    return std::max(std::abs(f1 - f2), std::abs(l1 - l2)) >= apart;
+  };
+  const auto max_finalists = static_cast<std::size_t>(std::max(1, c.options->max_finalists));
+  std::vector<std::size_t> chosen = {finalists[0]};
+  // The best start at another place first, then the closest screens.
+  for (std::size_t k = 1; k < finalists.size() && chosen.size() < max_finalists; ++k)
+    if (apart_from(finalists[k], finalists[0]) && screen(finalists[k]) <= c.options->rival_screen_ratio * screen(finalists[0])) {
+      chosen.push_back(finalists[k]);
+      break;
+    }
+  for (std::size_t k = 1; k < finalists.size() && chosen.size() < max_finalists; ++k)
+    if (std::find(chosen.begin(), chosen.end(), finalists[k]) == chosen.end() && screen(finalists[k]) <= c.options->finalist_ratio * screen(finalists[0]))
+      chosen.push_back(finalists[k]);
+  return chosen;
 }
 
 }  // namespace mvalign
