@@ -48,6 +48,7 @@ def main():
     ap.add_argument("--waits", type=int, default=0, help="list this many of the longest waits beyond the lag")
     ap.add_argument("--waits-after", type=int, default=0, help="... among frames after this one (past the acquisition)")
     ap.add_argument("--daemon", default=str(BUILD / "daemon/app/mvalignd"), help="the mvalignd to measure (another build's, to compare)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a daemon setting (repeatable)")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = pathlib.Path(tmp)
@@ -61,7 +62,8 @@ def main():
                                    "--set", f"camera.video_rate_hz={args.fps}", "--set", f"alignment.lag_frames={LAG_FRAMES}",
                                    "--set", f'inputs.endpoints=["tcp://127.0.0.1:{inp}"]', "--set", f"recording.path={tmp / 'd.mcap'}",
                                    "--set", f"outputs.results=tcp://127.0.0.1:{res}", "--set", f"outputs.status=tcp://127.0.0.1:{st}",
-                                   "--set", f"outputs.control=tcp://127.0.0.1:{ctl}", "--set", f"outputs.preview=tcp://127.0.0.1:{pre}"],
+                                   "--set", f"outputs.control=tcp://127.0.0.1:{ctl}", "--set", f"outputs.preview=tcp://127.0.0.1:{pre}",
+                                   *[a for kv in args.set for a in ("--set", kv)]],
                                   stderr=subprocess.DEVNULL)
         ctx = zmq.Context()
         results = ctx.socket(zmq.SUB)

@@ -112,33 +112,41 @@ void OnlineAligner::maybe_reacquire() {
   // At a fixed frame, once the steps before it are done: the same data whatever the timing.
   const std::int64_t at = reacquire_at();
   if (newest_frame() < at || next_step() <= at) return;
-  const bool first_look = !second_look_;
+  const bool first_look = first_look_due();
   const std::int64_t before = first_look ? static_cast<std::int64_t>(options_.reacquire_before_s * options_.video_rate_hz) : 0;
   const int rows = static_cast<int>(at - std::max(ledger_.first(), *loss_.lost_since() - before) + 1);
   start_epoch();  // what is in flight belongs to the warp that was lost
   windows_.start_at(at);
   const int first = row_of(at) - rows + 1;
-  // The mocap that had arrived with frame `at` (not what came in since), within reach of where
-  // the warp in use put these frames: a routine that repeats similar movements fits its other
-  // repetitions about as well, and a warp that lost its tempo is seconds off, not minutes.
+  AcquireJob job = acquire_job(at, ledger_.first() + first, rows_of(video_, first, rows),
+                               reacquire_mocap(ledger_.first() + first, at, first_look), true, true);
+  job.lost_since = *loss_.lost_since();
+  job.first_look = first_look;
+  acquisitions_.push(std::move(job));
+}
+
+MocapSequence OnlineAligner::reacquire_mocap(std::int64_t from_frame, std::int64_t at, bool within_reach) const {
+  // The mocap that had arrived with frame `at` (not what came in since), and on a first look
+  // within reach of where the warp in use put the video: a routine that repeats similar
+  // movements fits its other repetitions about as well, and a warp that lost its tempo is
+  // seconds off, not minutes.
   double lo_s = INFINITY, hi_s = -INFINITY;
-  for (std::int64_t index = ledger_.first() + first; index <= at; ++index)
+  for (std::int64_t index = from_frame; index <= at; ++index)
     if (ledger_.holds(index) && std::isfinite(ledger_.warp_s(index))) {
       lo_s = std::min(lo_s, ledger_.warp_s(index));
       hi_s = std::max(hi_s, ledger_.warp_s(index));
     }
   const int arrived = arrived_mocap(at);
   int from = 0, to = arrived;
-  if (first_look && std::isfinite(lo_s)) {
-    from = std::clamp(static_cast<int>(std::floor(mocap_frame_of(lo_s - options_.reacquire_reach_s))), 0, arrived);
-    to = std::clamp(static_cast<int>(std::ceil(mocap_frame_of(hi_s + options_.reacquire_reach_s))) + 1, from, arrived);
+  if (within_reach && std::isfinite(lo_s)) {
+    to = std::clamp(static_cast<int>(std::ceil(mocap_frame_of(hi_s + options_.reacquire_reach_s))) + 1, 0, arrived);
+    from = std::clamp(static_cast<int>(std::floor(mocap_frame_of(lo_s - options_.reacquire_reach_s))), 0, to);
+    // The warp in use nowhere near the mocap held (it ran past the live mocap's end, or before
+    // what is kept of it): all of it.
+    if (to - from < static_cast<int>(options_.reacquire_reach_s * mocap().rate_hz)) from = 0, to = arrived;
   }
-  AcquireJob job = acquire_job(at, ledger_.first() + first, rows_of(video_, first, rows), mocap_span(mocap(), from, to - from), true, true);
-  job.lost_since = *loss_.lost_since();
-  job.first_look = first_look;
-  acquisitions_.push(std::move(job));
+  return mocap_span(mocap(), from, to - from);
 }
-
 
 std::optional<AcquireJob> OnlineAligner::prepare_acquire() {
   return acquisitions_.hand_out();  // a copy: the end of input may have to solve it here

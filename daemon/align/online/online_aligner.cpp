@@ -233,7 +233,7 @@ bool OnlineAligner::window_blocked() const {
 }
 
 std::int64_t OnlineAligner::reacquire_at() const {
-  const double after_s = second_look_ ? options_.reacquire_again_s : options_.reacquire_s;
+  const double after_s = first_look_due() ? options_.reacquire_s : options_.reacquire_again_s;
   return std::max(*loss_.lost_since() + static_cast<std::int64_t>(after_s * options_.video_rate_hz), windows_.last());
 }
 

@@ -122,7 +122,8 @@ struct OnlineAlignOptions {
   // warp goes out for 6 s rather than 20: a warp running at the wrong tempo), against the mocap
   // within `reacquire_reach_s` of where the warp in use put that video. If that first look keeps
   // the warp in use, a second one aligns the video since the loss alone, `reacquire_again_s`
-  // after it, against all the mocap (a cut in the video: no warp through the loss follows it) [s].
+  // after it, against all the mocap (a cut in the video: no warp through the loss follows it).
+  // With live mocap, the second look alone [s].
   double reacquire_s = 6;
   double reacquire_before_s = 14;
   double reacquire_reach_s = 30;
@@ -203,12 +204,17 @@ class OnlineAligner {
   std::vector<AlignmentResult> announce_acquiring();  // "acquiring" results of the frames now lag_frames old
   AlignmentResult acquiring_result(int row) const;
   void maybe_reacquire();    // schedules the reacquisition once its frame has come
+  MocapSequence reacquire_mocap(std::int64_t from_frame, std::int64_t at, bool within_reach) const;
   bool install_acquisition(const AcquireJob& job, AlignmentRecord record);  // false: a reacquisition kept the warp in use
   // A reacquisition agrees with the committed warp, or does not fit its video clearly better.
   bool keeps_warp(const AcquireJob& job, const AlignmentRecord& record) const;
   std::int64_t next_step() const { return windows_.next(); }
   bool window_blocked() const;      // by a camera refresh about to take effect, or a reacquisition
-  std::int64_t reacquire_at() const;  // the frame a pending reacquisition aligns up to (loss_ says lost)
+  std::int64_t reacquire_at() const;
+  // A loss gets a first look against a reference performance; with live mocap (one performance:
+  // the lock holds its line and tempo) the second look alone, as a first look's new warps broke
+  // the lock again and again over an hour of the routine at 20 x.
+  bool first_look_due() const { return mocap_.fixed() && !second_look_; }  // the frame a pending reacquisition aligns up to (loss_ says lost)
   // Mocap time [s] of video frames [first, first + count) by the sync box; empty when not synced.
   std::vector<double> synced_mocap_time_s(std::int64_t first, int count) const;
   void maybe_schedule_camera(std::int64_t step_frame);  // at a window step: a refresh, if one is due
