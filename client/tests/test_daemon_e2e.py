@@ -11,7 +11,9 @@ from mcap.reader import make_reader
 
 import mvalign
 from daemon_tools import TIME_SCALE, Daemon, replay, synth
-from sim_tools import program
+from sim_tools import ROOT, program
+
+DATA = ROOT.parent / "shared" / "data"
 
 
 @pytest.fixture(scope="module")
@@ -229,13 +231,31 @@ def longest_wrong_s(t, truth_t, rate_hz, tolerance_s=0.5):
 # median within a video frame of offline's, and no stretch tracked at a wrong place for more
 # than 10 s. Measured (session 15): 1.09 x / 5 ms against 0.1 ms / 0 s; 1.22 x / 15 ms against
 # 15 ms / 4.4 s; 1.29 x / 26 ms against 37 ms / 4.1 s (before: 2.29 x and 63 s, 1.94 x and 43 s,
-# 2.0 x and 18 s).
+# 2.0 x and 18 s); a form (cloud hands) done twice in the video: 1.05 x / 19 ms against 24 ms / 5.3 s.
 @pytest.mark.parametrize("name, args, rate_hz, spatial_ratio", [
     ("repeated_together", ["--duration", "60", "--repeat", "2"], 30, 1.2),
     ("repeated_other_take", ["--duration", "60", "--repeat", "2", "--pairing", "intra"], 30, 1.35),
     ("tempo_swings", ["--duration", "120", "--pairing", "intra", "--tempo-variation", "0.5", "--fps", "25"], 25, 1.45),
+    ("form_twice_in_the_video", ["--duration", "90", "--pairing", "intra", "--mistake", "repeat", "--mistake-by", "video"], 30, 1.2),
 ])
 def test_sessions_made_to_fool_it(name, args, rate_hz, spatial_ratio, tmp_path, request):
+    fool_it(name, args, rate_hz, spatial_ratio, tmp_path, request)
+
+
+def test_a_real_routine_done_twice(tmp_path, request):
+    """Real mocap: the Bandai "normal" clips chained into a routine, done twice (the same clips
+    again, so both repetitions fit exactly: the first alignment waits, then takes the earliest),
+    recorded together, the mocap a reference file. Measured: 0.80 px against 0.81 offline, 0.8 ms,
+    never at a wrong place."""
+    bandai = DATA / "mocap/bvh/bandai"
+    if not bandai.is_dir():
+        pytest.skip(f"no Bandai clips at {bandai}")
+    routine = ["bow", "walk", "guide", "walk-back", "bye", "walk-left", "byebye", "walk-right", "dash", "run"]
+    clips = ",".join(str(bandai / f"dataset-1_{m}_normal_001.bvh") for m in routine * 2)
+    fool_it("bandai_twice", ["--mocap", clips], 30, 1.2, tmp_path, request)
+
+
+def fool_it(name, args, rate_hz, spatial_ratio, tmp_path, request):
     session = synth(tmp_path / name, *args)
     d = Daemon(tmp_path, session / "camera.yml", f"alignment.reference={session / 'mocap.c3d'}", f"camera.video_rate_hz={rate_hz}")
     request.addfinalizer(lambda: d.__exit__())
