@@ -261,7 +261,7 @@ def fool_it(name, args, rate_hz, spatial_ratio, tmp_path, request):
     request.addfinalizer(lambda: d.__exit__())
     d.pump(1.0)
     frames = replay(session / "session.mcap", d.input, "--speed", "20", topics="/keypoints")["sent"]["/keypoints"]
-    for _ in range(int(90 * TIME_SCALE)):
+    for _ in range(int(240 * TIME_SCALE)):  # reacquisitions hold the windows while frames come 20 x fast
         d.pump(1.0)
         if len(d.by_frame) == frames:
             break

@@ -73,7 +73,8 @@ void bind_offline_options(SettingsTable* t, const std::string& p, OfflineAlignOp
   t->add(p + ".coarse_rate_hz", &o->coarse_rate_hz, "rate of the camera-free coarse CTW start; 0: off", "Hz");
   t->add(p + ".finalist_ratio", &o->finalist_ratio, "starts whose screening fit is within this ratio of the best run every round");
   t->add(p + ".max_finalists", &o->max_finalists, "... at most this many (each costs a whole alignment)");
-  t->add(p + ".rival_screen_ratio", &o->rival_screen_ratio, "... and starts at another place in the mocap within this ratio");
+  t->add(p + ".rival_screen_ratio", &o->rival_screen_ratio, "... and the best start at another place in the mocap within this ratio (0: off)");
+  t->add(p + ".best_peak_at_rate_1", &o->best_peak_at_rate_1, "an ambiguous head-height map's best peak also starts at rate 1 (its rate within 5% of 1)");
   t->add(p + ".distinct_place_s", &o->distinct_place_s, "... another place: this far from the best screen's", "s");
   t->add(p + ".earliest_within_ratio", &o->earliest_within_ratio, "finalists fitting within this ratio of the best: the earliest place wins (1: the best fit)");
   t->add(p + ".offset_camera_rounds", &o->offset_camera_rounds, "camera refits under the per-frame offsets; 0: off");
@@ -111,6 +112,7 @@ void bind_online_options(SettingsTable* t, OnlineAlignOptions* o) {
   t->add(a + ".min_inliers", &o->min_inliers, "... and one whose camera fits a smaller share of the joints within a quarter of the clamp");
   t->add(a + ".ambiguous_fit_ratio", &o->ambiguous_fit_ratio, "a runner-up start fitting within this ratio of the best at another place: wait for more video");
   t->add(a + ".ambiguous_apart_s", &o->ambiguous_apart_s, "... another place: this far away in mocap time", "s");
+  t->add(a + ".acquire_rival_screen_ratio", &o->acquire_rival_screen_ratio, "the first alignment's best start at another place runs if it screens within this ratio (0: as offline)");
   t->add(a + ".acquire_retry_s", &o->acquire_retry_s, "how often a waiting first alignment tries again", "s of video");
   t->add(a + ".announce_acquiring", &o->announce_acquiring, "until the first alignment, each frame lag_frames old gets an 'acquiring' result");
   t->add(a + ".window_s", &o->window_s, "sliding CTW window", "s");

@@ -112,7 +112,8 @@ TEST(OfflineAligner, AlignsTheFirstSecondsOfALiveSession) {
 
 // The routine done twice, recorded together, the first 20 s of video against the whole mocap:
 // both repetitions fit, the one filmed better (the global map's rate, fitted on 20 s, read 0.97
-// and lost the screen to the other repetition at rate 1). Every start is reported.
+// and lost the screen to the other repetition at rate 1), with the options the live aligner's
+// first alignment sets. Every start is reported.
 TEST(OfflineAligner, PlacesAStretchOfARepeatedRoutineInItsOwnRepetition) {
   sim::SessionOptions so;
   so.mocap.duration_s = 60;
@@ -120,7 +121,10 @@ TEST(OfflineAligner, PlacesAStretchOfARepeatedRoutineInItsOwnRepetition) {
   const sim::Session s = *sim::synthesize_session(so);
   const KeypointSequence video = rows_of(s.seen.detected, 0, 600);
   AlignInput in{&s.mocap.mocap, &video, so.clock.rate_hz, s.rig.nominal.intrinsics, std::nullopt};
-  Result<AlignmentRecord> rec = align_offline(in);
+  OfflineAlignOptions o;  // as the live aligner's first alignment runs it
+  o.rival_screen_ratio = 1.6;
+  o.best_peak_at_rate_1 = true;
+  Result<AlignmentRecord> rec = align_offline(in, o);
   ASSERT_TRUE(rec) << rec.status().message();
   std::vector<double> dt;
   for (int r = 0; r < 600; ++r) dt.push_back(std::abs(rec->frames[static_cast<std::size_t>(r)].mocap_time_s - s.true_mocap_time_s[static_cast<std::size_t>(r)]));

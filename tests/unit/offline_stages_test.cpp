@@ -157,7 +157,12 @@ TEST(OfflineStages, CandidatesAndTheirScreen) {
   // A fitted rate off 1 (20 s of a routine that repeats, a short stretch) could lose the best
   // peak the screen against its alternatives at rate 1: it competes at rate 1 too.
   global.scale = 0.97;
-  std::vector<StartCandidate> rated = start_candidates(c, global, linear_warp(c, 0.97, 8.0));
+  OfflineAlignOptions at_rate_1 = *c.options;
+  at_rate_1.best_peak_at_rate_1 = true;
+  AlignContext live = c;
+  live.options = &at_rate_1;
+  EXPECT_EQ(start_candidates(c, global, linear_warp(c, 0.97, 8.0)).size(), 3u) << "off by default";
+  std::vector<StartCandidate> rated = start_candidates(live, global, linear_warp(c, 0.97, 8.0));
   ASSERT_EQ(rated.size(), 4u);
   EXPECT_EQ(rated[1].name, rated[0].name + " at rate 1");
   EXPECT_NEAR(rated[1].warp.back() - rated[1].warp.front(), (rated[1].warp.size() - 1) * c.mocap.rate_hz / c.video_rate_hz, 1e-6);

@@ -94,6 +94,12 @@ AcquireJob OnlineAligner::acquire_job(std::int64_t at, std::int64_t first, Keypo
   // Again after a loss the camera is known and windows wait for the answer: the best screened
   // start only (each finalist is a whole alignment; an hour at 20 x fell 6 s behind with two).
   if (again) job.align.max_finalists = 1;
+  // The first alignment weighs two places on their final fits (offline_aligner.hpp says why
+  // these are not the offline defaults).
+  if (!again && options_.acquire_rival_screen_ratio > 0) {
+    job.align.rival_screen_ratio = std::max(options_.acquire_rival_screen_ratio, job.align.finalist_ratio);
+    job.align.best_peak_at_rate_1 = true;
+  }
   // Waited long enough for the video to tell two places apart: the earliest of them.
   if (accept_any && !again) job.align.earliest_within_ratio = std::max(job.align.earliest_within_ratio, options_.ambiguous_fit_ratio);
   job.min_confidence = options_.min_confidence;

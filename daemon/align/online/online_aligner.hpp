@@ -68,6 +68,10 @@ struct OnlineAlignOptions {
   // (up to 3 x acquire_s) rather than commit to one of them.
   double ambiguous_fit_ratio = 1.15;
   double ambiguous_apart_s = 2;
+  // The first alignment's finalists: the best start at another place within this ratio of the
+  // best screen (offline.rival_screen_ratio), and the best head-height peak at rate 1 too
+  // (offline.best_peak_at_rate_1), so that two places are weighed on their final fits.
+  double acquire_rival_screen_ratio = 1.6;
   double acquire_retry_s = 5;       // how often to try again meanwhile [s of video]
   int lag_frames = 60;              // results trail the newest video frame [video frames]
   // Video that reaches us ahead of its live mocap (the mocap arrives later): a frame's result

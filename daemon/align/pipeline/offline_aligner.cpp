@@ -141,8 +141,8 @@ Status OfflineAlignOptions::check() const {
     return invalid_argument("offline.refine_window_s must be >= 0 and offline.refine_shift_frames in [0, 10]");
   if (camera_frames < 2) return invalid_argument("offline.camera_frames must be >= 2");
   if (!(finalist_ratio >= 1) || max_finalists < 1) return invalid_argument("offline.finalist_ratio must be >= 1 and offline.max_finalists >= 1");
-  if (!(rival_screen_ratio >= finalist_ratio && distinct_place_s > 0 && earliest_within_ratio >= 1))
-    return invalid_argument("offline.rival_screen_ratio must be >= offline.finalist_ratio, offline.distinct_place_s > 0 and "
+  if (!((rival_screen_ratio == 0 || rival_screen_ratio >= finalist_ratio) && distinct_place_s > 0 && earliest_within_ratio >= 1))
+    return invalid_argument("offline.rival_screen_ratio must be 0 or >= offline.finalist_ratio, offline.distinct_place_s > 0 and "
                             "offline.earliest_within_ratio >= 1");
   if (!(band_s > 0)) return invalid_argument("offline.band_s must be > 0");
   if (!(warp_smoothing_s >= 0 && warp_smoothing_s <= 10 && warp_cliff_s > 0))

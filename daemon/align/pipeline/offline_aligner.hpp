@@ -60,13 +60,20 @@ struct OfflineAlignOptions {
   // best final fit wins (at most max_finalists of them: each costs a whole alignment).
   double finalist_ratio = 1.25;
   int max_finalists = 2;
-  // The best start at another place in the mocap (`distinct_place_s` from the best screen's) is
-  // a finalist within the looser `rival_screen_ratio`, ahead of the others: the screen is a short
-  // camera search, and on 20 s of a routine done twice the right repetition screened 1.4 x worse
-  // than the other and was never run; the final fits of the two places tell them apart (or say
-  // they cannot).
-  double rival_screen_ratio = 1.6;
+  // With rival_screen_ratio > 0, the best start at another place in the mocap
+  // (`distinct_place_s` from the best screen's) is a finalist within this looser ratio, ahead of
+  // the others: the screen is a short camera search, and on 20 s of a routine done twice the
+  // right repetition screened 1.4 x worse than the other and was never run; the final fits of
+  // the two places tell them apart (or say they cannot). Off by default (0): on a whole recording
+  // of another style the extra finalist's better fit was the wrong warp (Bandai "proud": clip
+  // boundaries 5.8 s off against 0.6 s); the live aligner's first alignment turns it on.
+  double rival_screen_ratio = 0;
   double distinct_place_s = 2;
+  // When the head-height map is ambiguous, its best peak also starts at rate 1 if its fitted
+  // rate is within 5% of 1 (0.972 on 20 s of a routine done twice lost it the screen). Off by
+  // default (another style's routine read at rate 1 settled 1.7 s off at its clip boundaries);
+  // the live aligner's first alignment turns it on.
+  bool best_peak_at_rate_1 = false;
   // Finalists whose final fit is within this ratio of the best: the earliest place wins (of a
   // routine done twice, another take fits both repetitions about as well; the earliest is the
   // one that more video cannot refute by running past the end of the mocap). 1: the best fit.

@@ -78,8 +78,9 @@ std::vector<StartCandidate> start_candidates(const AlignContext& c, const Linear
   if (c.known_warp) return out;
   if (global.confidence < c.options->ambiguous_confidence) {
     // The peaks compete on equal terms: each at rate 1, the best one too (its fitted rate, from
-    // a short or repetitive stretch, may be the reason it loses).
-    if (global.scale != 1.0)
+    // a short or repetitive stretch, may be the reason it loses: 0.972 on 20 s of a routine done
+    // twice). Not when the rate is far from 1: another tempo.
+    if (c.options->best_peak_at_rate_1 && global.scale != 1.0 && std::abs(global.scale - 1.0) <= 0.05)
       out.push_back({"head-height offset " + std::to_string(global.offset_s) + " s at rate 1", linear_warp(c, 1.0, global.offset_s),
                      c.initial_cam_from_world, 0});
     for (const auto& alternative : global.alternatives)
@@ -124,7 +125,7 @@ std::vector<std::size_t> screen_starts(const AlignContext& c, std::vector<StartC
   const auto max_finalists = static_cast<std::size_t>(std::max(1, c.options->max_finalists));
   std::vector<std::size_t> chosen = {finalists[0]};
   // The best start at another place first, then the closest screens.
-  for (std::size_t k = 1; k < finalists.size() && chosen.size() < max_finalists; ++k)
+  for (std::size_t k = 1; c.options->rival_screen_ratio > 0 && k < finalists.size() && chosen.size() < max_finalists; ++k)
     if (apart_from(finalists[k], finalists[0]) && screen(finalists[k]) <= c.options->rival_screen_ratio * screen(finalists[0])) {
       chosen.push_back(finalists[k]);
       break;
