@@ -33,29 +33,23 @@ std::string fit_at(const StartHypothesis& h) {
   return b;
 }
 
-// The finalist that fits about as well as the winner at another place in the mocap, if any.
-const StartHypothesis* rival(const AlignmentRecord& rec, double fit_ratio, double apart_s) {
-  if (rec.hypotheses.empty() || !std::isfinite(rec.hypotheses[0].final_px)) return nullptr;
+// Whether a finalist fits about as well as the winner at another place in the mocap.
+bool has_rival(const AlignmentRecord& rec, double fit_ratio, double min_apart_s) {
+  if (rec.hypotheses.empty() || !std::isfinite(rec.hypotheses[0].final_px)) return false;
   const StartHypothesis& best = rec.hypotheses[0];
-  for (std::size_t i = 1; i < rec.hypotheses.size(); ++i) {
-    const StartHypothesis& h = rec.hypotheses[i];
-    if (std::isfinite(h.final_px) && h.final_px <= fit_ratio * best.final_px &&
-        std::max(std::abs(h.first_mocap_s - best.first_mocap_s), std::abs(h.last_mocap_s - best.last_mocap_s)) >= apart_s)
-      return &h;
-  }
-  return nullptr;
+  return std::any_of(rec.hypotheses.begin() + 1, rec.hypotheses.end(), [&](const StartHypothesis& h) {
+    return std::isfinite(h.final_px) && h.final_px <= fit_ratio * best.final_px && apart_s(h, best) >= min_apart_s;
+  });
 }
 
 // What the acquisition weighed: the winner, and each finalist at another place with its fit.
-std::string choice_of(const AlignmentRecord& rec, double apart_s) {
+std::string choice_of(const AlignmentRecord& rec, double min_apart_s) {
   if (rec.hypotheses.empty()) return "";
   std::string s = fit_at(rec.hypotheses[0]);
   std::vector<const StartHypothesis*> listed = {&rec.hypotheses[0]};
   for (const StartHypothesis& h : rec.hypotheses) {
     if (!std::isfinite(h.final_px)) continue;
-    const bool elsewhere = std::all_of(listed.begin(), listed.end(), [&](const StartHypothesis* l) {
-      return std::max(std::abs(h.first_mocap_s - l->first_mocap_s), std::abs(h.last_mocap_s - l->last_mocap_s)) >= apart_s;
-    });
+    const bool elsewhere = std::all_of(listed.begin(), listed.end(), [&](const StartHypothesis* l) { return apart_s(h, *l) >= min_apart_s; });
     if (!elsewhere) continue;
     s += (listed.size() == 1 ? " over " : ", ") + fit_at(h);
     listed.push_back(&h);
@@ -170,7 +164,7 @@ AcquireSolution OnlineAligner::solve_acquire(const AcquireJob& job) {
   const std::string seconds = std::to_string(job.video.frame_count() / static_cast<int>(std::lround(job.video_rate_hz))) + " s of video: ";
   out.choice = seconds + choice_of(*rec, job.ambiguous_apart_s);
   // Two places that fit about as well: wait for the video that tells them apart.
-  if (!job.accept_any && rival(*rec, job.ambiguous_fit_ratio, job.ambiguous_apart_s)) {
+  if (!job.accept_any && has_rival(*rec, job.ambiguous_fit_ratio, job.ambiguous_apart_s)) {
     out.choice = seconds + "ambiguous, waiting for more video: " + choice_of(*rec, job.ambiguous_apart_s);
     return out;
   }

@@ -54,7 +54,8 @@ Status OnlineAlignOptions::check() const {
     return invalid_argument("alignment.tempo_s must be > 0, alignment.reacquire_agree_s >= 0, alignment.reacquire_better in (0, 1]");
   if (!(ambiguous_fit_ratio >= 1 && ambiguous_apart_s > 0 && acquire_rival_screen_ratio >= 0))
     return invalid_argument("alignment.ambiguous_fit_ratio must be >= 1, alignment.ambiguous_apart_s > 0 and alignment.acquire_rival_screen_ratio >= 0");
-  if (!(reacquire_s >= 2 && reacquire_before_s >= 0 && reacquire_reach_s > 0 && reacquire_again_s >= reacquire_s)) return invalid_argument("alignment.reacquire_s must be >= 2 s, alignment.reacquire_before_s >= 0, alignment.reacquire_reach_s > 0 and "
+  if (!(reacquire_s >= 2 && reacquire_before_s >= 0 && reacquire_reach_s > 0 && reacquire_again_s >= reacquire_s))
+    return invalid_argument("alignment.reacquire_s must be >= 2 s, alignment.reacquire_before_s >= 0, alignment.reacquire_reach_s > 0 and "
                             "alignment.reacquire_again_s >= alignment.reacquire_s");
   MVALIGN_RETURN_IF_ERROR(lock.check().with_context("alignment.lock"));
   if (!(lock_evidence_back_s >= 0 && lock_evidence_back_s < window_s)) return invalid_argument("alignment.lock_evidence_back_s must be in [0, alignment.window_s)");

@@ -214,11 +214,11 @@ class OnlineAligner {
   bool keeps_warp(const AcquireJob& job, const AlignmentRecord& record) const;
   std::int64_t next_step() const { return windows_.next(); }
   bool window_blocked() const;      // by a camera refresh about to take effect, or a reacquisition
-  std::int64_t reacquire_at() const;
+  std::int64_t reacquire_at() const;  // the frame a pending reacquisition aligns up to (loss_ says lost)
   // A loss gets a first look against a reference performance; with live mocap (one performance:
   // the lock holds its line and tempo) the second look alone, as a first look's new warps broke
   // the lock again and again over an hour of the routine at 20 x.
-  bool first_look_due() const { return mocap_.fixed() && !second_look_; }  // the frame a pending reacquisition aligns up to (loss_ says lost)
+  bool first_look_due() const { return mocap_.fixed() && !second_look_; }
   // Mocap time [s] of video frames [first, first + count) by the sync box; empty when not synced.
   std::vector<double> synced_mocap_time_s(std::int64_t first, int count) const;
   void maybe_schedule_camera(std::int64_t step_frame);  // at a window step: a refresh, if one is due

@@ -40,13 +40,13 @@ void place(const AlignContext& c, const Warp& warp, StartHypothesis* h) {
   h->last_mocap_s = c.mocap.start_time_s + warp.back() / c.mocap.rate_hz;
 }
 
-// Every start as a hypothesis, screened or not; the finalists' final fits are added by best_rounds.
-std::vector<StartHypothesis> hypotheses_of(const AlignContext& c, const std::vector<StartCandidate>& candidates, std::size_t screened) {
+// Every start as a hypothesis (screen 0: not screened); the finalists' final fits are added by best_rounds.
+std::vector<StartHypothesis> hypotheses_of(const AlignContext& c, const std::vector<StartCandidate>& candidates) {
   std::vector<StartHypothesis> out;
   for (const StartCandidate& s : candidates) {
     StartHypothesis h{s.name};
     place(c, s.warp, &h);
-    if (screened > 1) h.screen_px = s.screen > 0 ? s.screen : NAN;
+    h.screen_px = s.screen > 0 ? s.screen : NAN;
     out.push_back(std::move(h));
   }
   return out;
@@ -72,17 +72,20 @@ Result<Rounds> best_rounds(const AlignContext& c, std::vector<StartCandidate>& c
     place(c, r->warp, &(*hypotheses)[i]);
     ran.emplace_back(i, std::move(*r));
   }
-  std::optional<Rounds> best;
+  // Those about as good as the best (only the best with the ratio 1); of them, the best fit at
+  // the earliest place.
   double best_score = INFINITY;
   for (const auto& [i, r] : ran) best_score = std::min(best_score, r.score);
-  for (auto& [i, r] : ran) {
-    const bool close = r.score <= c.options->earliest_within_ratio * best_score;
-    if (close && (!best || r.warp.front() < best->warp.front() - c.options->distinct_place_s * c.mocap.rate_hz ||
-                  (r.score < best->score && std::abs(r.warp.front() - best->warp.front()) < c.options->distinct_place_s * c.mocap.rate_hz))) {
+  const auto close = [&](const Rounds& r) { return r.score <= c.options->earliest_within_ratio * best_score; };
+  const StartHypothesis* earliest = nullptr;
+  for (const auto& [i, r] : ran)
+    if (close(r) && (!earliest || (*hypotheses)[i].first_mocap_s < earliest->first_mocap_s)) earliest = &(*hypotheses)[i];
+  std::optional<Rounds> best;
+  for (auto& [i, r] : ran)
+    if (close(r) && apart_s((*hypotheses)[i], *earliest) < c.options->distinct_place_s && (!best || r.score < best->score)) {
       best = std::move(r);
       *winner = i;
     }
-  }
   if (!best && most_outside > 0)
     return Status(ErrorCode::kFailedPrecondition, "most video frames fall outside the mocap in time (" + std::to_string(most_outside) + " of " +
                                                       std::to_string(c.rows()) + "): no overlap to align");
@@ -182,7 +185,7 @@ Result<AlignmentRecord> align_offline(const AlignInput& in, const OfflineAlignOp
   c.progress("choosing between " + std::to_string(candidates.size()) + " starting warps", 0.07);
   const std::vector<std::size_t> finalists = screen_starts(c, &candidates);
   std::size_t winner = 0;
-  std::vector<StartHypothesis> hypotheses = hypotheses_of(c, candidates, candidates.size());
+  std::vector<StartHypothesis> hypotheses = hypotheses_of(c, candidates);
   Result<Rounds> rounds = best_rounds(c, candidates, finalists, &winner, &hypotheses);
   if (!rounds) return rounds.status();
   std::rotate(hypotheses.begin(), hypotheses.begin() + static_cast<std::ptrdiff_t>(winner), hypotheses.begin() + static_cast<std::ptrdiff_t>(winner) + 1);

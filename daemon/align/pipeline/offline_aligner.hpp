@@ -13,6 +13,7 @@
 // Each stage is a function of its own: offline_stages.hpp.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <functional>
@@ -163,6 +164,10 @@ struct StartHypothesis {
   double screen_px = NAN;      // the screening camera's score (NaN: not screened)
   double final_px = NAN;       // the final camera's score after every round (NaN: not a finalist)
 };
+// How far apart two hypotheses put the video: the larger gap of its first and last frames [s].
+inline double apart_s(const StartHypothesis& a, const StartHypothesis& b) {
+  return std::max(std::abs(a.first_mocap_s - b.first_mocap_s), std::abs(a.last_mocap_s - b.last_mocap_s));
+}
 
 struct AlignmentRecord {
   std::vector<FrameAlignment> frames;
