@@ -26,6 +26,7 @@ add_library(mvalign_align STATIC
   pipeline/subframe_shift.cpp
   pipeline/warp_tools.cpp
   spatial/camera_pose.cpp
+  spatial/clamped_cost.cpp
   spatial/frame_offset.cpp
   temporal/cca.cpp
   temporal/ctw.cpp

@@ -28,14 +28,6 @@ Rigid3 Rigid3::from_matrix(const Eigen::Matrix3d& R, const Eigen::Vector3d& t) {
   return out;
 }
 
-Eigen::Vector2d distort(const std::array<double, 5>& k, const Eigen::Vector2d& xn) {
-  const double x = xn.x(), y = xn.y();
-  const double r2 = x * x + y * y;
-  const double radial = 1 + r2 * (k[0] + r2 * (k[1] + r2 * k[4]));
-  return {x * radial + 2 * k[2] * x * y + k[3] * (r2 + 2 * x * x),
-          y * radial + k[2] * (r2 + 2 * y * y) + 2 * k[3] * x * y};
-}
-
 bool project(const CameraCalibration& cam, const Eigen::Vector3d& point_in_world,
              Eigen::Vector2d* pixel) {
   const Eigen::Vector3d p = cam.cam_from_world * point_in_world;

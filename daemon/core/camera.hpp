@@ -38,7 +38,13 @@ struct CameraCalibration {
 };
 
 // Distorts a normalised image point (x/z, y/z) with the OpenCV model.
-Eigen::Vector2d distort(const std::array<double, 5>& k, const Eigen::Vector2d& xn);
+// Inline: the camera searches call it for every correspondence of every sample.
+inline Eigen::Vector2d distort(const std::array<double, 5>& k, const Eigen::Vector2d& xn) {
+  const double x = xn.x(), y = xn.y();
+  const double r2 = x * x + y * y;
+  const double radial = 1 + r2 * (k[0] + r2 * (k[1] + r2 * k[4]));
+  return {x * radial + 2 * k[2] * x * y + k[3] * (r2 + 2 * x * x), y * radial + k[2] * (r2 + 2 * y * y) + 2 * k[3] * x * y};
+}
 // Pixel coordinates of a world point; false when it lies behind the camera.
 bool project(const CameraCalibration& cam, const Eigen::Vector3d& point_in_world,
              Eigen::Vector2d* pixel);

@@ -4,6 +4,7 @@
 #include <random>
 
 #include "align/spatial/camera_pose.hpp"
+#include "align/spatial/clamped_cost.hpp"
 #include "app/sample_session.hpp"
 
 namespace mvalign {
@@ -119,6 +120,35 @@ TEST(CameraPose, RejectsTooFewPoints) {
   Result<CameraPoseEstimate> r = estimate_camera_mcmc(few, true_camera(0).intrinsics, {Rigid3()});
   ASSERT_FALSE(r);
   EXPECT_NE(r.status().message().find("at least 6"), std::string::npos);
+}
+
+TEST(ClampedCost, IsTheWeightedSumOfClampedDistancesPointByPoint) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const CameraCalibration cam = true_camera(30);
+  std::vector<Correspondence> corr;
+  for (int i = 0; i < 257; ++i) {  // odd: the vectorised passes' tail
+    Correspondence k;
+    k.point_in_world = {1.5 * u(rng), 1.5 * u(rng), 1 + u(rng)};
+    Eigen::Vector2d px;
+    if (!project(cam, k.point_in_world, &px)) px = {640, 360};
+    k.pixel = px + Eigen::Vector2d(60 * u(rng), 60 * u(rng));  // some beyond a 50 px clamp
+    k.weight = 0.5 + 0.5 * u(rng);
+    corr.push_back(k);
+  }
+  corr[3].point_in_world = cam.centre_in_world() - 2 * (cam.cam_from_world.rotation.inverse() * Eigen::Vector3d::UnitZ());  // behind
+  const Eigen::Matrix3d R = cam.cam_from_world.rotation.toRotationMatrix();
+  for (double focal_scale : {1.0, 1.1}) {
+    CameraCalibration scaled = cam;
+    scaled.intrinsics.fx_px *= focal_scale;
+    scaled.intrinsics.fy_px *= focal_scale;
+    double expected = 0;
+    for (const Correspondence& k : corr) {
+      Eigen::Vector2d px;
+      expected += k.weight * (project(scaled, k.point_in_world, &px) ? std::min((px - k.pixel).norm(), 50.0) : 50.0);
+    }
+    EXPECT_NEAR(ClampedCost(corr, cam.intrinsics)(R, cam.centre_in_world(), focal_scale, 50.0), expected, 1e-9 * expected) << focal_scale;
+  }
 }
 
 }  // namespace

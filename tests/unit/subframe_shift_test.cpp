@@ -24,6 +24,19 @@ TEST(SubframeShift, StopsAtTheEdgeOfTheRange) {
   EXPECT_EQ(best_shift([](double x) { return x; }, 0.0), 0.0) << "no range: no shift";
 }
 
+TEST(SubframeShift, TheGridAndTheChoiceFromItAreBestShiftInTwoParts) {
+  const auto cost = [](double x) { return 50 + 4 * (x + 0.61) * (x + 0.61); };
+  const std::vector<double> grid = shift_grid(1.5);
+  ASSERT_EQ(grid.size(), 17u);
+  EXPECT_DOUBLE_EQ(grid.front(), -1.5);
+  EXPECT_DOUBLE_EQ(grid[8], 0.0);
+  EXPECT_DOUBLE_EQ(grid.back(), 1.5);
+  std::vector<double> costs;
+  for (double g : grid) costs.push_back(cost(g));
+  EXPECT_DOUBLE_EQ(best_shift_of(costs, 1.5), best_shift(cost, 1.5));
+  EXPECT_NEAR(best_shift_of(costs, 1.5), -0.61, 0.01);
+}
+
 TEST(SubframeShift, FitCostIsAfterTheMedianOffsetAndClamped) {
   std::array<Eigen::Vector2d, kJointCount> detected, projected;
   std::array<bool, kJointCount> usable{};

@@ -14,24 +14,26 @@ std::vector<WindowShift> window_shifts(const AlignContext& c, const CameraCalibr
   const int window = std::max(10, static_cast<int>(o.refine_window_s * c.video_rate_hz));
   std::vector<FrameDetections> detections(static_cast<std::size_t>(rows));
   for (int r = 0; r < rows; ++r) detections[static_cast<std::size_t>(r)] = c.measured(r);
-  // Cost of row r at mocap frame f: clamped residuals after the frame's median offset.
-  auto frame_cost = [&](int r, double f) { return frame_fit(detections[static_cast<std::size_t>(r)], project_at(c.mocap, camera, f), c.camera.clamp_px).cost_px; };
-  const auto inside = [&](double f) { return f >= 0 && f <= c.mocap.frame_count - 1; };
+  // Each row's cost at every shift tried, once (the windows overlap by half): clamped residuals
+  // after the frame's median offset; 0 where the shifted time has no mocap.
+  const std::vector<double> grid = shift_grid(o.refine_shift_frames);
+  std::vector<double> row_cost(static_cast<std::size_t>(rows) * grid.size(), 0.0);
+  for (int r = 0; r < rows; ++r)
+    for (std::size_t k = 0; k < grid.size(); ++k) {
+      const double f = warp[static_cast<std::size_t>(r)] + grid[k] * mocap_per_video;
+      if (f >= 0 && f <= c.mocap.frame_count - 1)
+        row_cost[static_cast<std::size_t>(r) * grid.size() + k] = frame_fit(detections[static_cast<std::size_t>(r)], project_at(c.mocap, camera, f), c.camera.clamp_px).cost_px;
+    }
   std::vector<WindowShift> out;
   for (int start = 0; start < rows; start += window / 2) {
     const int end = std::min(rows, start + window);
     // The warp never goes back: some row of the window is inside unless both ends are out on one side.
     const double first = warp[static_cast<std::size_t>(start)], last = warp[static_cast<std::size_t>(end - 1)];
     if (!(last < 0 || first > c.mocap.frame_count - 1)) {
-      const double shift = best_shift([&](double s) {
-        double sum = 0;
-        for (int r = start; r < end; ++r) {
-          const double f = warp[static_cast<std::size_t>(r)] + s * mocap_per_video;
-          if (inside(f)) sum += frame_cost(r, f);
-        }
-        return sum;
-      }, o.refine_shift_frames);
-      out.push_back({0.5 * (start + end - 1), mocap_per_video * shift});
+      std::vector<double> costs(grid.size(), 0.0);
+      for (int r = start; r < end; ++r)
+        for (std::size_t k = 0; k < grid.size(); ++k) costs[k] += row_cost[static_cast<std::size_t>(r) * grid.size() + k];
+      out.push_back({0.5 * (start + end - 1), mocap_per_video * best_shift_of(costs, o.refine_shift_frames)});
     }
     if (end == rows) break;
   }

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <vector>
 
-
 namespace mvalign {
 
 namespace {
@@ -36,10 +35,15 @@ double offset_fit_cost(const std::array<Eigen::Vector2d, kJointCount>& detected_
   return sum;
 }
 
-double best_shift(const std::function<double(double)>& cost, double max_shift, int steps) {
+std::vector<double> shift_grid(double max_shift, int steps) {
+  std::vector<double> out;
+  for (int s = -steps; s <= steps; ++s) out.push_back(max_shift * s / steps);
+  return out;
+}
+
+double best_shift_of(const std::vector<double>& c, double max_shift) {
+  const int steps = static_cast<int>(c.size() / 2);
   if (!(max_shift > 0) || steps < 1) return 0;
-  std::vector<double> c(static_cast<std::size_t>(2 * steps + 1));
-  for (int s = -steps; s <= steps; ++s) c[static_cast<std::size_t>(s + steps)] = cost(max_shift * s / steps);
   const auto best = static_cast<int>(std::min_element(c.begin(), c.end()) - c.begin());
   if (c[static_cast<std::size_t>(best)] > 0.997 * c[static_cast<std::size_t>(steps)]) return 0;  // flat
   double at = best - steps;
@@ -48,6 +52,13 @@ double best_shift(const std::function<double(double)>& cost, double max_shift, i
     if (a + d - 2 * b > 0) at += 0.5 * (a - d) / (a + d - 2 * b);
   }
   return max_shift * at / steps;
+}
+
+double best_shift(const std::function<double(double)>& cost, double max_shift, int steps) {
+  if (!(max_shift > 0) || steps < 1) return 0;
+  std::vector<double> c;
+  for (double s : shift_grid(max_shift, steps)) c.push_back(cost(s));
+  return best_shift_of(c, max_shift);
 }
 
 }  // namespace mvalign

@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <functional>
+#include <vector>
 
 #include "core/joints.hpp"
 
@@ -22,5 +23,9 @@ double offset_fit_cost(const std::array<Eigen::Vector2d, kJointCount>& detected_
 // side and refined by a parabola through the best and its neighbours; 0 where no shift gains
 // more than 0.3 % (motion too slow to tell).
 double best_shift(const std::function<double(double)>& cost, double max_shift, int steps = 8);
+// The same in two parts, for costs that are sums over rows each tried once at every shift: the
+// shifts tried, and the choice from the costs at them.
+std::vector<double> shift_grid(double max_shift, int steps = 8);
+double best_shift_of(const std::vector<double>& costs_on_grid, double max_shift);
 
 }  // namespace mvalign

@@ -1,5 +1,7 @@
 #include "align/spatial/camera_pose.hpp"
 
+#include "align/spatial/clamped_cost.hpp"
+
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
@@ -29,22 +31,7 @@ CameraCalibration to_camera(const State& s, const Intrinsics& base) {
   return cam;
 }
 
-double energy(const State& s, const Intrinsics& base, const std::vector<Correspondence>& corr, double clamp) {
-  const double fx = base.fx_px * s.focal_scale, fy = base.fy_px * s.focal_scale;
-  const bool distorted = base.has_distortion();
-  double e = 0;
-  for (const Correspondence& k : corr) {
-    const Eigen::Vector3d p = s.R * (k.point_in_world - s.c);
-    double d = clamp;
-    if (p.z() > 1e-6) {
-      Eigen::Vector2d xn = p.head<2>() / p.z();
-      if (distorted) xn = distort(base.distortion, xn);
-      d = std::min(std::hypot(fx * xn.x() + base.cx_px - k.pixel.x(), fy * xn.y() + base.cy_px - k.pixel.y()), clamp);
-    }
-    e += k.weight * d;
-  }
-  return e;
-}
+double energy(const State& s, const ClampedCost& cost, double clamp) { return cost(s.R, s.c, s.focal_scale, clamp); }
 
 Eigen::Matrix3d small_rotation(const Eigen::Vector3d& w) {
   const double a = w.norm();
@@ -67,7 +54,7 @@ State refine_lm(State s, const Intrinsics& base, const std::vector<Correspondenc
       const double rx = fx * xn.x() + base.cx_px - corr[i].pixel.x(), ry = fy * xn.y() + base.cy_px - corr[i].pixel.y();
       (*r)[2 * i] = rx;
       (*r)[2 * i + 1] = ry;
-      const double d = std::hypot(rx, ry);
+      const double d = std::sqrt(rx * rx + ry * ry);
       const double huber = clamp / 10;
       (*w)[i] = d >= clamp ? 0 : corr[i].weight * (d <= huber ? 1.0 : huber / d);
     }
@@ -194,7 +181,7 @@ namespace {
 // (chains run one after another, so the stream's order is fixed by the seed).
 struct ChainRunner {
   const std::vector<Correspondence>& corr;
-  const Intrinsics& intrinsics;
+  const ClampedCost& cost;
   const McmcCameraOptions& o;
   Eigen::Vector3d pbar = Eigen::Vector3d::Zero();  // centroid of the points (eq. 3)
   double total_weight = 0;
@@ -203,7 +190,7 @@ struct ChainRunner {
   std::uniform_real_distribution<double> uni{0, 1};
   int accepted = 0, proposals = 0;
 
-  ChainRunner(const std::vector<Correspondence>& c, const Intrinsics& i, const McmcCameraOptions& options) : corr(c), intrinsics(i), o(options), rng(options.seed) {
+  ChainRunner(const std::vector<Correspondence>& c, const ClampedCost& cc, const McmcCameraOptions& options) : corr(c), cost(cc), o(options), rng(options.seed) {
     for (const Correspondence& k : corr) pbar += k.point_in_world;
     pbar /= static_cast<double>(corr.size());
     for (const Correspondence& k : corr) total_weight += k.weight;
@@ -225,7 +212,7 @@ struct ChainRunner {
       prop.c = (Eigen::Matrix3d::Identity() - S.transpose() * s.R) * pbar + S.transpose() * s.R * s.c;
       prop.R = S;
     }
-    prop.energy = energy(prop, intrinsics, corr, o.clamp_px);
+    prop.energy = energy(prop, cost, o.clamp_px);
     return prop;
   }
 
@@ -254,7 +241,8 @@ struct ChainRunner {
 // First on everything within the clamp, then on ever fewer points near the fit (3 x the median
 // residual of the points kept last time, at least 8 px): systematic outliers such as left/right
 // swaps, tens of pixels off, sit inside the 100 px clamp and would bias one pass.
-State refine_robust(const State& best, const Intrinsics& intrinsics, const std::vector<Correspondence>& corr, const McmcCameraOptions& o) {
+State refine_robust(const State& best, const Intrinsics& intrinsics, const std::vector<Correspondence>& corr, const ClampedCost& cost,
+                    const McmcCameraOptions& o) {
   State refined = refine_lm(best, intrinsics, corr, o.clamp_px, o.estimate_focal);
   double cut = o.clamp_px;
   for (int round = 0; round < 3; ++round) {
@@ -272,8 +260,8 @@ State refine_robust(const State& best, const Intrinsics& intrinsics, const std::
   }
   // Judge on the cost clamped at the final cut: the refinement exists to stop points beyond it
   // (swaps) from pulling, so the wider clamp would prefer the biased sample.
-  State out = energy(refined, intrinsics, corr, cut) <= energy(best, intrinsics, corr, cut) ? refined : best;
-  out.energy = energy(out, intrinsics, corr, o.clamp_px);
+  State out = energy(refined, cost, cut) <= energy(best, cost, cut) ? refined : best;
+  out.energy = energy(out, cost, o.clamp_px);
   return out;
 }
 
@@ -307,14 +295,15 @@ Result<CameraPoseEstimate> estimate_camera_mcmc(const std::vector<Correspondence
   if (corr.size() < 6) return Status(ErrorCode::kFailedPrecondition, "camera pose needs at least 6 correspondences, got " + std::to_string(corr.size()));
   if (starts.empty()) return invalid_argument("camera pose MCMC needs at least one starting pose");
   if (!(intrinsics.fx_px > 0 && intrinsics.fy_px > 0)) return invalid_argument("camera pose needs a positive focal length");
-  ChainRunner chains(corr, intrinsics, o);
+  const ClampedCost cost(corr, intrinsics);
+  ChainRunner chains(corr, cost, o);
   // Screen every start briefly; run the most promising ones in full.
   std::vector<State> candidates;
   for (const Rigid3& start : starts) {
     State s;
     s.R = start.rotation.toRotationMatrix();
     s.c = start.inverse().translation;
-    s.energy = energy(s, intrinsics, corr, o.clamp_px);
+    s.energy = energy(s, cost, o.clamp_px);
     candidates.push_back(static_cast<int>(starts.size()) > o.chains ? chains.run(s, o.screening_iterations, nullptr) : s);
   }
   std::sort(candidates.begin(), candidates.end(), [](const State& x, const State& y) { return x.energy < y.energy; });
@@ -329,7 +318,7 @@ Result<CameraPoseEstimate> estimate_camera_mcmc(const std::vector<Correspondence
       final_samples = std::move(samples);
     }
   }
-  if (o.refine) best = refine_robust(best, intrinsics, corr, o);
+  if (o.refine) best = refine_robust(best, intrinsics, corr, cost, o);
   CameraPoseEstimate out;
   out.accepted = chains.accepted;
   out.proposals = chains.proposals;
