@@ -84,6 +84,37 @@ TEST(OfflineAligner, FollowsARepeatedMovementWithACliff) {
   EXPECT_GT(steepest, 3.0) << "the warp has a cliff";
 }
 
+// Another take, the mocap performer doing a form (cloud hands) once more: the head-height start
+// is right before the repeat and 2.4-8 s behind after it. A CCA fitted along that start learns
+// directions that hold the warp there (36.4 px, 8.7 s off at the end); the more regularised CCA
+// of each round fits clearly better and is kept.
+TEST(OfflineAligner, AFormDoneOnceMoreInTheMocapOfAnotherTake) {
+  sim::SessionOptions so;
+  so.pairing = sim::Pairing::kIntraSubject;
+  so.mistake = sim::Mistake::kRepeat;
+  so.mocap.duration_s = 90;
+  const sim::Session s = *sim::synthesize_session(so);
+  AlignInput in{&s.mocap.mocap, &s.seen.detected, so.clock.rate_hz, s.rig.nominal.intrinsics, std::nullopt};
+  const auto errors = [&](const OfflineAlignOptions& o) {
+    Result<AlignmentRecord> rec = align_offline(in, o);
+    EXPECT_TRUE(rec) << rec.status().message();
+    std::vector<double> dt;
+    for (std::size_t r = 0; rec && r < rec->frames.size(); ++r)
+      dt.push_back(std::abs(rec->frames[r].mocap_time_s - s.true_mocap_time_s[r]));
+    std::sort(dt.begin(), dt.end());
+    return dt.empty() ? std::make_pair(1e9, 1e9) : std::make_pair(dt[dt.size() / 2], dt[dt.size() * 9 / 10]);
+  };
+  OfflineAlignOptions single;
+  single.ctw_alternative_regularisation = 0;
+  const auto [median_s, p90_s] = errors({});
+  const auto [single_median_s, single_p90_s] = errors(single);
+  std::printf("  a form once more in the mocap: temporal median %.1f ms, p90 %.1f ms (one CCA regularisation: %.1f / %.1f ms)\n",
+              1e3 * median_s, 1e3 * p90_s, 1e3 * single_median_s, 1e3 * single_p90_s);
+  EXPECT_LT(median_s, 0.04);
+  EXPECT_LT(p90_s, 0.2) << "after the repeat too";
+  EXPECT_GT(single_p90_s, 1.0) << "the failure this guards against is still there to guard against";
+}
+
 // Live, the first alignment runs on the first 20 s of video with the mocap that has arrived by
 // then (the video starts 3 s into it): the head-height map sends the last frames past the
 // mocap's end, and a camera-free coarse warp screened better while it settled 1-3 s early over

@@ -57,6 +57,21 @@ Result<CameraPoseEstimate> round_camera(const AlignContext& c, const Warp& warp,
   return estimate_camera_mcmc(corr, intrinsics, starts, co);
 }
 
+// The CTW warp of X against Y, from and banded round `warp`, smoothed [Y rows per video row], and its iterations.
+Result<std::pair<std::vector<double>, int>> ctw_warp(const AlignContext& c, const Warp& warp,
+                                                     const RowMatrixXd& X, const RowMatrixXd& Y, const CtwOptions& ctw_opts) {
+  const OfflineAlignOptions& o = *c.options;
+  const double mocap_per_video = c.mocap.rate_hz / c.video_rate_hz;
+  std::vector<double> warp_y(static_cast<std::size_t>(c.rows()));
+  for (int r = 0; r < c.rows(); ++r) warp_y[static_cast<std::size_t>(r)] = warp[static_cast<std::size_t>(r)] / mocap_per_video;
+  const WarpPath initial = path_from_warp(warp_y, static_cast<int>(Y.rows()));
+  Result<CtwResult> path = ctw(X, Y, ctw_opts, &initial);
+  if (!path) return path.status().with_context("canonical time warping");
+  return std::make_pair(smooth_warp(warp_centre(path->path, c.rows()), static_cast<int>(std::lround(o.warp_smoothing_s * c.video_rate_hz)),
+                                    o.warp_cliff_s * c.video_rate_hz),
+                        path->iterations);
+}
+
 }  // namespace
 
 Result<WarpRound> warp_round(const AlignContext& c, const CameraCalibration& cam, const Warp& warp) {
@@ -65,24 +80,34 @@ Result<WarpRound> warp_round(const AlignContext& c, const CameraCalibration& cam
   const double mocap_per_video = c.mocap.rate_hz / c.video_rate_hz;  // mocap frames per Y row
   const int ycount = std::max(2, static_cast<int>(std::floor((c.mocap.frame_count - 1) / mocap_per_video)) + 1);
   const RowMatrixXd Y = projected_mocap_rows(c, cam, ycount, mocap_per_video), X = detection_rows(c, cam, warp);
-  std::vector<double> warp_y(static_cast<std::size_t>(rows));
-  for (int r = 0; r < rows; ++r) warp_y[static_cast<std::size_t>(r)] = warp[static_cast<std::size_t>(r)] / mocap_per_video;
   CtwOptions ctw_opts = o.ctw;
   ctw_opts.band_radius = std::max(2, static_cast<int>(o.band_s * c.video_rate_hz));
-  const WarpPath initial = path_from_warp(warp_y, ycount);
-  Result<CtwResult> path = ctw(X, Y, ctw_opts, &initial);
-  if (!path) return path.status().with_context("canonical time warping");
-  const std::vector<double> next = smooth_warp(warp_centre(path->path, rows), static_cast<int>(std::lround(o.warp_smoothing_s * c.video_rate_hz)),
-                                               o.warp_cliff_s * c.video_rate_hz);
+  auto next = ctw_warp(c, warp, X, Y, ctw_opts);
+  if (!next) return next.status();
+  const auto to_mocap = [&](const std::vector<double>& y) {
+    Warp w(static_cast<std::size_t>(rows));
+    for (int r = 0; r < rows; ++r) w[static_cast<std::size_t>(r)] = y[static_cast<std::size_t>(r)] * mocap_per_video;
+    return w;
+  };
   WarpRound out;
-  out.ctw_iterations = path->iterations;
-  out.warp.resize(static_cast<std::size_t>(rows));
-  double change = 0;
-  for (int r = 0; r < rows; ++r) {
-    const double f = next[static_cast<std::size_t>(r)] * mocap_per_video;
-    change += std::abs(f - warp[static_cast<std::size_t>(r)]);
-    out.warp[static_cast<std::size_t>(r)] = f;
+  out.warp = to_mocap(next->first);
+  out.ctw_iterations = next->second;
+  // CCA fitted along a wrong first warp can hold the warp there (the canonical directions it
+  // learns favour the pairing they were learnt on): a more regularised CCA is tried too, and the
+  // warp that fits better under the camera (after the per-frame offsets, as the output) is kept.
+  if (o.ctw_alternative_regularisation > 0 && o.ctw_alternative_regularisation != ctw_opts.cca.regularisation) {
+    ctw_opts.cca.regularisation = o.ctw_alternative_regularisation;
+    if (auto alt = ctw_warp(c, warp, X, Y, ctw_opts)) {
+      Warp alt_warp = to_mocap(alt->first);
+      if (corrected_distance(pair_frames(c, cam, alt_warp), c.camera.clamp_px) <
+          o.ctw_alternative_ratio * corrected_distance(pair_frames(c, cam, out.warp), c.camera.clamp_px)) {
+        out.warp = std::move(alt_warp);
+        out.ctw_iterations = alt->second;
+      }
+    }
   }
+  double change = 0;
+  for (int r = 0; r < rows; ++r) change += std::abs(out.warp[static_cast<std::size_t>(r)] - warp[static_cast<std::size_t>(r)]);
   out.change_frames = change / rows / mocap_per_video;
   return out;
 }

@@ -138,6 +138,8 @@ Status OfflineAlignOptions::check() const {
   MVALIGN_RETURN_IF_ERROR(frame_offset.check().with_context("offline.frame_offset"));
   MVALIGN_RETURN_IF_ERROR(camera_starts.check().with_context("offline.camera_starts"));
   if (max_iterations < 1) return invalid_argument("offline.max_iterations must be >= 1");
+  if (!(ctw_alternative_regularisation >= 0 && ctw_alternative_regularisation < 1) || !(ctw_alternative_ratio > 0))
+    return invalid_argument("offline.ctw_alternative_regularisation must be in [0, 1) and offline.ctw_alternative_ratio > 0");
   if (!(converged_warp_frames > 0)) return invalid_argument("offline.converged_warp_frames must be > 0");
   if (offset_camera_rounds < 0) return invalid_argument("offline.offset_camera_rounds must be >= 0");
   if (!(refine_window_s >= 0 && refine_shift_frames >= 0 && refine_shift_frames <= 10))

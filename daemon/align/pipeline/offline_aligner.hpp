@@ -42,6 +42,15 @@ struct OfflineAlignOptions {
     c.ends = {true, true};            // the video may start and end anywhere in the mocap
     return c;
   }();
+  // > 0: each CTW round also runs with this CCA regularisation (Zhou's upper end), and its warp is
+  // kept where it fits clearly better after the per-frame offsets, within ctw_alternative_ratio
+  // of the other's distance (camera_warp_rounds.cpp). A CCA fitted along a wrong first warp
+  // learns directions that hold the warp there: another take with a form done once more in the
+  // mocap, 90 s, 36.4 px -> 9.7 px (the alternative fitted 30-40% better; 0.3, 0.45 and 0.9 gave
+  // the same). Taken whenever it fits better (ratio 1) it cost another take's temporal median
+  // 40 -> 50 ms and put one style pair 10 s off.
+  double ctw_alternative_regularisation = 0.6;
+  double ctw_alternative_ratio = 0.9;
   int max_iterations = 5;             // camera + warp rounds (paper: 2-5 to a steady state)
   double converged_warp_frames = 0.25; // stop when the warp moves less than this [video frames]
   int camera_frames = 60;             // video frames, spread over the sequence, for the pose
