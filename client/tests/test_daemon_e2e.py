@@ -232,11 +232,15 @@ def longest_wrong_s(t, truth_t, rate_hz, tolerance_s=0.5):
 # than 10 s. Measured (session 15): 1.09 x / 5 ms against 0.1 ms / 0 s; 1.22 x / 15 ms against
 # 15 ms / 4.4 s; 1.29 x / 26 ms against 37 ms / 4.1 s (before: 2.29 x and 63 s, 1.94 x and 43 s,
 # 2.0 x and 18 s); a form (cloud hands) done twice in the video: 1.05 x / 19 ms against 24 ms / 5.3 s.
+# Session 16: a form done once more in the mocap (the offline method failed there, 36.4 px, until
+# the CTW rounds' second CCA regularisation; live, the window steps' own): 1.17 x / 18 ms against
+# 24 ms / 5.7 s (before: 17.3 px, held here to 1.3 x).
 @pytest.mark.parametrize("name, args, rate_hz, spatial_ratio", [
     ("repeated_together", ["--duration", "60", "--repeat", "2"], 30, 1.2),
     ("repeated_other_take", ["--duration", "60", "--repeat", "2", "--pairing", "intra"], 30, 1.35),
     ("tempo_swings", ["--duration", "120", "--pairing", "intra", "--tempo-variation", "0.5", "--fps", "25"], 25, 1.45),
     ("form_twice_in_the_video", ["--duration", "90", "--pairing", "intra", "--mistake", "repeat", "--mistake-by", "video"], 30, 1.2),
+    ("form_once_more_in_the_mocap", ["--duration", "90", "--pairing", "intra", "--mistake", "repeat"], 30, 1.3),
 ])
 def test_sessions_made_to_fool_it(name, args, rate_hz, spatial_ratio, tmp_path, request):
     fool_it(name, args, rate_hz, spatial_ratio, tmp_path, request)

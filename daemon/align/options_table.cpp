@@ -123,6 +123,7 @@ void bind_online_options(SettingsTable* t, OnlineAlignOptions* o) {
   t->add(a + ".band_s", &o->band_s, "DTW band around the predicted warp", "s");
   t->add(a + ".tempo_s", &o->tempo_s, "the window's mocap is sampled at the performer's tempo over this much committed warp", "s");
   t->add(a + ".window_ctw_iterations", &o->window_ctw_iterations, "CCA + DTW alternations per window step (one: the alternation goes on across steps)");
+  t->add(a + ".window_alternative_regularisation", &o->window_alternative_regularisation, "> 0: each window step also tries this CCA regularisation, kept where it fits within offline.ctw_alternative_ratio of the other");
   t->add(a + ".warp_lock", &o->lock.enabled, "live mocap: once the warp runs straight, frames are committed on its line (offset and clock drift) until the window estimates leave it");
   t->add(a + ".lock_evidence_back_s", &o->lock_evidence_back_s, "a window's estimate this far behind its end is the lock's evidence", "s");
   t->add(a + ".window_smoothing_s", &o->window_smoothing_s, "each window's path is a local line over +- this", "s");

@@ -1,5 +1,5 @@
 add_executable(mvalign_bench pipeline_bench.cpp)
-target_link_libraries(mvalign_bench PRIVATE mvalign_align mvalign_sim mvalign_warnings)
+target_link_libraries(mvalign_bench PRIVATE mvalign_align mvalign_formats mvalign_sim mvalign_warnings)
 
 add_executable(mvalign_sim_bench sim_bench.cpp)
 target_link_libraries(mvalign_sim_bench PRIVATE mvalign_sim mvalign_replay PkgConfig::ZMQ opencv_imgcodecs mvalign_warnings)

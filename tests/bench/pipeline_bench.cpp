@@ -1,6 +1,8 @@
 // Benchmarks of the alignment engine (figures go to the README's performance table):
-//   pipeline  the whole offline method on a 5-minute session: 30,000 mocap frames at 100 Hz,
-//             9,000 video frames at 30 fps (issue: <= 5 s on one core, <= 500 MB peak)
+//   pipeline [offline.KEY=VALUE ...]
+//             the whole offline method on a 5-minute session: 30,000 mocap frames at 100 Hz,
+//             9,000 video frames at 30 fps (issue: <= 5 s on one core, <= 500 MB peak; issue 16:
+//             <= 2 s), with options as `mvalign align --set` takes them
 //   dtw       the banded DTW kernel on 24-dimensional frames [cells/s]
 //   clean     Kalman + RTS cleaning of 9,000 frames x 14 joints
 //   ctw       one CCA + DTW iteration at 9,000 frames (peer: tslearn.metrics.ctw_path)
@@ -22,6 +24,8 @@
 
 #include "align/clean/keypoint_cleaner.hpp"
 #include "align/online/led_code_reader.hpp"
+#include "align/options_table.hpp"
+#include "formats/settings_file.hpp"
 #include "align/pipeline/offline_aligner.hpp"
 #include "align/temporal/dtw.hpp"
 #include "sim/camera/observe.hpp"
@@ -60,12 +64,19 @@ Session five_minutes() {
   return s;
 }
 
-void bench_pipeline() {
+// `overrides`: offline.KEY=VALUE, as `mvalign align --set` (an option's cost, measured in one run).
+void bench_pipeline(const std::vector<std::string>& overrides) {
+  OfflineAlignOptions options;
+  SettingsTable settings;
+  bind_offline_options(&settings, "offline", &options);
+  if (const Status st = apply_settings(settings, "", overrides); !st) {
+    std::fprintf(stderr, "mvalign_bench pipeline: %s\n", st.message().c_str());
+    std::exit(2);
+  }
   const Session s = five_minutes();
   const double rss_before = peak_rss_mb();
   AlignInput in{&s.mocap, &s.seen.detected, 30.0, s.camera.intrinsics, std::nullopt};
   const auto t0 = Clock::now();
-  OfflineAlignOptions options;
   std::string last_stage = "start";
   double last_t = 0;
   std::string stages;
@@ -291,7 +302,7 @@ void bench_camera() {
 
 int main(int argc, char** argv) {
   const std::string what = argc > 1 ? argv[1] : "all";
-  if (what == "pipeline" || what == "all") bench_pipeline();
+  if (what == "pipeline" || what == "all") bench_pipeline(std::vector<std::string>(argv + std::min(argc, 2), argv + argc));
   if (what == "dtw" || what == "all") bench_dtw();
   if (what == "clean" || what == "all") bench_clean();
   if (what == "ctw" || what == "all") bench_ctw();

@@ -48,6 +48,8 @@ Status OnlineAlignOptions::check() const {
   if (lag_frames < 1 || lag_frames > 100000) return invalid_argument("alignment.lag_frames must be in [1, 100000]");
   if (!(mocap_wait_s >= 0 && mocap_wait_s <= 600)) return invalid_argument("alignment.mocap_wait_s must be in [0, 600]");
   if (!(window_s > 1)) return invalid_argument("alignment.window_s must be > 1 s");
+  if (!(window_alternative_regularisation >= 0 && window_alternative_regularisation < 1))
+    return invalid_argument("alignment.window_alternative_regularisation must be in [0, 1)");
   if (step_frames < 1) return invalid_argument("alignment.step_frames must be >= 1");
   if (!(refine_s >= 0)) return invalid_argument("alignment.refine_s must be >= 0");
   if (!(tempo_s > 0 && reacquire_agree_s >= 0 && reacquire_better > 0 && reacquire_better <= 1))

@@ -54,7 +54,16 @@ struct OnlineAlignOptions {
   // The first alignment, and one after a loss: the offline method, as `mvalign align` runs it
   // (the [offline] settings; its sub-frame refinement over 10 s windows, as offline: over 5 s,
   // another performer 90 s had 94.1 % of frames within 2 of the offline warp against 95.9 %).
-  OfflineAlignOptions acquire;
+  // The offline method as each acquisition runs it. Without the CTW rounds' second CCA
+  // regularisation: on 20-25 s of another performer it placed the first alignment where the
+  // window steps then held 94.5% of frames within 2 of the offline warp against 96.2% (the
+  // window steps' own, window_alternative_regularisation, carries the gain: a form done once more
+  // in the mocap 1.17 x offline either way).
+  OfflineAlignOptions acquire = [] {
+    OfflineAlignOptions o;
+    o.ctw_alternative_regularisation = 0;
+    return o;
+  }();
   double acquire_s = 20;            // video before the first alignment [s]
   double sync_acquire_s = 5;        // ... with a sync box's timestamps (the warp is known: only the camera to fit) [s]
   SyncClockOptions sync;
@@ -95,6 +104,9 @@ struct OnlineAlignOptions {
   // can confirm itself: at 60 fps, 2 or 3 alternations per step made the warp stall behind the
   // truth and never recover (90 s session: 44 px against 4.5 px with one).
   int window_ctw_iterations = 1;
+  // > 0: each window step also tries this CCA regularisation, its warp kept where it fits within
+  // acquire.ctw_alternative_ratio of the other's, as the offline rounds do.
+  double window_alternative_regularisation = 0.6;
   // Live mocap of the performance in the video: once the window steps' estimates lie on a line
   // (linear_warp_lock.hpp), frames are committed on it. Not with a reference performance or a
   // sync box (its line is known).

@@ -28,6 +28,7 @@ struct WindowJob {
   bool known = false;               // the prediction is the sync box's: no CTW, only the cleaning
   KeypointCleanerOptions clean;
   CtwOptions ctw;
+  double alternative_regularisation = 0, alternative_ratio = 1;  // OfflineAlignOptions::ctw_alternative_*
   int smoothing_frames = 7;
   double cliff_rows = 3;            // smooth_warp's jump threshold [Y rows]
   // Sub-frame refinement over the last refine_rows rows (subframe_shift.hpp): shifts up to

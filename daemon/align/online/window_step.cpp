@@ -44,6 +44,8 @@ void set_solve_options(WindowJob* job, const OnlineAlignOptions& o, int band) {
   job->ctw.ends = {false, true};
   job->ctw.band_radius = band;
   job->ctw.max_iterations = o.window_ctw_iterations;  // see the option: one, the alternation spans steps
+  job->alternative_regularisation = o.window_alternative_regularisation;
+  job->alternative_ratio = o.acquire.ctw_alternative_ratio;
   job->smoothing_frames = static_cast<int>(std::lround(o.window_smoothing_s * rate));
   job->cliff_rows = o.acquire.warp_cliff_s * rate;
   job->refine_rows = static_cast<int>(o.refine_s * rate);
@@ -164,34 +166,54 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
 
 namespace {
 
+// How well window row i fits at Y row y (fractional: projections between Y rows interpolated
+// linearly), after the frame's offset. On the detector's own measurements, as offline
+// (AlignContext::measured): the cleaner's choices lag fast motion.
+double window_frame_cost(const WindowJob& job, int i, double y) {
+  const int m = static_cast<int>(job.Y.rows());
+  const int y0 = std::min(static_cast<int>(y), m - 2);
+  const double u = y - y0;
+  const FrameDetections d = usable_detections(job.rows, i, job.min_detection_confidence, nullptr);
+  Projected p;
+  for (int j = 0; j < kJointCount; ++j) {
+    const auto k = static_cast<std::size_t>(j);
+    p.px[k] = (1 - u) * job.Y.row(y0).segment<2>(2 * j).transpose() + u * job.Y.row(y0 + 1).segment<2>(2 * j).transpose();
+    p.ok[k] = job.y_ok[static_cast<std::size_t>(y0) * kJointCount + k] && job.y_ok[static_cast<std::size_t>(y0 + 1) * kJointCount + k];
+  }
+  return frame_fit(d, p, job.clamp_px).cost_px;
+}
+
 // The sub-frame shift of a window's warp (`rows`: Y row per window row) that fits its last
-// refine_rows rows best, projections between Y rows interpolated linearly. On the detector's own
-// measurements, as offline (AlignContext::measured): the cleaner's choices lag fast motion.
+// refine_rows rows best.
 double refine_shift(const WindowJob& job, const std::vector<double>& rows) {
   const int n = static_cast<int>(rows.size()), m = static_cast<int>(job.Y.rows());
   const int first = std::max(0, n - job.refine_rows);
-  auto frame_cost = [&](int i, double y) {
-    const int y0 = std::min(static_cast<int>(y), m - 2);
-    const double u = y - y0;
-    const FrameDetections d = usable_detections(job.rows, i, job.min_detection_confidence, nullptr);
-    Projected p;
-    for (int j = 0; j < kJointCount; ++j) {
-      const auto k = static_cast<std::size_t>(j);
-      p.px[k] = (1 - u) * job.Y.row(y0).segment<2>(2 * j).transpose() + u * job.Y.row(y0 + 1).segment<2>(2 * j).transpose();
-      p.ok[k] = job.y_ok[static_cast<std::size_t>(y0) * kJointCount + k] && job.y_ok[static_cast<std::size_t>(y0 + 1) * kJointCount + k];
-    }
-    return frame_fit(d, p, job.clamp_px).cost_px;
-  };
   const int stride = std::max(1, job.refine_rows / 75);  // 75 rows tell a sub-frame shift about as well as all (5 s: 150 at 30 fps, 300 at 60)
   return best_shift([&](double s) {
     double sum = 0;
     for (int i = first; i < n; i += stride) {
       const double y = rows[static_cast<std::size_t>(i)];
       // Only rows that every shift keeps inside the mocap: one outside would cost nothing.
-      if (y - job.refine_shift_frames >= 0 && y + job.refine_shift_frames <= m - 1) sum += frame_cost(i, y + s);
+      if (y - job.refine_shift_frames >= 0 && y + job.refine_shift_frames <= m - 1) sum += window_frame_cost(job, i, y + s);
     }
     return sum;
   }, job.refine_shift_frames);
+}
+
+// The whole window's fit along a warp [px, summed over every other row or so].
+double window_fit(const WindowJob& job, const std::vector<double>& rows) {
+  const int n = static_cast<int>(rows.size()), m = static_cast<int>(job.Y.rows());
+  const int stride = std::max(1, n / 150);
+  double sum = 0;
+  for (int i = 0; i < n; i += stride) sum += window_frame_cost(job, i, std::clamp(rows[static_cast<std::size_t>(i)], 0.0, m - 1.0));
+  return sum;
+}
+
+// The window's CTW warp from `initial`, smoothed [Y row per window row]; empty when it fails.
+std::vector<double> window_warp(const WindowJob& job, const RowMatrixXd& X, const WarpPath& initial, const CtwOptions& options) {
+  Result<CtwResult> w = ctw(X, job.Y, options, &initial);
+  if (!w) return {};
+  return smooth_warp(warp_centre(w->path, static_cast<int>(X.rows())), job.smoothing_frames, job.cliff_rows);
 }
 
 }  // namespace
@@ -220,9 +242,15 @@ WindowSolution OnlineAligner::solve_window(const WindowJob& job) {
   std::vector<double> clipped = job.predicted;
   for (double& w : clipped) w = std::clamp(w, 0.0, m - 1.0);
   const WarpPath initial = path_from_warp(clipped, m);
-  Result<CtwResult> w = ctw(X, job.Y, job.ctw, &initial);
-  if (!w) return out;
-  std::vector<double> rows = smooth_warp(warp_centre(w->path, n), job.smoothing_frames, job.cliff_rows);
+  std::vector<double> rows = window_warp(job, X, initial, job.ctw);
+  if (rows.empty()) return out;
+  // As offline (camera_warp_rounds.cpp): a more regularised CCA's warp where it fits clearly better.
+  if (job.alternative_regularisation > 0 && job.alternative_regularisation != job.ctw.cca.regularisation) {
+    CtwOptions alternative = job.ctw;
+    alternative.cca.regularisation = job.alternative_regularisation;
+    std::vector<double> other = window_warp(job, X, initial, alternative);
+    if (!other.empty() && window_fit(job, other) < job.alternative_ratio * window_fit(job, rows)) rows = std::move(other);
+  }
   if (job.refine_rows > 0) {
     double shift = refine_shift(job, rows);
     // At the edge of the range the warp is off by more than a frame or so: that is for the DTW

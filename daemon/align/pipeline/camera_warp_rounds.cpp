@@ -72,6 +72,21 @@ Result<std::pair<std::vector<double>, int>> ctw_warp(const AlignContext& c, cons
                         path->iterations);
 }
 
+// A warp's fit under a camera: the clamped distance after each frame's median offset, as the
+// output will show it, over every third video frame [px per joint].
+double warp_fit(const AlignContext& c, const CameraCalibration& cam, const Warp& warp) {
+  double sum = 0;
+  long joints = 0;
+  for (int r = 0; r < c.rows(); r += 3) {
+    const double f = warp[static_cast<std::size_t>(r)];
+    if (f < 0 || f > c.mocap.frame_count - 1) continue;
+    const FrameFit fit = frame_fit(c.detections(r), project_at(c.mocap, cam, f), c.camera.clamp_px);
+    sum += fit.cost_px;
+    joints += fit.joints >= 3 ? fit.joints : 0;
+  }
+  return joints > 0 ? sum / static_cast<double>(joints) : c.camera.clamp_px;
+}
+
 }  // namespace
 
 Result<WarpRound> warp_round(const AlignContext& c, const CameraCalibration& cam, const Warp& warp) {
@@ -93,14 +108,16 @@ Result<WarpRound> warp_round(const AlignContext& c, const CameraCalibration& cam
   out.warp = to_mocap(next->first);
   out.ctw_iterations = next->second;
   // CCA fitted along a wrong first warp can hold the warp there (the canonical directions it
-  // learns favour the pairing they were learnt on): a more regularised CCA is tried too, and the
-  // warp that fits better under the camera (after the per-frame offsets, as the output) is kept.
+  // learns favour the pairing they were learnt on): a more regularised CCA is tried too, and its
+  // warp kept where it fits clearly better under the camera. Where the two warps agree (within a
+  // video frame on average) the fits would too: no fit to compare.
   if (o.ctw_alternative_regularisation > 0 && o.ctw_alternative_regularisation != ctw_opts.cca.regularisation) {
     ctw_opts.cca.regularisation = o.ctw_alternative_regularisation;
     if (auto alt = ctw_warp(c, warp, X, Y, ctw_opts)) {
       Warp alt_warp = to_mocap(alt->first);
-      if (corrected_distance(pair_frames(c, cam, alt_warp), c.camera.clamp_px) <
-          o.ctw_alternative_ratio * corrected_distance(pair_frames(c, cam, out.warp), c.camera.clamp_px)) {
+      double apart = 0;
+      for (int r = 0; r < rows; ++r) apart += std::abs(alt_warp[static_cast<std::size_t>(r)] - out.warp[static_cast<std::size_t>(r)]);
+      if (apart / rows > mocap_per_video && warp_fit(c, cam, alt_warp) < o.ctw_alternative_ratio * warp_fit(c, cam, out.warp)) {
         out.warp = std::move(alt_warp);
         out.ctw_iterations = alt->second;
       }
