@@ -104,8 +104,12 @@ struct OnlineAlignOptions {
   // can confirm itself: at 60 fps, 2 or 3 alternations per step made the warp stall behind the
   // truth and never recover (90 s session: 44 px against 4.5 px with one).
   int window_ctw_iterations = 1;
-  // > 0: each window step also tries this CCA regularisation, its warp kept where it fits within
-  // acquire.ctw_alternative_ratio of the other's, as the offline rounds do.
+  // > 0: against a reference performance (recorded apart), each window step also tries this CCA
+  // regularisation, its warp kept where it fits within acquire.ctw_alternative_ratio of the
+  // other's, as the offline rounds do (a form done once more in the mocap: 17.3 -> 11.4 px).
+  // Not with live mocap of the performance in the video: on the hour at 20 x it brought 6 rises
+  // of the residuals and a reacquisition instead of 2 rises and the warp lock, and ended 9.2 s
+  // behind instead of 1.0 s.
   double window_alternative_regularisation = 0.6;
   // Live mocap of the performance in the video: once the window steps' estimates lie on a line
   // (linear_warp_lock.hpp), frames are committed on it. Not with a reference performance or a

@@ -38,13 +38,13 @@ void project_window(WindowJob* job, const MocapSequence& mocap, const CameraCali
 
 // How the job is solved: CTW anchored where the warp is final and open at the newest frame,
 // its smoothing and its sub-frame refinement.
-void set_solve_options(WindowJob* job, const OnlineAlignOptions& o, int band) {
+void set_solve_options(WindowJob* job, const OnlineAlignOptions& o, int band, bool reference) {
   const double rate = o.video_rate_hz;
   job->ctw = o.acquire.ctw;
   job->ctw.ends = {false, true};
   job->ctw.band_radius = band;
   job->ctw.max_iterations = o.window_ctw_iterations;  // see the option: one, the alternation spans steps
-  job->alternative_regularisation = o.window_alternative_regularisation;
+  job->alternative_regularisation = reference ? o.window_alternative_regularisation : 0;
   job->alternative_ratio = o.acquire.ctw_alternative_ratio;
   job->smoothing_frames = static_cast<int>(std::lround(o.window_smoothing_s * rate));
   job->cliff_rows = o.acquire.warp_cliff_s * rate;
@@ -160,7 +160,7 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
     return job;
   }
   project_window(&job, mocap(), cam, Eigen::Vector2d(options_.intrinsics.cx_px, options_.intrinsics.cy_px), m, arrived);
-  set_solve_options(&job, options_, band);
+  set_solve_options(&job, options_, band, mocap_.fixed());
   return job;
 }
 
