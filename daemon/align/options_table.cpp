@@ -99,8 +99,8 @@ void bind_offline_options(SettingsTable* t, const std::string& p, OfflineAlignOp
   t->add(p + ".camera_starts.head_share", &o->camera_starts.head_share, "start height as a share of the mocap's mean head height");
   bind_ctw(t, p + ".ctw", &o->ctw);
   t->add(p + ".ctw_alternative_regularisation", &o->ctw_alternative_regularisation,
-         "> 0: each CTW round also tries this CCA regularisation, and keeps the warp that fits better after the offsets");
-  t->add(p + ".ctw_alternative_ratio", &o->ctw_alternative_ratio, "... when its distance is within this ratio of the other's");
+         "> 0: each CTW round also tries this CCA regularisation, and keeps its warp where it differs by over a frame and fits clearly better after the offsets");
+  t->add(p + ".ctw_alternative_ratio", &o->ctw_alternative_ratio, "... clearly: its distance within this ratio of the other's");
   bind_frame_offset(t, p + ".frame_offset", &o->frame_offset);
 }
 

@@ -54,11 +54,11 @@ struct OnlineAlignOptions {
   // The first alignment, and one after a loss: the offline method, as `mvalign align` runs it
   // (the [offline] settings; its sub-frame refinement over 10 s windows, as offline: over 5 s,
   // another performer 90 s had 94.1 % of frames within 2 of the offline warp against 95.9 %).
-  // The offline method as each acquisition runs it. Without the CTW rounds' second CCA
-  // regularisation: on 20-25 s of another performer it placed the first alignment where the
-  // window steps then held 94.5% of frames within 2 of the offline warp against 96.2% (the
-  // window steps' own, window_alternative_regularisation, carries the gain: a form done once more
-  // in the mocap 1.17 x offline either way).
+  // The offline method as each acquisition runs it, without the CTW rounds' second CCA
+  // regularisation: with it, another performer's 90 s session ended with 94.5% of frames within
+  // 2 of the offline warp against 96.2% (its reacquisition landed elsewhere), though a form done
+  // twice in the video (seed 2) went from 3.36 x offline to 1.34 x. The window steps' own
+  // (window_alternative_regularisation) carries the gain on a form done once more in the mocap.
   OfflineAlignOptions acquire = [] {
     OfflineAlignOptions o;
     o.ctw_alternative_regularisation = 0;

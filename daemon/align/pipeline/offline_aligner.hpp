@@ -47,8 +47,9 @@ struct OfflineAlignOptions {
   // of the other's distance (camera_warp_rounds.cpp). A CCA fitted along a wrong first warp
   // learns directions that hold the warp there: another take with a form done once more in the
   // mocap, 90 s, 36.4 px -> 9.7 px (the alternative fitted 30-40% better; 0.3, 0.45 and 0.9 gave
-  // the same). Taken whenever it fits better (ratio 1) it cost another take's temporal median
-  // 40 -> 50 ms and put one style pair 10 s off.
+  // the same). At 0.9 one style pair of ten got worse (tests/eval/time_table.py: "happy" 549 ->
+  // 719 ms median); taken whenever it fits better (ratio 1) it cost another take's temporal
+  // median 40 -> 50 ms and put another style pair 10 s off.
   double ctw_alternative_regularisation = 0.6;
   double ctw_alternative_ratio = 0.9;
   int max_iterations = 5;             // camera + warp rounds (paper: 2-5 to a steady state)
