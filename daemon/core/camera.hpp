@@ -38,7 +38,8 @@ struct CameraCalibration {
 };
 
 // Distorts a normalised image point (x/z, y/z) with the OpenCV model.
-// Inline: the camera searches call it for every correspondence of every sample.
+// Inline: project() and the camera's LM refinement call it for every point (the MCMC's cost has
+// its own form on columns, align/spatial/clamped_cost.cpp, tested against project()).
 inline Eigen::Vector2d distort(const std::array<double, 5>& k, const Eigen::Vector2d& xn) {
   const double x = xn.x(), y = xn.y();
   const double r2 = x * x + y * y;

@@ -57,14 +57,11 @@ Result<CameraPoseEstimate> round_camera(const AlignContext& c, const Warp& warp,
   return estimate_camera_mcmc(corr, intrinsics, starts, co);
 }
 
-// The CTW warp of X against Y, from and banded round `warp`, smoothed [Y rows per video row], and its iterations.
-Result<std::pair<std::vector<double>, int>> ctw_warp(const AlignContext& c, const Warp& warp,
-                                                     const RowMatrixXd& X, const RowMatrixXd& Y, const CtwOptions& ctw_opts) {
+// The CTW warp of X against Y from `initial` (banded round it), smoothed [Y rows per video row],
+// and its iterations.
+Result<std::pair<std::vector<double>, int>> ctw_warp(const AlignContext& c, const WarpPath& initial, const RowMatrixXd& X,
+                                                     const RowMatrixXd& Y, const CtwOptions& ctw_opts) {
   const OfflineAlignOptions& o = *c.options;
-  const double mocap_per_video = c.mocap.rate_hz / c.video_rate_hz;
-  std::vector<double> warp_y(static_cast<std::size_t>(c.rows()));
-  for (int r = 0; r < c.rows(); ++r) warp_y[static_cast<std::size_t>(r)] = warp[static_cast<std::size_t>(r)] / mocap_per_video;
-  const WarpPath initial = path_from_warp(warp_y, static_cast<int>(Y.rows()));
   Result<CtwResult> path = ctw(X, Y, ctw_opts, &initial);
   if (!path) return path.status().with_context("canonical time warping");
   return std::make_pair(smooth_warp(warp_centre(path->path, c.rows()), static_cast<int>(std::lround(o.warp_smoothing_s * c.video_rate_hz)),
@@ -95,9 +92,12 @@ Result<WarpRound> warp_round(const AlignContext& c, const CameraCalibration& cam
   const double mocap_per_video = c.mocap.rate_hz / c.video_rate_hz;  // mocap frames per Y row
   const int ycount = std::max(2, static_cast<int>(std::floor((c.mocap.frame_count - 1) / mocap_per_video)) + 1);
   const RowMatrixXd Y = projected_mocap_rows(c, cam, ycount, mocap_per_video), X = detection_rows(c, cam, warp);
+  std::vector<double> warp_y(static_cast<std::size_t>(rows));
+  for (int r = 0; r < rows; ++r) warp_y[static_cast<std::size_t>(r)] = warp[static_cast<std::size_t>(r)] / mocap_per_video;
+  const WarpPath initial = path_from_warp(warp_y, ycount);
   CtwOptions ctw_opts = o.ctw;
   ctw_opts.band_radius = std::max(2, static_cast<int>(o.band_s * c.video_rate_hz));
-  auto next = ctw_warp(c, warp, X, Y, ctw_opts);
+  auto next = ctw_warp(c, initial, X, Y, ctw_opts);
   if (!next) return next.status();
   const auto to_mocap = [&](const std::vector<double>& y) {
     Warp w(static_cast<std::size_t>(rows));
@@ -113,7 +113,7 @@ Result<WarpRound> warp_round(const AlignContext& c, const CameraCalibration& cam
   // video frame on average) the fits would too: no fit to compare.
   if (o.ctw_alternative_regularisation > 0 && o.ctw_alternative_regularisation != ctw_opts.cca.regularisation) {
     ctw_opts.cca.regularisation = o.ctw_alternative_regularisation;
-    if (auto alt = ctw_warp(c, warp, X, Y, ctw_opts)) {
+    if (auto alt = ctw_warp(c, initial, X, Y, ctw_opts)) {
       Warp alt_warp = to_mocap(alt->first);
       double apart = 0;
       for (int r = 0; r < rows; ++r) apart += std::abs(alt_warp[static_cast<std::size_t>(r)] - out.warp[static_cast<std::size_t>(r)]);

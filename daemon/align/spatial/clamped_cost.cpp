@@ -25,7 +25,7 @@ double ClampedCost::operator()(const Eigen::Matrix3d& R, const Eigen::Vector3d& 
   dist_ = cz_.max(1e-6).inverse();
   cx_ *= dist_;
   cy_ *= dist_;
-  if (intrinsics_.has_distortion()) {  // distort() on columns
+  if (intrinsics_.has_distortion()) {  // distort() (core/camera.hpp) on columns; ClampedCost's test holds them equal
     const std::array<double, 5>& k = intrinsics_.distortion;
     dist_ = cx_.square() + cy_.square();  // r^2
     radial_ = 1 + dist_ * (k[0] + dist_ * (k[1] + dist_ * k[4]));
