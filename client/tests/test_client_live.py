@@ -13,6 +13,8 @@ import threading
 import time
 
 import pytest
+import zmq
+from zmq.utils.monitor import recv_monitor_message
 
 import mvalign
 from daemon_tools import Daemon, replay, synth
@@ -102,14 +104,33 @@ def test_a_subscriber_follows_a_restarted_daemon(session, tmp_path, request):
     sent = replay(session / "session.mcap", first.input, "--speed", "20")["sent"]["/keypoints"]
     before = collect(sub, sent, keep=committed)
     assert len(before) == sent
+    # The subscriber reconnects by itself, backing off up to reconnect_ivl_max (2 s) while no daemon
+    # is there: wait for its handshake with the new daemon rather than for a guessed time.
+    monitor = sub.socket.get_monitor_socket(zmq.EVENT_HANDSHAKE_SUCCEEDED)
+    request.addfinalizer(lambda: monitor.close(linger=0))
     first.stop()
     (tmp_path / "second").mkdir()
     second = Daemon(tmp_path / "second", session / "camera.yml", ports=first.ports)
     request.addfinalizer(second.__exit__)
-    time.sleep(1.0)  # the subscriber reconnects by itself (reconnect_ivl 100 ms)
-    replay(session / "session.mcap", second.input, "--speed", "20")
-    after = collect(sub, sent, keep=committed)
-    assert len(after) == sent, "results of the new daemon arrive on the same subscriber"
+    assert monitor.poll(30_000), "the subscriber reconnects to the restarted daemon"
+    assert recv_monitor_message(monitor)["event"] == zmq.EVENT_HANDSHAKE_SUCCEEDED
+    time.sleep(0.3)  # its subscription reaches the daemon's publisher
+    # Read while the replay runs, as a dashboard does: a reconnected subscriber left unread through
+    # the replay kept only the last few hundred of its 2200 results (libzmq 4.3.5), though a fresh
+    # one keeps them all (rcvhwm 0), as above.
+    after = []
+    def read_until_quiet(first_wait_s=30.0, quiet_s=10.0):  # quiet: the daemon has committed all
+        m = sub.receive(first_wait_s)
+        while m is not None:
+            if committed(m):
+                after.append(m)
+            m = sub.receive(quiet_s)
+    reader = threading.Thread(target=read_until_quiet)
+    reader.start()
+    # Timed, the replayer drops what a busy daemon's queue cannot take: count what it sent.
+    sent = replay(session / "session.mcap", second.input, "--speed", "20")["sent"]["/keypoints"]
+    reader.join()
+    assert len(after) == sent, f"results of the new daemon arrive on the same subscriber: {len(after)} of {sent}, {sub.health['mvalignd']}"
     assert sub.health["mvalignd"].restarts == 1
 
 

@@ -110,7 +110,9 @@ void bind_online_options(SettingsTable* t, OnlineAlignOptions* o) {
   t->add(a + ".mocap_wait_s", &o->mocap_wait_s, "video ahead of its live mocap: a frame's result waits this much more for its mocap, then goes out on the newest", "s of video");
   t->add(a + ".commit_smoothing_s", &o->commit_smoothing_s, "a result's warp is a line fitted to the committed warp over +- this, within the lag (at most half of it)", "s");
   t->add(a + ".acquire_s", &o->acquire_s, "video before the first alignment", "s");
-  t->add(a + ".sync_acquire_s", &o->sync_acquire_s, "... with a sync box's timestamps (only the camera to fit)", "s");
+  t->add(a + ".sync_acquire_s", &o->sync_acquire_s, "... with the warp known (a sync box, alignment.frame_sync): only the camera to fit", "s");
+  t->add(a + ".frame_sync", &o->frame_sync, "frame-synchronised recordings, no sync box: video frame i is at mocap time T0 + frame_sync_offset_s + i / camera.video_rate_hz (T0: the reference's first frame); only the camera is fitted. Needs alignment.reference");
+  t->add(a + ".frame_sync_offset_s", &o->frame_sync_offset_s, "... the mocap time of video frame 0 after the reference's first frame", "s");
   t->add(a + ".min_confidence", &o->min_confidence, "a first alignment whose head-height offset is less confident waits for more video (up to 3 x acquire_s)");
   t->add(a + ".min_inliers", &o->min_inliers, "... and one whose camera fits a smaller share of the joints within a quarter of the clamp");
   t->add(a + ".ambiguous_fit_ratio", &o->ambiguous_fit_ratio, "a runner-up start fitting within this ratio of the best at another place: wait for more video");

@@ -25,6 +25,7 @@ struct OnlineRun {
   sim::Session session;
   int relocalisations = 0, reacquisitions = 0, confirmed_losses = 0;
   bool warp_locked = false;  // at the end
+  std::int64_t outside_reference = 0;  // frame_sync: video frames outside the reference's time
 };
 
 // Worker threads as the daemon runs them, in data time: a window step handed out comes back
@@ -113,6 +114,7 @@ OnlineRun run_online(const sim::SessionOptions& so, OnlineAlignOptions oo, Refer
   run.reacquisitions = online.reacquisitions();
   run.confirmed_losses = online.confirmed_losses();
   run.warp_locked = online.warp_locked();
+  run.outside_reference = online.frames_outside_reference();
   return run;
 }
 
@@ -352,6 +354,53 @@ TEST(OnlineAligner, TakesTheWarpFromASyncBox) {
   EXPECT_LT(e.temporal_median_ms, 0.5) << "the box's microsecond timestamps, not a frame's 33 ms";
   EXPECT_LT(e.spatial_mean_px, 8.5);
   EXPECT_DOUBLE_EQ(run.results.back().temporal_confidence, 1.0);
+}
+
+// Frame-synchronised recordings without a sync box (one trigger started both): video frame i at
+// the reference's start + offset + i / rate. `video_s` of video, the camera alone to fit.
+OnlineRun run_frame_synced(double video_s, double later_s = 0) {
+  sim::SessionOptions so;
+  so.mocap.duration_s = std::max(10.0, video_s + 4);  // the video starts 3 s into the mocap
+  so.clock.duration_s = video_s;
+  so.clock.drift_ppm = so.clock.jitter_s = so.clock.drop_probability = so.clock.duplicate_probability = 0;
+  const sim::Session session = *sim::synthesize_session(so);
+  OnlineAlignOptions oo;
+  oo.frame_sync = true;
+  oo.frame_sync_offset_s = session.true_mocap_time_s.front() - session.mocap.mocap.start_time_s + later_s;
+  return run_online(so, oo, Reference::kInMemory);
+}
+
+TEST(OnlineAligner, TakesTheWarpFromFrameSyncAgainstAReference) {
+  const OnlineRun run = run_frame_synced(40);
+  ASSERT_EQ(run.results.size(), run.session.frames.size());
+  const Errors e = errors(run);
+  std::printf("  online, frame-synchronised: spatial mean %.2f px, temporal median %.3f ms\n", e.spatial_mean_px, e.temporal_median_ms);
+  EXPECT_LT(e.temporal_median_ms, 0.5) << "the frame's own time, not a warp's estimate";
+  EXPECT_LT(e.spatial_mean_px, 8.5);
+  EXPECT_EQ(run.reacquisitions, 0);
+}
+
+TEST(OnlineAligner, AFrameSynchronisedClipOfUnderTwoSecondsIsAlignedAtItsEnd) {
+  const OnlineRun run = run_frame_synced(1.7);
+  ASSERT_GT(run.session.frames.size(), 40u);
+  ASSERT_EQ(run.results.size(), run.session.frames.size()) << "too short for head height; the end of input aligns it with its known timing";
+  const Errors e = errors(run);
+  std::printf("  online, frame-synchronised 1.7 s clip: spatial mean %.2f px, temporal median %.3f ms\n", e.spatial_mean_px, e.temporal_median_ms);
+  EXPECT_LT(e.temporal_median_ms, 0.5);
+  EXPECT_LT(e.spatial_mean_px, 12.0);
+}
+
+TEST(OnlineAligner, CountsTheFrameSynchronisedFramesBeyondTheReference) {
+  const double later_s = 10;  // a wrong offset: the video's last seconds fall after the mocap's end
+  const OnlineRun run = run_frame_synced(10, later_s);
+  const MocapSequence& m = run.session.mocap.mocap;
+  const double end_s = m.start_time_s + (m.frame_count - 1) / m.rate_hz;
+  std::int64_t beyond = 0;
+  for (std::size_t i = 0; i < run.session.frames.size(); ++i)
+    beyond += run.session.true_mocap_time_s.front() + later_s + static_cast<double>(i) / run.session.options.clock.rate_hz > end_s + 1e-6;
+  ASSERT_GT(beyond, 0);
+  EXPECT_EQ(run.outside_reference, beyond);
+  EXPECT_EQ(run_frame_synced(10).outside_reference, 0);
 }
 
 // Another performer, 8 % faster: the first 20-45 s of video are aligned seconds wrong (the camera

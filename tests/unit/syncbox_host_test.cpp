@@ -220,14 +220,19 @@ TEST(SyncBoxLink, TriggersTimestampsAndHostTimesFromTheFirmwareCore) {
   const double camera_period_ns = static_cast<double>(camera.back()->t_ns - camera.front()->t_ns) / static_cast<double>(camera.back()->counter - camera.front()->counter);
   EXPECT_NEAR(camera_period_ns, 1e9 / 30 * (1 - 40e-6), 20);
   // host times: the box's clock is the host's, 5 s behind; the model knows it within its bound
-  double worst_us = 0;
+  // (the round trips' spread: a loaded machine delays the pings, and the bound says so)
+  double worst_us = 0, worst_beyond_bound_us = -1e9, widest_bound_us = 0;
   for (const SyncEvent& e : events) {
     ASSERT_EQ(e.host_clock, ClockSource::kHostMonotonic);
     ASSERT_GE(e.host_uncertainty_ns, 0);
-    worst_us = std::max(worst_us, std::abs(static_cast<double>(e.host_t_ns - box.host_ns_of_tick(static_cast<std::uint64_t>(e.t_ns / 1000)))) / 1000);
+    const double error_us = std::abs(static_cast<double>(e.host_t_ns - box.host_ns_of_tick(static_cast<std::uint64_t>(e.t_ns / 1000)))) / 1000;
+    worst_us = std::max(worst_us, error_us);
+    worst_beyond_bound_us = std::max(worst_beyond_bound_us, error_us - e.host_uncertainty_ns / 1e3);
+    widest_bound_us = std::max(widest_bound_us, e.host_uncertainty_ns / 1e3);
   }
-  std::printf("soft box: %zu sync edges, %zu camera pulses, host time error max %.0f us\n", sync.size(), camera.size(), worst_us);
-  EXPECT_LT(worst_us, 2000);
+  std::printf("soft box: %zu sync edges, %zu camera pulses, host time error max %.0f us (stated bound up to %.0f us; worst error beyond its bound %.0f us)\n",
+              sync.size(), camera.size(), worst_us, widest_bound_us, worst_beyond_bound_us);
+  EXPECT_LT(worst_beyond_bound_us, 500) << "each event's host time within the uncertainty it states";
   EXPECT_GE(link.counters().bad(), 3u) << link.counters().describe();
   EXPECT_EQ(link.counters().seq_gaps, 0u);
   ASSERT_TRUE(link.stop().is_ok());

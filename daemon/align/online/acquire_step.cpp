@@ -61,7 +61,7 @@ std::string choice_of(const AlignmentRecord& rec, double min_apart_s) {
 
 void OnlineAligner::schedule_acquire() {
   const int rows = video_.frame_count();
-  const double seconds = synced() ? options_.sync_acquire_s : options_.acquire_s;
+  const double seconds = timing_known() ? options_.sync_acquire_s : options_.acquire_s;
   const int first_rows = static_cast<int>(seconds * options_.video_rate_hz);
   if (rows < first_rows || mocap().frame_count < 0.5 * seconds * mocap().rate_hz) return;
   // Retry every `acquire_retry_s` of video, not every frame.
@@ -83,7 +83,7 @@ AcquireJob OnlineAligner::acquire_job(std::int64_t at, std::int64_t first, Keypo
   job.video_rate_hz = options_.video_rate_hz;
   job.intrinsics = options_.intrinsics;
   if (camera_.camera()) job.start = camera_.camera()->camera.cam_from_world;
-  job.known_mocap_time_s = synced_mocap_time_s(first, job.video.frame_count());
+  job.known_mocap_time_s = known_mocap_time_s(first, job.video.frame_count());
   job.align = options_.acquire;
   // Again after a loss the camera is known and windows wait for the answer: the best screened
   // start only (each finalist is a whole alignment; an hour at 20 x fell 6 s behind with two).
@@ -278,6 +278,7 @@ std::vector<AlignmentResult> OnlineAligner::run_acquisitions_inline() {
 bool OnlineAligner::acquire_now() {
   const AcquireJob job = first_acquire_job(true);
   AcquireSolution s = solve_acquire(job);
+  acquisition_choice_ = "at the end of input, first alignment, " + s.choice;
   if (!s.record) return false;
   install_acquisition(job, std::move(*s.record));
   return true;

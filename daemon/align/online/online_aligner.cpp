@@ -45,6 +45,7 @@ double median_joint_residual_px(const AlignmentResult& r) {
 Status OnlineAlignOptions::check() const {
   MVALIGN_RETURN_IF_ERROR(acquire.check());
   if (!(acquire_s >= 2 && sync_acquire_s >= 2)) return invalid_argument("alignment.acquire_s and alignment.sync_acquire_s must be >= 2 s");
+  if (!std::isfinite(frame_sync_offset_s)) return invalid_argument("alignment.frame_sync_offset_s must be a number");
   if (lag_frames < 1 || lag_frames > 100000) return invalid_argument("alignment.lag_frames must be in [1, 100000]");
   if (!(mocap_wait_s >= 0 && mocap_wait_s <= 600)) return invalid_argument("alignment.mocap_wait_s must be in [0, 600]");
   if (!(window_s > 1)) return invalid_argument("alignment.window_s must be > 1 s");
@@ -102,11 +103,25 @@ OnlineAligner::OnlineAligner(const OnlineAlignOptions& options)
 
 void OnlineAligner::feed_sync(const SyncEvent& event) { sync_.feed(event); }
 
-std::vector<double> OnlineAligner::synced_mocap_time_s(std::int64_t first, int count) const {
+std::vector<double> OnlineAligner::known_mocap_time_s(std::int64_t first, int count) const {
   std::vector<double> out;
-  if (!synced() || !(mocap().rate_hz > 0)) return out;
-  for (int i = 0; i < count; ++i) out.push_back(*sync_.mocap_frame_of(first + i) / mocap().rate_hz);
+  if (frame_synced()) {
+    const double t0_s = mocap().start_time_s + options_.frame_sync_offset_s;
+    for (int i = 0; i < count; ++i) out.push_back(t0_s + static_cast<double>(first + i) / options_.video_rate_hz);
+  } else if (synced() && mocap().rate_hz > 0) {
+    for (int i = 0; i < count; ++i) out.push_back(*sync_.mocap_frame_of(first + i) / mocap().rate_hz);
+  }
   return out;
+}
+
+std::int64_t OnlineAligner::frames_outside_reference() const {
+  if (!frame_synced() || video_.frame_count() == 0 || mocap().frame_count == 0) return 0;
+  const double rate = options_.video_rate_hz, offset_s = options_.frame_sync_offset_s;
+  const double span_s = (mocap().frame_count - 1) / mocap().rate_hz;
+  // Frame i is inside when 0 <= offset_s + i / rate <= span_s.
+  const auto lo = std::max(ledger_.first(), static_cast<std::int64_t>(std::ceil(-offset_s * rate - 1e-6)));
+  const auto hi = std::min(newest_frame(), static_cast<std::int64_t>(std::floor((span_s - offset_s) * rate + 1e-6)));
+  return video_.frame_count() - std::max<std::int64_t>(0, hi - lo + 1);
 }
 
 void OnlineAligner::start_epoch() {
@@ -364,8 +379,10 @@ std::vector<AlignmentResult> OnlineAligner::flush() {
   acquisitions_.recall();
   std::vector<AlignmentResult> out = run_acquisitions_inline();
   if (state_ == OnlineState::kAcquiring) {
-    // The input ended before acquisition: align whatever arrived (two seconds at least).
-    if (video_.frame_count() < 2 * options_.video_rate_hz || !acquire_now()) return out;
+    // The input ended before acquisition: align whatever arrived (two seconds at least; with the
+    // timing known, one: only the camera to fit, as offline).
+    const double min_s = timing_known() ? 1 : 2;
+    if (video_.frame_count() < min_s * options_.video_rate_hz || !acquire_now()) return out;
   } else {
     finish_in_flight();
     loss_.forget_loss();  // too late to acquire again

@@ -65,8 +65,14 @@ struct OnlineAlignOptions {
     return o;
   }();
   double acquire_s = 20;            // video before the first alignment [s]
-  double sync_acquire_s = 5;        // ... with a sync box's timestamps (the warp is known: only the camera to fit) [s]
+  double sync_acquire_s = 5;        // ... with the warp known (a sync box, frame_sync): only the camera to fit [s]
   SyncClockOptions sync;
+  // Frame-synchronised recordings without a sync box (one trigger started both, or hardware-
+  // synced files): video frame i is at mocap time T0 + frame_sync_offset_s + i / video_rate_hz,
+  // T0 the reference performance's first frame; only the camera is fitted, as with a sync box
+  // (sync_acquire_s of video, or all there is at the end of input). With a reference only.
+  bool frame_sync = false;
+  double frame_sync_offset_s = 0;   // [s]
   double min_confidence = 0.3;      // of the global offset; below, wait for more (up to 3 x acquire_s)
   // ... and of the camera correspondences within a quarter of the clamp (inter-subject, 20-45 s
   // of video: 14-31 %, placed seconds wrong; 60 s: 77 %; simultaneous and intra, 20 s: 85-91 %).
@@ -175,6 +181,12 @@ class OnlineAligner {
   // (simultaneous sessions; ignored with a reference performance).
   void feed_sync(const SyncEvent& event);
   bool synced() const { return !mocap_.fixed() && sync_.ready(); }
+  // The warp is given (a sync box, or frame_sync against a reference): only the camera is fitted.
+  bool timing_known() const { return synced() || frame_synced(); }
+  bool frame_synced() const { return options_.frame_sync && mocap_.fixed(); }
+  // frame_sync: video frames so far whose mocap time lies outside the reference (a video longer
+  // than the mocap, or a wrong offset); their results project the reference's nearest end.
+  std::int64_t frames_outside_reference() const;
   const SyncClock& sync_clock() const { return sync_; }
   // The warp follows a line fitted to the window steps' estimates (live mocap only).
   bool warp_locked() const { return lock_.locked(); }
@@ -235,8 +247,9 @@ class OnlineAligner {
   // the lock holds its line and tempo) the second look alone, as a first look's new warps broke
   // the lock again and again over an hour of the routine at 20 x.
   bool first_look_due() const { return mocap_.fixed() && !second_look_; }
-  // Mocap time [s] of video frames [first, first + count) by the sync box; empty when not synced.
-  std::vector<double> synced_mocap_time_s(std::int64_t first, int count) const;
+  // Mocap time [s] of video frames [first, first + count) by the sync box or frame_sync; empty
+  // when the timing is not known.
+  std::vector<double> known_mocap_time_s(std::int64_t first, int count) const;
   void maybe_schedule_camera(std::int64_t step_frame);  // at a window step: a refresh, if one is due
   bool lock_applies() const { return options_.lock.enabled && !mocap_.fixed() && !synced(); }
   void update_lock(const WindowSolution& w, std::int64_t last);  // a window step's evidence; frames up to `last` are to be committed

@@ -25,7 +25,7 @@ struct WindowJob {
   std::vector<std::uint8_t> y_ok;   // per Y row and joint: projected (else Y holds the image centre)
   RowMatrixXd fallback;             // projected mocap at the predicted warp, for undetected joints
   std::vector<double> predicted;    // predicted warp [Y rows]
-  bool known = false;               // the prediction is the sync box's: no CTW, only the cleaning
+  bool known = false;               // the prediction is the sync box's or frame_sync's: no CTW, only the cleaning
   KeypointCleanerOptions clean;
   CtwOptions ctw;
   double alternative_regularisation = 0, alternative_ratio = 1;  // OfflineAlignOptions::ctw_alternative_*
@@ -59,7 +59,7 @@ struct AcquireJob {
   double video_rate_hz = 30;
   Intrinsics intrinsics;
   std::optional<Rigid3> start;      // camera pose to start from
-  std::vector<double> known_mocap_time_s;  // per video row, from the sync box; empty: none
+  std::vector<double> known_mocap_time_s;  // per video row, from the sync box or frame_sync; empty: none
   OfflineAlignOptions align;
   double min_confidence = 0, min_inliers = 0;
   double ambiguous_fit_ratio = 0, ambiguous_apart_s = 0;

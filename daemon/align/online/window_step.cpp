@@ -131,9 +131,9 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
   for (int i = known + 1; i < n; ++i)
     job.predicted[static_cast<std::size_t>(i)] = lock_.locked() ? (mocap_frame_of(lock_.at(anchor + i)) - job.f0) / per_video
                                                                 : last_known + (i - known);
-  // With a sync box the warp is known: the window only cleans its detections.
-  if (const std::vector<double> synced = synced_mocap_time_s(anchor, n); !synced.empty()) {
-    for (int i = 0; i < n; ++i) job.predicted[static_cast<std::size_t>(i)] = (mocap_frame_of(synced[static_cast<std::size_t>(i)]) - job.f0) / per_video;
+  // With a sync box or frame_sync the warp is known: the window only cleans its detections.
+  if (const std::vector<double> given = known_mocap_time_s(anchor, n); !given.empty()) {
+    for (int i = 0; i < n; ++i) job.predicted[static_cast<std::size_t>(i)] = (mocap_frame_of(given[static_cast<std::size_t>(i)]) - job.f0) / per_video;
     job.known = true;
   }
   const int band = std::max(2, static_cast<int>(options_.band_s * rate));

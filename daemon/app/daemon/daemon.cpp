@@ -341,6 +341,14 @@ class DaemonImpl final : public Daemon {
       msg += line;
     }
     if (aligner_.sync_clock().seen()) msg += ", " + aligner_.sync_clock().describe();
+    if (config_.alignment.frame_sync) {
+      char line[160];
+      std::snprintf(line, sizeof line, ", frame-synchronised: video frame i at the reference's start %+.3f s + i / %s Hz", config_.alignment.frame_sync_offset_s,
+                    format_hz(config_.alignment.video_rate_hz).c_str());
+      msg += aligner_.frame_synced() ? line : ", alignment.frame_sync waits for a reference performance (alignment.reference or load_reference)";
+      if (const std::int64_t outside = aligner_.frames_outside_reference(); outside > 0)
+        msg += ", " + std::to_string(outside) + " video frames fall outside the reference's time (video longer than the mocap, or alignment.frame_sync_offset_s wrong): they show its nearest end";
+    }
     if (marker_joints_.frames_filled() > 0)
       msg += ", mocap joints from Plug-in-Gait markers (" + std::to_string(marker_joints_.frames_filled()) + " frames)";
     if (aligner_.warp_lock().breaks() > 0) msg += ", warp lock broken " + std::to_string(aligner_.warp_lock().breaks()) + " times";
