@@ -311,7 +311,7 @@ def cmd_detect(a) -> int:
         print("mvalign-client detect: --out DIR is needed with a video file", file=sys.stderr)
         return 2
     try:
-        detector = make_detector(a.detector, video=True)
+        detector = make_detector(a.detector, video=True, persons=a.persons)
         if a.video is not None:
             summary = detect_file(a.video, a.out, detector, progress=not a.quiet)
         else:
@@ -445,6 +445,8 @@ def main(argv=None) -> int:
     p.add_argument("--idle-exit", type=float, metavar="S", help="live: stop after S seconds without frames")
     p.add_argument("--frames", type=int, help="live: stop after this many frames")
     p.add_argument("--detector", default="mediapipe", help="the detector (mediapipe)")
+    p.add_argument("--persons", type=int, default=1, help="live: up to this many people, each with an id kept while seen "
+                   "(MediaPipe's Pose per person, on a crop around them); a file's CSV keeps the first")
     p.add_argument("--led-region", metavar="X,Y,W,H", help="live: the sync box's LED in the picture (full-size px); its brightness "
                    "goes with each frame, for mvalignd to read the box's frame code (sync.camera_offset=auto)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

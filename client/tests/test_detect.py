@@ -208,3 +208,91 @@ def test_live_through_capture(tmp_path):
     assert np.allclose(np.diff(t), 1 / 60, atol=1e-4)
     assert sum(len(f.person_ids) for f in frames) >= 95
     assert frames[0].image_size[1] == 1920
+
+
+class BlobPose:
+    """A one-person model for the tracking logic: the largest white blob of the image given is its
+    person, 33 landmarks on the blob's box (corners, edge midpoints, centre)."""
+
+    def __init__(self, video):
+        self.calls = 0
+
+    def __call__(self, rgb):
+        import cv2
+        self.calls += 1
+        n, _, stats, _ = cv2.connectedComponentsWithStats((rgb[:, :, 0] == 255).astype(np.uint8))
+        if n < 2:
+            return None
+        x, y, w, h, _ = stats[1 + np.argmax(stats[1:, cv2.CC_STAT_AREA])]
+        xs, ys = [x, x + w / 2, x + w], [y, y + h / 2, y + h]
+        corners = [(u, v) for u in xs for v in ys]
+        pts = [(u / rgb.shape[1], v / rgb.shape[0], 1.0) for u, v in (corners * 4)[:33]]
+        return np.array(pts, np.float32)
+
+
+def blobs(frame, people, size=(1280, 720)):
+    """An image with a white 80 x 240 px 'person' at each x, y [px] of `people`."""
+    image = np.full((size[1], size[0], 3), 40, np.uint8)
+    for x, y in people:
+        image[int(y):int(y) + 240, int(x):int(x) + 80] = 255
+    return image
+
+
+def test_multi_person_tracks_keep_their_ids_as_people_move_leave_and_come():
+    from mvalign.detect.multi_person import MultiPersonPose
+    d = MultiPersonPose(BlobPose, max_persons=3, discover_every=5)
+    centre_x = lambda persons: [float(np.mean(p[p[:, 2] > 0, 0])) for p in persons]
+    seen = []
+    for f in range(60):
+        people = [(100 + 4 * f, 200)]                  # walks right
+        if f < 40:
+            people.append((900 - 3 * f, 300))          # walks left, gone from frame 40 on
+        if f >= 45:
+            people.append((500, 100))                  # comes in at frame 45
+        persons = d.detect(blobs(f, people))
+        seen.append(dict(zip(d.person_ids, centre_x(persons))))
+    near = lambda x: pytest.approx(x, abs=10)  # the joints' mean lies within the 80 px wide blob
+    assert list(seen[0]) == [0, 1] and seen[0][0] == near(140) and seen[0][1] == near(940)
+    for f in range(40):
+        assert seen[f][0] == near(140 + 4 * f) and seen[f][1] == near(940 - 3 * f), f"frame {f}: {seen[f]}"
+    assert all(set(s) == {0} for s in seen[40:45]), "the one who left is gone; the other keeps id 0"
+    assert set(seen[50]) == {0, 2} and seen[50][2] == near(540), "a newcomer is found at the next look and gets a new id"
+    with pytest.raises(ValueError):
+        MultiPersonPose(BlobPose, max_persons=0)
+
+
+def test_multi_person_finds_two_real_people_side_by_side():
+    """Pose2Sim's cameras 4 and 1 side by side (two people in one 2176 x 1920 picture): both found in
+    every frame, each keeping its id, their joints where MediaPipe puts them on each camera alone."""
+    mediapipe_or_skip()
+    if not POSE2SIM.exists():
+        pytest.skip(f"real data not found: {POSE2SIM}")
+    import cv2
+    from mvalign.detect.detectors import make_detector
+    left, right = (cv2.VideoCapture(str(POSE2SIM / "videos" / f"{c}.mp4")) for c in ("cam04", "cam01"))
+    multi, alone = make_detector(persons=3), (make_detector(), make_detector())
+    frames, found, ids_by_side, px = 0, [], {0: set(), 1: set()}, {0: [], 1: []}
+    while frames < 60:
+        ok_l, l = left.read()
+        ok_r, r = right.read()
+        if not (ok_l and ok_r):
+            break
+        frames += 1
+        persons = multi.detect(np.hstack([l, r]))
+        found.append(len(persons))
+        singles = [d.detect(img) for d, img in zip(alone, (l, r))]
+        for p, pid in zip(persons, multi.person_ids):
+            side = int(np.median(p[p[:, 2] > 0, 0]) >= l.shape[1])
+            ids_by_side[side].add(pid)
+            if singles[side]:
+                ref = singles[side][0].copy()
+                ref[:, 0] += side * l.shape[1]
+                both = (p[:, 2] > 0) & (ref[:, 2] > 0)
+                px[side].append(float(np.median(np.linalg.norm(p[both, :2] - ref[both, :2], axis=1))))
+    multi.close()
+    medians = [float(np.median(px[s])) for s in (0, 1)]
+    print(f"two people side by side: {sum(n == 2 for n in found)}/{frames} frames with both, ids {ids_by_side}, "
+          f"a median {medians[0]:.1f} / {medians[1]:.1f} px from MediaPipe on each camera alone")
+    assert frames == 60 and all(n == 2 for n in found)
+    assert ids_by_side == {0: {0}, 1: {1}} or ids_by_side == {0: {1}, 1: {0}}, ids_by_side
+    assert max(medians) < 10

@@ -19,14 +19,17 @@ from mvalign.messages import KeypointFrame, Status, VideoFrame
 from mvalign.publisher import Publisher
 
 
-def keypoint_frame(frame: VideoFrame, persons: list, detector: str, led_level: float = -1.0) -> KeypointFrame:
-    """The detections of one frame, in the frame's full-size pixels (a downscaled preview is scaled back)."""
+def keypoint_frame(frame: VideoFrame, persons: list, detector: str, led_level: float = -1.0,
+                   person_ids: Optional[list] = None) -> KeypointFrame:
+    """The detections of one frame, in the frame's full-size pixels (a downscaled preview is scaled
+    back); `person_ids` the detector's ids of the persons (default 0, 1, ...)."""
     w, h = frame.full_size if frame.full_size[0] else (frame.width, frame.height)
     scale = np.array([w / frame.width, h / frame.height, 1.0], np.float32)
     kp = np.stack([p * scale for p in persons]) if persons else np.zeros((0, 14, 3), np.float32)
     t = frame.exposure_start_t_ns if frame.exposure_start_t_ns is not None else frame.arrival_t_ns
     clock = frame.clock if frame.exposure_start_t_ns is not None or frame.arrival_clock == "unknown" else frame.arrival_clock
-    return KeypointFrame(frame.index, t, clock, detector, frame.camera_id, (w, h), list(range(len(kp))), kp, led_level)
+    ids = list(person_ids) if person_ids is not None and len(person_ids) == len(kp) else list(range(len(kp)))
+    return KeypointFrame(frame.index, t, clock, detector, frame.camera_id, (w, h), ids, kp, led_level)
 
 
 def run_live(subscribe: str, publish: str, detector: Detector, keep_all: bool = False, source: str = "detect0",
@@ -75,7 +78,7 @@ def run_live(subscribe: str, publish: str, detector: Detector, keep_all: bool = 
             persons = detector.detect(image)
             counts["detected_frames"] += bool(persons)
             level = led_level(image, led_region, frame.full_size) if led_region else -1.0
-            counts["published"] += pub.publish(keypoint_frame(frame, persons, detector.name, level))
+            counts["published"] += pub.publish(keypoint_frame(frame, persons, detector.name, level, getattr(detector, "person_ids", None)))
             if stopped or (max_frames and counts["published"] >= max_frames):
                 break
     return counts
