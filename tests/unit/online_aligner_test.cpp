@@ -26,6 +26,7 @@ struct OnlineRun {
   int relocalisations = 0, reacquisitions = 0, confirmed_losses = 0;
   bool warp_locked = false;  // at the end
   std::int64_t outside_reference = 0;  // frame_sync: video frames outside the reference's time
+  std::vector<std::string> choices;    // the acquisitions' choices (or why they waited), as Status said them
 };
 
 // Worker threads as the daemon runs them, in data time: a window step handed out comes back
@@ -92,6 +93,8 @@ OnlineRun run_online(const sim::SessionOptions& so, OnlineAlignOptions oo, Refer
     const auto* k = std::get_if<KeypointFrame>(&msg->payload);
     if (!k) continue;
     keep(online.feed_keypoints(*k));
+    if (run.choices.empty() ? !online.acquisition_choice().empty() : online.acquisition_choice() != run.choices.back())
+      run.choices.push_back(online.acquisition_choice());
     if (!workers) continue;
     const std::int64_t newest = online.newest_frame();
     for (bool progress = true; progress;) {  // as the daemon's loop: hand back what is done, hand out what is due
@@ -245,6 +248,7 @@ TEST(OnlineAligner, LateWorkersDelayResultsButDoNotChangeThem) {
 struct ApartRun {
   Errors errors;
   int confirmed_losses;
+  std::vector<std::string> choices;
 };
 ApartRun run_recorded_apart(sim::Pairing pairing) {
   sim::SessionOptions so;
@@ -260,7 +264,7 @@ ApartRun run_recorded_apart(sim::Pairing pairing) {
   // Where the residuals rise (another performer holds a pose differently, 61-67 s) and say
   // "lost", the alignment of the video since then confirms the warp: it is never replaced.
   EXPECT_EQ(run.reacquisitions, 0);
-  return {e, run.confirmed_losses};
+  return {e, run.confirmed_losses, run.choices};
 }
 
 TEST(OnlineAligner, FollowsAnotherTake) { EXPECT_LT(run_recorded_apart(sim::Pairing::kIntraSubject).errors.spatial_mean_px, 14.0); }
@@ -409,6 +413,11 @@ TEST(OnlineAligner, CountsTheFrameSynchronisedFramesBeyondTheReference) {
 TEST(OnlineAligner, WaitsForAFirstAlignmentThatFitsAnotherPerformer) {
   const ApartRun run = run_recorded_apart(sim::Pairing::kInterSubject);
   const Errors& e = run.errors;
+  ASSERT_FALSE(run.choices.empty());
+  for (const std::string& c : run.choices) std::printf("  %s\n", c.c_str());
+  EXPECT_TRUE(std::any_of(run.choices.begin(), run.choices.end(), [](const std::string& c) {
+    return c.find("waiting for more video: the camera fits") != std::string::npos && c.find("< alignment.min_inliers 50%") != std::string::npos;
+  })) << "Status says why it waits";
   EXPECT_GE(run.confirmed_losses, 1) << "the residuals rise at 61 s";
   EXPECT_LT(e.spatial_mean_px, 18.0) << "offline: 14.5 px; taking the first 20 s: 28.1 px";
   EXPECT_LT(e.temporal_median_ms, 50.0) << "taking the first 20 s: 72 ms";

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 
 #include "align/online/keypoint_rows.hpp"
 #include "align/online/online_aligner.hpp"
@@ -168,10 +169,21 @@ AcquireSolution OnlineAligner::solve_acquire(const AcquireJob& job) {
     out.choice = seconds + "ambiguous, waiting for more video: " + choice_of(*rec, job.ambiguous_apart_s);
     return out;
   }
+  char why[160];
   // A head-height offset of low confidence may be a wrong peak: wait for more video.
-  if (!job.accept_any && rec->global.confidence < job.min_confidence && rec->start.rfind("head-height", 0) == 0) return out;
+  if (!job.accept_any && rec->global.confidence < job.min_confidence && rec->start.rfind("head-height", 0) == 0) {
+    std::snprintf(why, sizeof why, "; waiting for more video: head-height confidence %.2f < alignment.min_confidence %.2f", rec->global.confidence,
+                  job.min_confidence);
+    out.choice += why;
+    return out;
+  }
   // A camera that fits few joints: the warp is wrong somewhere (too little video to tell).
-  if (!job.accept_any && rec->camera.inlier_fraction < job.min_inliers) return out;
+  if (!job.accept_any && rec->camera.inlier_fraction < job.min_inliers) {
+    std::snprintf(why, sizeof why, "; waiting for more video: the camera fits %.0f%% of the joints < alignment.min_inliers %.0f%%",
+                  100 * rec->camera.inlier_fraction, 100 * job.min_inliers);
+    out.choice += why;
+    return out;
+  }
   out.record = std::move(*rec);
   return out;
 }
