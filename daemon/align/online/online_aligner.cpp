@@ -119,9 +119,9 @@ std::int64_t OnlineAligner::frames_outside_reference() const {
   const double rate = options_.video_rate_hz, offset_s = options_.frame_sync_offset_s;
   const double span_s = (mocap().frame_count - 1) / mocap().rate_hz;
   // Frame i is inside when 0 <= offset_s + i / rate <= span_s.
-  const auto lo = std::max(ledger_.first(), static_cast<std::int64_t>(std::ceil(-offset_s * rate - 1e-6)));
+  const auto lo = std::max(stream_first_, static_cast<std::int64_t>(std::ceil(-offset_s * rate - 1e-6)));
   const auto hi = std::min(newest_frame(), static_cast<std::int64_t>(std::floor((span_s - offset_s) * rate + 1e-6)));
-  return video_.frame_count() - std::max<std::int64_t>(0, hi - lo + 1);
+  return newest_frame() - stream_first_ + 1 - std::max<std::int64_t>(0, hi - lo + 1);
 }
 
 void OnlineAligner::start_epoch() {
@@ -163,6 +163,7 @@ std::vector<AlignmentResult> OnlineAligner::feed_keypoints(const KeypointFrame& 
   const std::int64_t index = frame.video_frame_index;
   sync_.feed_video(index, frame.capture_t_ns, frame.clock, frame.led_level);
   if (video_.frame_count() == 0) {
+    stream_first_ = index;
     ledger_.start(index);
     announced_until_ = index;
     windows_.start_at(index);

@@ -184,8 +184,8 @@ class OnlineAligner {
   // The warp is given (a sync box, or frame_sync against a reference): only the camera is fitted.
   bool timing_known() const { return synced() || frame_synced(); }
   bool frame_synced() const { return options_.frame_sync && mocap_.fixed(); }
-  // frame_sync: video frames so far whose mocap time lies outside the reference (a video longer
-  // than the mocap, or a wrong offset); their results project the reference's nearest end.
+  // frame_sync: video frames since the stream began whose mocap time lies outside the reference
+  // (a video longer than the mocap, or a wrong offset); their results project its nearest end.
   std::int64_t frames_outside_reference() const;
   const SyncClock& sync_clock() const { return sync_; }
   // The warp follows a line fitted to the window steps' estimates (live mocap only).
@@ -290,6 +290,7 @@ class OnlineAligner {
   int reacquisitions_ = 0, confirmed_losses_ = 0;
   std::string acquisition_choice_;
   bool second_look_ = false;  // the loss being handled had its first look, which kept the warp
+  std::int64_t stream_first_ = 0;  // the first video frame since the start (or a restart) of the stream
   LossMonitor loss_;                       // the published frames' residuals: is the warp lost?
   CommitLedger ledger_;                    // the warp per video frame; committed and published frames
   double confidence_ = 0;
