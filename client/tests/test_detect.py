@@ -212,14 +212,19 @@ def test_live_through_capture(tmp_path):
 
 class BlobPose:
     """A one-person model for the tracking logic: the largest white blob of the image given is its
-    person, 33 landmarks on the blob's box (corners, edge midpoints, centre)."""
+    person, 33 landmarks on the blob's box (corners, edge midpoints, centre). Every one made is
+    listed in `made`, to see which were closed."""
+    made = []
 
     def __init__(self, video):
-        self.calls = 0
+        self.video, self.closed = video, False
+        BlobPose.made.append(self)
+
+    def close(self):
+        self.closed = True
 
     def __call__(self, rgb):
         import cv2
-        self.calls += 1
         n, _, stats, _ = cv2.connectedComponentsWithStats((rgb[:, :, 0] == 255).astype(np.uint8))
         if n < 2:
             return None
@@ -230,7 +235,7 @@ class BlobPose:
         return np.array(pts, np.float32)
 
 
-def blobs(frame, people, size=(1280, 720)):
+def blobs(people, size=(1280, 720)):
     """An image with a white 80 x 240 px 'person' at each x, y [px] of `people`."""
     image = np.full((size[1], size[0], 3), 40, np.uint8)
     for x, y in people:
@@ -240,6 +245,7 @@ def blobs(frame, people, size=(1280, 720)):
 
 def test_multi_person_tracks_keep_their_ids_as_people_move_leave_and_come():
     from mvalign.detect.multi_person import MultiPersonPose
+    BlobPose.made = []
     d = MultiPersonPose(BlobPose, max_persons=3, discover_every=5)
     centre_x = lambda persons: [float(np.mean(p[p[:, 2] > 0, 0])) for p in persons]
     seen = []
@@ -249,7 +255,7 @@ def test_multi_person_tracks_keep_their_ids_as_people_move_leave_and_come():
             people.append((900 - 3 * f, 300))          # walks left, gone from frame 40 on
         if f >= 45:
             people.append((500, 100))                  # comes in at frame 45
-        persons = d.detect(blobs(f, people))
+        persons = d.detect(blobs(people))
         seen.append(dict(zip(d.person_ids, centre_x(persons))))
     near = lambda x: pytest.approx(x, abs=10)  # the joints' mean lies within the 80 px wide blob
     assert list(seen[0]) == [0, 1] and seen[0][0] == near(140) and seen[0][1] == near(940)
@@ -257,6 +263,11 @@ def test_multi_person_tracks_keep_their_ids_as_people_move_leave_and_come():
         assert seen[f][0] == near(140 + 4 * f) and seen[f][1] == near(940 - 3 * f), f"frame {f}: {seen[f]}"
     assert all(set(s) == {0} for s in seen[40:45]), "the one who left is gone; the other keeps id 0"
     assert set(seen[50]) == {0, 2} and seen[50][2] == near(540), "a newcomer is found at the next look and gets a new id"
+    finder, *tracking = BlobPose.made
+    assert not finder.video and [m.video for m in tracking] == [True] * 3, "one finder, a tracking model per person found"
+    assert [m.closed for m in tracking] == [False, True, False], "the leaver's model closed when its track ended"
+    d.close()
+    assert all(m.closed for m in BlobPose.made)
     with pytest.raises(ValueError):
         MultiPersonPose(BlobPose, max_persons=0)
 

@@ -2,14 +2,15 @@
 one person; its PoseLandmarker that sees several needs a model downloaded at run time. Here each
 person is a track with a Pose of its own, run on a crop around where that person was, and now and
 then one more Pose looks for a person not yet tracked in the picture (whole, and in squares of its
-height along a wide one) with the tracked ones painted out. A track keeps its id while its person is seen, and ends when its Pose loses them.
+height along a wide one) with the tracked ones painted out. A track keeps its id while its person
+is seen, and ends (its Pose closed) when its Pose loses them.
 
 The model is a factory `make_pose(video) -> callable(rgb) -> (33, 3) landmarks or None`, x and y
 normalised to the image given, so that tests and other one-person models plug in."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable, List, Optional
 
 import numpy as np
@@ -62,7 +63,7 @@ class Track:
     pose: PoseModel
     crop: Box                # where its Pose looks [px of the full image]
     box: Box                 # where its person was last seen
-    points: np.ndarray = field(default=None)  # (33, 3) [px], visibility
+    points: Optional[np.ndarray] = None  # (33, 3) [px], visibility
 
 
 class MultiPersonPose:
@@ -90,7 +91,13 @@ class MultiPersonPose:
     def detect(self, image_bgr: np.ndarray) -> List[np.ndarray]:
         h, w = image_bgr.shape[:2]
         rgb = np.ascontiguousarray(image_bgr[:, :, ::-1])
-        self._tracks = [t for t in self._tracks if self._follow(t, rgb, w, h)]
+        followed = []
+        for t in self._tracks:
+            if self._follow(t, rgb, w, h):
+                followed.append(t)
+            else:
+                close_model(t.pose)  # each Pose holds a MediaPipe graph
+        self._tracks = followed
         if len(self._tracks) < self._max_persons and (self._frame % self._discover_every == 0 or not self._tracks):
             self._discover(rgb, w, h)
         self._frame += 1
@@ -114,8 +121,7 @@ class MultiPersonPose:
         masked = rgb.copy()
         fill = np.median(rgb.reshape(-1, 3), axis=0).astype(rgb.dtype)
         for t in self._tracks:
-            b = t.box.grown(0.1, w, h, min_side=1)
-            masked[int(b.y0):int(np.ceil(b.y1)), int(b.x0):int(np.ceil(b.x1))] = fill
+            paint_out(masked, t.box, fill)
         # The model scales its input to a small square: in a wide picture of several people each is
         # small, so it also looks in squares of the picture's height, half overlapping.
         windows = search_windows(w, h)
@@ -129,13 +135,24 @@ class MultiPersonPose:
                 return
             self._tracks.append(Track(self._next_id, self._make_pose(True), box.grown(self._margin, w, h), box, points))
             self._next_id += 1
-            b = box.grown(0.1, w, h, min_side=1)
-            masked[int(b.y0):int(np.ceil(b.y1)), int(b.x0):int(np.ceil(b.x1))] = fill
+            paint_out(masked, box, fill)
 
     def close(self) -> None:
         for p in [self._finder, *(t.pose for t in self._tracks)]:
-            if hasattr(p, "close"):
-                p.close()
+            close_model(p)
+        self._tracks = []
+
+
+def close_model(pose: PoseModel) -> None:
+    if hasattr(pose, "close"):
+        pose.close()
+
+
+def paint_out(rgb: np.ndarray, box: Box, fill: np.ndarray) -> None:
+    """A tracked person's box, a tenth larger each side, filled with `fill` (in place)."""
+    h, w = rgb.shape[:2]
+    b = box.grown(0.1, w, h, min_side=1)
+    rgb[int(b.y0):int(np.ceil(b.y1)), int(b.x0):int(np.ceil(b.x1))] = fill
 
 
 def search_windows(w: int, h: int) -> List[Box]:
