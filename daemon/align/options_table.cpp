@@ -117,6 +117,7 @@ void bind_online_options(SettingsTable* t, OnlineAlignOptions* o) {
   t->add(a + ".min_inliers", &o->min_inliers, "... and one whose camera fits a smaller share of the joints within a quarter of the clamp");
   t->add(a + ".ambiguous_fit_ratio", &o->ambiguous_fit_ratio, "a runner-up start fitting within this ratio of the best at another place: wait for more video");
   t->add(a + ".ambiguous_apart_s", &o->ambiguous_apart_s, "... another place: this far away in mocap time", "s");
+  t->add(a + ".newest_fit_ratio", &o->newest_fit_ratio, "a first alignment whose newest 5 s fit this much worse than all of it waits for more video");
   t->add(a + ".acquire_rival_screen_ratio", &o->acquire_rival_screen_ratio, "the first alignment's best start at another place runs if it screens within this ratio (0: as offline)");
   t->add(a + ".acquire_retry_s", &o->acquire_retry_s, "how often a waiting first alignment tries again", "s of video");
   t->add(a + ".announce_acquiring", &o->announce_acquiring, "until the first alignment, each frame lag_frames old gets an 'acquiring' result");
@@ -141,6 +142,7 @@ void bind_online_options(SettingsTable* t, OnlineAlignOptions* o) {
   t->add(a + ".reacquire_before_s", &o->reacquire_before_s, "... on that video and up to this much before the loss", "s");
   t->add(a + ".reacquire_reach_s", &o->reacquire_reach_s, "... in the mocap within this of where the warp in use put that video", "s");
   t->add(a + ".reacquire_again_s", &o->reacquire_again_s, "if that kept the warp: the video since the loss alone, this long, against all the mocap", "s");
+  t->add(a + ".reacquire_span_s", &o->reacquire_span_s, "... and the newest video through the loss, up to this long: the one that fits since the loss better (0: off)", "s");
   t->add(a + ".reacquire_agree_s", &o->reacquire_agree_s, "a reacquired warp within this of the warp in use confirms it", "s");
   t->add(a + ".reacquire_better", &o->reacquire_better, "... else its fit must be below this share of the warp in use's to replace it");
   t->add(a + ".mocap_keep_s", &o->mocap_keep_s, "live mocap kept in memory", "s");

@@ -10,7 +10,9 @@
 
 #include <filesystem>
 
+#include "align/online/keypoint_rows.hpp"
 #include "align/online/online_aligner.hpp"
+#include "align/pipeline/warp_tools.hpp"
 #include "formats/load.hpp"
 #include "io/wire/envelope_codec.hpp"
 #include "sim/session/session.hpp"
@@ -463,7 +465,9 @@ TEST(OnlineAligner, MemoryStaysBoundedOnALongStream) {
   }
   EXPECT_GT(committed, 8000u);
   EXPECT_LE(max_mocap, static_cast<std::size_t>((30 + 10) * 100 + 1));
-  EXPECT_LE(max_rows, static_cast<std::size_t>((10 + 10) * 30 + 300 + oo.lag_frames + 1));
+  // Video rows: a window and a camera refresh's history, or a second look's span after a loss, behind the committed frame.
+  const double keep_s = std::max(oo.window_s + oo.camera_history_s, oo.reacquire_span_s);
+  EXPECT_LE(max_rows, static_cast<std::size_t>(keep_s * 30 + 300 + oo.lag_frames + 1));
 }
 
 // The video jumps back: after frame 1500 it shows what it showed 10 s earlier (an edit, or a
@@ -502,6 +506,78 @@ TEST(OnlineAligner, AcquiresAgainWhenLost) {
   ASSERT_GT(late.size(), 300u);
   std::sort(late.begin(), late.end());
   EXPECT_LT(late[late.size() / 2], 0.05) << "[s]";
+}
+
+// A first alignment whose newest seconds fit far worse than the rest waits for the video after
+// them: there the warp's open end is a guess, and tracking would go on from it. The session: a
+// form done once more in the video by another take (seed 2), the reference a file. Its attempt
+// at 45 s held its last 8 s about 5 s behind (53 px there against 14 px over all); taken, the
+// windows tracked from there, 19 s at a wrong place.
+TEST(OnlineAligner, AFirstAlignmentWhoseNewestSecondsDoNotFitWaits) {
+  sim::SessionOptions so;
+  so.mocap.duration_s = 90;
+  so.pairing = sim::Pairing::kIntraSubject;
+  so.mistake = sim::Mistake::kRepeat;
+  so.mistake_by_video = true;
+  so.seed = so.mocap.seed = 2;
+  const OnlineRun run = run_online(so, {}, Reference::kFromFile);
+  const auto waited = std::find_if(run.choices.begin(), run.choices.end(), [](const std::string& c) { return c.find("its newest 5 s fit") != std::string::npos; });
+  ASSERT_NE(waited, run.choices.end()) << "an attempt waits on its newest seconds";
+  std::printf("  %s\n  then: %s\n", waited->c_str(), std::next(waited) != run.choices.end() ? std::next(waited)->c_str() : "");
+  // The longest run of committed frames more than 0.5 s from the true warp.
+  double longest_s = 0, run_s = 0;
+  for (const AlignmentResult& r : run.results) {
+    const bool wrong = std::abs(r.mocap_time_s - run.session.true_mocap_time_s[static_cast<std::size_t>(r.video_frame_index)]) > 0.5;
+    run_s = wrong ? run_s + 1 / so.clock.rate_hz : 0;
+    longest_s = std::max(longest_s, run_s);
+  }
+  const Errors e = errors(run);
+  std::printf("  form done twice in the video, seed 2: spatial mean %.2f px, temporal median %.1f ms, longest wrong %.1f s\n", e.spatial_mean_px,
+              e.temporal_median_ms, longest_s);
+  EXPECT_LT(longest_s, 10.0);
+  EXPECT_LT(e.spatial_mean_px, 15.0);
+}
+
+// A second look after a loss, on a routine performed twice by another performer: the video
+// since the loss alone (20 s) may fit the other repetition; the newest 60 s through the loss
+// outlast one repetition (about 64 s here) and fit only the right place. The look takes the one
+// of the two that fits the video since the loss better.
+TEST(OnlineAligner, ASecondLookTakesTheSpanThatOutlastsARepeatedRoutine) {
+  sim::SessionOptions so;
+  so.mocap.duration_s = 60;
+  so.mocap.repetitions = 2;
+  so.pairing = sim::Pairing::kInterSubject;
+  const sim::Session s = *sim::synthesize_session(so);
+  const OnlineAlignOptions oo;
+  const int rate = static_cast<int>(so.clock.rate_hz), first = 20 * rate, rows = 60 * rate;
+  AcquireJob job;
+  job.again = job.accept_any = true;  // as a reacquisition
+  job.mocap = s.mocap.mocap;
+  job.video = rows_of(s.seen.detected, first, rows);
+  job.video_rate_hz = so.clock.rate_hz;
+  job.intrinsics = s.rig.nominal.intrinsics;
+  job.align = oo.acquire;
+  job.ambiguous_fit_ratio = oo.ambiguous_fit_ratio;
+  job.ambiguous_apart_s = oo.ambiguous_apart_s;
+  auto median_error_s = [&](const AcquireSolution& a, int row0) {
+    std::vector<double> e;
+    for (std::size_t i = 0; i < a.record->frames.size(); ++i)
+      e.push_back(std::abs(a.record->frames[i].mocap_time_s - s.true_mocap_time_s[static_cast<std::size_t>(first + row0) + i]));
+    return median_of(e);
+  };
+  // The video since the loss alone.
+  AcquireJob tail = job;
+  tail.video = rows_of(job.video, 40 * rate, 20 * rate);
+  const AcquireSolution alone = OnlineAligner::solve_acquire(tail);
+  ASSERT_TRUE(alone.record) << alone.choice;
+  job.tail_row = 40 * rate;
+  const AcquireSolution look = OnlineAligner::solve_acquire(job);
+  ASSERT_TRUE(look.record) << look.choice;
+  const double alone_s = median_error_s(alone, 40 * rate), look_s = median_error_s(look, look.first_row);
+  std::printf("  second look: the last 20 s alone %.2f s off, the look (%s) %.3f s off: %s\n", alone_s,
+              look.first_row == 0 ? "the 60 s span" : "the 20 s alone", look_s, look.choice.c_str());
+  EXPECT_LT(look_s, 0.1);
+  EXPECT_LE(look_s, alone_s + 1e-9);
 }
 
 TEST(OnlineAligner, AnInputShorterThanTheAcquisitionIsAlignedAtItsEnd) {

@@ -58,6 +58,57 @@ std::string choice_of(const AlignmentRecord& rec, double min_apart_s) {
   return s;
 }
 
+// How well a camera and a warp fit a stretch of video: the median over frames of the mean joint
+// distance from detection to projection after the frame's median offset, clamped (step 6's
+// offset, the camera's robust cost) [px].
+double stretch_fit_px(const AcquireJob& job, const CameraCalibration& cam, const std::vector<double>& mocap_time_s, double min_confidence,
+                      double clamp_px) {
+  std::vector<double> per_frame;
+  for (int i = 0; i < job.video.frame_count(); ++i) {
+    const double t = mocap_time_s[static_cast<std::size_t>(i)];
+    if (!std::isfinite(t)) continue;
+    const Projected p = project_at(job.mocap, cam, (t - job.mocap.start_time_s) * job.mocap.rate_hz, job.mocap.frame_count);
+    const FrameFit fit = frame_fit(usable_detections(job.video, i, min_confidence), p, clamp_px);
+    if (fit.joints >= 3) per_frame.push_back(fit.cost_px / fit.joints);
+  }
+  return per_frame.empty() ? 1e9 : median_of(per_frame);
+}
+
+// Rows [first_row, end) of the job's video aligned alone (the whole of it from row 0).
+Result<AlignmentRecord> align_rows(const AcquireJob& job, int first_row) {
+  const int n = job.video.frame_count() - first_row;
+  const KeypointSequence video = first_row == 0 ? job.video : rows_of(job.video, first_row, n);
+  std::vector<double> known;
+  if (!job.known_mocap_time_s.empty()) known.assign(job.known_mocap_time_s.begin() + first_row, job.known_mocap_time_s.end());
+  const AlignInput in{&job.mocap, &video, job.video_rate_hz, job.intrinsics, job.start, known.empty() ? nullptr : &known};
+  return align_offline(in, job.align);
+}
+
+// A second look's two alignments, each with its own camera, on the video since the loss (the
+// job's rows from tail_row): whether the tail's own fits them better than the whole span's.
+bool tail_fits_better(const AcquireJob& job, const AlignmentRecord& whole, const AlignmentRecord& tail) {
+  const auto rows = static_cast<std::size_t>(job.video.frame_count()), from = static_cast<std::size_t>(job.tail_row);
+  std::vector<double> by_whole(rows, NAN), by_tail(rows, NAN);
+  for (std::size_t i = from; i < rows; ++i) {
+    by_whole[i] = whole.frames[i].mocap_time_s;
+    by_tail[i] = tail.frames[i - from].mocap_time_s;
+  }
+  const double min_confidence = job.align.min_detection_confidence, clamp_px = job.align.camera.clamp_px;
+  return stretch_fit_px(job, tail.camera.camera, by_tail, min_confidence, clamp_px) <
+         stretch_fit_px(job, whole.camera.camera, by_whole, min_confidence, clamp_px);
+}
+
+// An alignment's fit over its newest `rows` rows, and over all [px].
+std::pair<double, double> newest_fit(const AcquireJob& job, const AlignmentRecord& rec, double rows) {
+  std::vector<double> all(rec.frames.size(), NAN), newest(rec.frames.size(), NAN);
+  for (std::size_t i = 0; i < rec.frames.size(); ++i) {
+    all[i] = rec.frames[i].mocap_time_s;
+    if (static_cast<double>(i) >= static_cast<double>(rec.frames.size()) - rows) newest[i] = all[i];
+  }
+  const double min_confidence = job.align.min_detection_confidence, clamp_px = job.align.camera.clamp_px;
+  return {stretch_fit_px(job, rec.camera.camera, newest, min_confidence, clamp_px), stretch_fit_px(job, rec.camera.camera, all, min_confidence, clamp_px)};
+}
+
 }  // namespace
 
 void OnlineAligner::schedule_acquire() {
@@ -72,12 +123,13 @@ void OnlineAligner::schedule_acquire() {
 }
 
 AcquireJob OnlineAligner::acquire_job(std::int64_t at, std::int64_t first, KeypointSequence video, MocapSequence mocap,
-                                      bool again, bool accept_any) const {
+                                      bool again, bool accept_any, bool first_look) const {
   AcquireJob job;
   job.epoch = epoch_;
   job.at = at;
   job.first = first;
   job.again = again;
+  job.first_look = first_look;
   job.accept_any = accept_any;
   job.mocap = std::move(mocap);
   job.video = std::move(video);
@@ -86,9 +138,11 @@ AcquireJob OnlineAligner::acquire_job(std::int64_t at, std::int64_t first, Keypo
   if (camera_.camera()) job.start = camera_.camera()->camera.cam_from_world;
   job.known_mocap_time_s = known_mocap_time_s(first, job.video.frame_count());
   job.align = options_.acquire;
-  // Again after a loss the camera is known and windows wait for the answer: the best screened
-  // start only (each finalist is a whole alignment; an hour at 20 x fell 6 s behind with two).
-  if (again) job.align.max_finalists = 1;
+  // A first look after a loss, near the warp in use with the camera known, while windows wait
+  // for the answer: the best screened start only (each finalist is a whole alignment; an hour
+  // at 20 x fell 6 s behind with two). A second look, rarer and against all the mocap, weighs
+  // them as offline (one finalist put a whole repeated routine's 60 s on the wrong repetition).
+  if (again && first_look) job.align.max_finalists = 1;
   // The first alignment weighs two places on their final fits (offline_aligner.hpp says why
   // these are not the offline defaults).
   if (!again && options_.acquire_rival_screen_ratio > 0) {
@@ -101,6 +155,7 @@ AcquireJob OnlineAligner::acquire_job(std::int64_t at, std::int64_t first, Keypo
   job.min_inliers = options_.min_inliers;
   job.ambiguous_fit_ratio = options_.ambiguous_fit_ratio;
   job.ambiguous_apart_s = options_.ambiguous_apart_s;
+  job.newest_fit_ratio = options_.newest_fit_ratio;
   return job;
 }
 
@@ -114,15 +169,18 @@ void OnlineAligner::maybe_reacquire() {
   const std::int64_t at = reacquire_at();
   if (newest_frame() < at || next_step() <= at) return;
   const bool first_look = first_look_due();
-  const std::int64_t before = first_look ? static_cast<std::int64_t>(options_.reacquire_before_s * options_.video_rate_hz) : 0;
-  const int rows = static_cast<int>(at - std::max(ledger_.first(), *loss_.lost_since() - before) + 1);
+  const std::int64_t since = std::max(ledger_.first(), *loss_.lost_since());
+  // The first look: the video since the loss and some before it; the second: the newest span.
+  const std::int64_t from = first_look ? since - static_cast<std::int64_t>(options_.reacquire_before_s * options_.video_rate_hz)
+                                       : std::min(since, at + 1 - static_cast<std::int64_t>(options_.reacquire_span_s * options_.video_rate_hz));
+  const int rows = static_cast<int>(at - std::max(ledger_.first(), from) + 1);
   start_epoch();  // what is in flight belongs to the warp that was lost
   windows_.start_at(at);
   const int first = row_of(at) - rows + 1;
   AcquireJob job = acquire_job(at, ledger_.first() + first, rows_of(video_, first, rows),
-                               reacquire_mocap(ledger_.first() + first, at, first_look), true, true);
+                               reacquire_mocap(ledger_.first() + first, at, first_look), true, true, first_look);
   job.lost_since = *loss_.lost_since();
-  job.first_look = first_look;
+  if (!first_look) job.tail_row = static_cast<int>(since - job.first);
   acquisitions_.push(std::move(job));
 }
 
@@ -155,14 +213,20 @@ std::optional<AcquireJob> OnlineAligner::prepare_acquire() {
 
 AcquireSolution OnlineAligner::solve_acquire(const AcquireJob& job) {
   AcquireSolution out{job.epoch, job.at, std::nullopt};
-  const AlignInput in{&job.mocap, &job.video, job.video_rate_hz, job.intrinsics, job.start,
-                      job.known_mocap_time_s.empty() ? nullptr : &job.known_mocap_time_s};
-  Result<AlignmentRecord> rec = align_offline(in, job.align);
+  Result<AlignmentRecord> rec = align_rows(job, 0);
+  // A second look: the video since the loss alone where that fits it better than the span.
+  if (job.tail_row > 0 && job.tail_row < job.video.frame_count()) {
+    Result<AlignmentRecord> tail = align_rows(job, job.tail_row);
+    if (tail && (!rec || tail_fits_better(job, *rec, *tail))) {
+      rec = std::move(tail);
+      out.first_row = job.tail_row;
+    }
+  }
   if (!rec) {
     out.choice = "failed: " + rec.status().message();
     return out;
   }
-  const std::string seconds = std::to_string(job.video.frame_count() / static_cast<int>(std::lround(job.video_rate_hz))) + " s of video: ";
+  const std::string seconds = std::to_string(static_cast<int>(rec->frames.size()) / static_cast<int>(std::lround(job.video_rate_hz))) + " s of video: ";
   out.choice = seconds + choice_of(*rec, job.ambiguous_apart_s);
   // Two places that fit about as well: wait for the video that tells them apart.
   if (!job.accept_any && has_rival(*rec, job.ambiguous_fit_ratio, job.ambiguous_apart_s)) {
@@ -184,6 +248,16 @@ AcquireSolution OnlineAligner::solve_acquire(const AcquireJob& job) {
     out.choice += why;
     return out;
   }
+  // Its newest seconds fit far worse than the rest: the open end of the warp (where tracking
+  // goes on from) stalled or ran ahead, as the video it has is not enough to place them.
+  if (!job.accept_any) {
+    const auto [newest_px, all_px] = newest_fit(job, *rec, 5 * job.video_rate_hz);
+    if (newest_px > job.newest_fit_ratio * all_px) {
+      std::snprintf(why, sizeof why, "; waiting for more video: its newest 5 s fit %.1f px against %.1f px over all", newest_px, all_px);
+      out.choice += why;
+      return out;
+    }
+  }
   out.record = std::move(*rec);
   return out;
 }
@@ -191,7 +265,12 @@ AcquireSolution OnlineAligner::solve_acquire(const AcquireJob& job) {
 std::vector<AlignmentResult> OnlineAligner::apply_acquire(AcquireSolution solution) {
   std::optional<AcquireJob> taken = acquisitions_.take(solution, epoch_);
   if (!taken) return {};  // stale
-  const AcquireJob job = std::move(*taken);
+  AcquireJob job = std::move(*taken);
+  if (solution.first_row > 0) {  // the record holds the job's video from that row on
+    job.first += solution.first_row;
+    job.video = rows_of(job.video, solution.first_row, job.video.frame_count() - solution.first_row);
+    if (!job.known_mocap_time_s.empty()) job.known_mocap_time_s.erase(job.known_mocap_time_s.begin(), job.known_mocap_time_s.begin() + solution.first_row);
+  }
   acquisition_choice_ = (job.again ? "reacquisition, " : "first alignment, ") + solution.choice;
   if (!job.again && !solution.record) return {};  // still acquiring: the next attempt will tell
   const bool replaced = solution.record && install_acquisition(job, std::move(*solution.record));
@@ -201,26 +280,6 @@ std::vector<AlignmentResult> OnlineAligner::apply_acquire(AcquireSolution soluti
   if (second_look_) loss_.mark_lost(job.lost_since);
   return out;
 }
-
-namespace {
-
-// How well a camera and a warp fit a stretch of video: the median over frames of the mean joint
-// distance from detection to projection after the frame's median offset, clamped (step 6's
-// offset, the camera's robust cost) [px].
-double stretch_fit_px(const AcquireJob& job, const CameraCalibration& cam, const std::vector<double>& mocap_time_s, double min_confidence,
-                      double clamp_px) {
-  std::vector<double> per_frame;
-  for (int i = 0; i < job.video.frame_count(); ++i) {
-    const double t = mocap_time_s[static_cast<std::size_t>(i)];
-    if (!std::isfinite(t)) continue;
-    const Projected p = project_at(job.mocap, cam, (t - job.mocap.start_time_s) * job.mocap.rate_hz, job.mocap.frame_count);
-    const FrameFit fit = frame_fit(usable_detections(job.video, i, min_confidence), p, clamp_px);
-    if (fit.joints >= 3) per_frame.push_back(fit.cost_px / fit.joints);
-  }
-  return per_frame.empty() ? 1e9 : median_of(per_frame);
-}
-
-}  // namespace
 
 bool OnlineAligner::keeps_warp(const AcquireJob& job, const AlignmentRecord& rec) const {
   // Both over the frames since the loss that the warp in use has reached (before it, the two

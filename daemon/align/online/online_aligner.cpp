@@ -55,11 +55,12 @@ Status OnlineAlignOptions::check() const {
   if (!(refine_s >= 0)) return invalid_argument("alignment.refine_s must be >= 0");
   if (!(tempo_s > 0 && reacquire_agree_s >= 0 && reacquire_better > 0 && reacquire_better <= 1))
     return invalid_argument("alignment.tempo_s must be > 0, alignment.reacquire_agree_s >= 0, alignment.reacquire_better in (0, 1]");
-  if (!(ambiguous_fit_ratio >= 1 && ambiguous_apart_s > 0 && acquire_rival_screen_ratio >= 0))
-    return invalid_argument("alignment.ambiguous_fit_ratio must be >= 1, alignment.ambiguous_apart_s > 0 and alignment.acquire_rival_screen_ratio >= 0");
-  if (!(reacquire_s >= 2 && reacquire_before_s >= 0 && reacquire_reach_s > 0 && reacquire_again_s >= reacquire_s))
-    return invalid_argument("alignment.reacquire_s must be >= 2 s, alignment.reacquire_before_s >= 0, alignment.reacquire_reach_s > 0 and "
-                            "alignment.reacquire_again_s >= alignment.reacquire_s");
+  if (!(ambiguous_fit_ratio >= 1 && ambiguous_apart_s > 0 && acquire_rival_screen_ratio >= 0 && newest_fit_ratio >= 1))
+    return invalid_argument("alignment.ambiguous_fit_ratio must be >= 1, alignment.ambiguous_apart_s > 0, alignment.acquire_rival_screen_ratio >= 0 "
+                            "and alignment.newest_fit_ratio >= 1");
+  if (!(reacquire_s >= 2 && reacquire_before_s >= 0 && reacquire_reach_s > 0 && reacquire_again_s >= reacquire_s && reacquire_span_s >= 0))
+    return invalid_argument("alignment.reacquire_s must be >= 2 s, alignment.reacquire_before_s >= 0, alignment.reacquire_reach_s > 0, "
+                            "alignment.reacquire_again_s >= alignment.reacquire_s and alignment.reacquire_span_s >= 0");
   MVALIGN_RETURN_IF_ERROR(lock.check().with_context("alignment.lock"));
   if (!(lock_evidence_back_s >= 0 && lock_evidence_back_s < window_s)) return invalid_argument("alignment.lock_evidence_back_s must be in [0, alignment.window_s)");
   if (!(min_inliers >= 0 && min_inliers <= 1)) return invalid_argument("alignment.min_inliers must be in [0, 1]");
@@ -439,9 +440,10 @@ int OnlineAligner::arrived_mocap(std::int64_t index) const {
 }
 
 void OnlineAligner::trim() {
-  // Keep the rows a window needs behind the committed frame; drop older ones in chunks.
-  const std::int64_t keep_from = ledger_.committed_until() - static_cast<std::int64_t>(options_.window_s * options_.video_rate_hz) -
-                                 static_cast<std::int64_t>(options_.camera_history_s * options_.video_rate_hz);
+  // Keep the rows a window, a camera refresh and a second look after a loss need behind the
+  // committed frame; drop older ones in chunks.
+  const double keep_s = std::max(options_.window_s + options_.camera_history_s, options_.reacquire_span_s);
+  const std::int64_t keep_from = ledger_.committed_until() - static_cast<std::int64_t>(keep_s * options_.video_rate_hz);
   const std::int64_t excess = keep_from - ledger_.first();
   if (excess < 300) return;
   const auto n = static_cast<std::size_t>(excess);

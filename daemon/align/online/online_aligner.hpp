@@ -17,8 +17,8 @@
 //             moved: relocalise from scratch;
 //   lost      committed residuals far above their level after acquisition: acquire again
 //             `reacquire_s` later on the video through the loss, in the mocap near the warp in
-//             use; if that keeps the warp, on the video since the loss alone, `reacquire_again_s`
-//             later, in all the mocap.
+//             use; if that keeps the warp, `reacquire_again_s` later in all the mocap, on the
+//             video since the loss alone and on the newest `reacquire_span_s` through it.
 // Deterministic in data time: acquisitions, window and camera steps are data (AcquireJob,
 // WindowJob, CameraJob) that the caller may solve on worker threads and hand back whenever they
 // are done; that changes when results come out, never what they are (unless the caller commits
@@ -83,6 +83,10 @@ struct OnlineAlignOptions {
   // (up to 3 x acquire_s) rather than commit to one of them.
   double ambiguous_fit_ratio = 1.15;
   double ambiguous_apart_s = 2;
+  // A first alignment whose newest 5 s fit this much worse than all of it waits for more video
+  // (up to 3 x acquire_s): its warp's open end, where tracking goes on from, stalled or ran
+  // ahead (another take, 45 s of video: the last 8 s held 5 s behind, 53 px against 14 px).
+  double newest_fit_ratio = 2;
   // The first alignment's finalists: the best start at another place within this ratio of the
   // best screen (offline.rival_screen_ratio), and the best head-height peak at rate 1 too
   // (offline.best_peak_at_rate_1), so that two places are weighed on their final fits.
@@ -148,12 +152,16 @@ struct OnlineAlignOptions {
   // warp goes out for 6 s rather than 20: a warp running at the wrong tempo), against the mocap
   // within `reacquire_reach_s` of where the warp in use put that video. If that first look keeps
   // the warp in use, a second one aligns the video since the loss alone, `reacquire_again_s`
-  // after it, against all the mocap (a cut in the video: no warp through the loss follows it).
-  // With live mocap, the second look alone [s].
+  // after it, against all the mocap (a cut in the video: no warp through the loss follows it),
+  // and also the newest `reacquire_span_s` of video through the loss (a routine repeated whole
+  // fits each repetition, the more so for another performer, until the video outlasts one), and
+  // takes the one that fits the video since the loss better. With live mocap, the second look
+  // alone [s].
   double reacquire_s = 6;
   double reacquire_before_s = 14;
   double reacquire_reach_s = 30;
   double reacquire_again_s = 20;
+  double reacquire_span_s = 60;
   // A reacquired warp within this (median over the committed frames it covers) of the warp in
   // use confirms it: the warp stands (inter-subject sessions: residuals rise where the other
   // performer's pose differs, the warp right) [s].
@@ -228,7 +236,7 @@ class OnlineAligner {
  private:
   void schedule_acquire();   // an attempt is due at the newest frame: its job, from the state now
   AcquireJob acquire_job(std::int64_t at, std::int64_t first, KeypointSequence video, MocapSequence mocap, bool again,
-                         bool accept_any) const;
+                         bool accept_any, bool first_look = false) const;
   AcquireJob first_acquire_job(bool accept_any) const;  // on everything held now
   bool acquire_now();        // end of input: on whatever there is, at once
   std::vector<AlignmentResult> run_acquisitions_inline();  // every job queued, in order

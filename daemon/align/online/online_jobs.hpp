@@ -53,6 +53,7 @@ struct AcquireJob {
   bool again = false;               // after a loss: replaces the warp of the frames not yet committed
   std::int64_t lost_since = 0;      // again: the first frame the loss was seen in (the warp in use is judged from there)
   bool first_look = false;          // again: the quick look (video through the loss, mocap within reach)
+  int tail_row = 0;                 // > 0, a second look: the video from this row on (since the loss) is also aligned alone
   bool accept_any = false;          // take the result whatever its offset's confidence
   MocapSequence mocap;              // the live mocap as it had arrived, or the reference
   KeypointSequence video;
@@ -63,11 +64,13 @@ struct AcquireJob {
   OfflineAlignOptions align;
   double min_confidence = 0, min_inliers = 0;
   double ambiguous_fit_ratio = 0, ambiguous_apart_s = 0;
+  double newest_fit_ratio = 0;      // a first alignment waits where its newest 5 s fit this much worse than all of it
 };
 struct AcquireSolution {
   std::uint64_t epoch = 0;
   std::int64_t at = 0;
   std::optional<AlignmentRecord> record;  // none: it failed, or is not confident enough yet
+  int first_row = 0;                      // the job's video row of the record's first frame (the tail alone won)
   std::string choice;                     // which starting warps it weighed, and what it chose or why it waits
 };
 
