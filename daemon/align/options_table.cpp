@@ -142,7 +142,7 @@ void bind_online_options(SettingsTable* t, OnlineAlignOptions* o) {
   t->add(a + ".reacquire_before_s", &o->reacquire_before_s, "... on that video and up to this much before the loss", "s");
   t->add(a + ".reacquire_reach_s", &o->reacquire_reach_s, "... in the mocap within this of where the warp in use put that video", "s");
   t->add(a + ".reacquire_again_s", &o->reacquire_again_s, "if that kept the warp: the video since the loss alone, this long, against all the mocap", "s");
-  t->add(a + ".reacquire_span_s", &o->reacquire_span_s, "... and the newest video through the loss, up to this long: the one that fits since the loss better (0: off)", "s");
+  t->add(a + ".reacquire_span_s", &o->reacquire_span_s, "... and, against a reference, the newest video through the loss up to this long: the one that fits since the loss better (0: off)", "s");
   t->add(a + ".reacquire_agree_s", &o->reacquire_agree_s, "a reacquired warp within this of the warp in use confirms it", "s");
   t->add(a + ".reacquire_better", &o->reacquire_better, "... else its fit must be below this share of the warp in use's to replace it");
   t->add(a + ".mocap_keep_s", &o->mocap_keep_s, "live mocap kept in memory", "s");

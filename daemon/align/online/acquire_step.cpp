@@ -138,11 +138,11 @@ AcquireJob OnlineAligner::acquire_job(std::int64_t at, std::int64_t first, Keypo
   if (camera_.camera()) job.start = camera_.camera()->camera.cam_from_world;
   job.known_mocap_time_s = known_mocap_time_s(first, job.video.frame_count());
   job.align = options_.acquire;
-  // A first look after a loss, near the warp in use with the camera known, while windows wait
-  // for the answer: the best screened start only (each finalist is a whole alignment; an hour
-  // at 20 x fell 6 s behind with two). A second look, rarer and against all the mocap, weighs
-  // them as offline (one finalist put a whole repeated routine's 60 s on the wrong repetition).
-  if (again && first_look) job.align.max_finalists = 1;
+  // Again after a loss the camera is known and windows wait for the answer: the best screened
+  // start only (each finalist is a whole alignment; an hour at 20 x fell 6 s behind with two).
+  // A second look against a reference, rarer and on its whole performance, weighs them as
+  // offline (one finalist put a whole repeated routine's 60 s on the wrong repetition).
+  if (again && !spans_loss(first_look)) job.align.max_finalists = 1;
   // The first alignment weighs two places on their final fits (offline_aligner.hpp says why
   // these are not the offline defaults).
   if (!again && options_.acquire_rival_screen_ratio > 0) {
@@ -170,9 +170,11 @@ void OnlineAligner::maybe_reacquire() {
   if (newest_frame() < at || next_step() <= at) return;
   const bool first_look = first_look_due();
   const std::int64_t since = std::max(ledger_.first(), *loss_.lost_since());
-  // The first look: the video since the loss and some before it; the second: the newest span.
-  const std::int64_t from = first_look ? since - static_cast<std::int64_t>(options_.reacquire_before_s * options_.video_rate_hz)
-                                       : std::min(since, at + 1 - static_cast<std::int64_t>(options_.reacquire_span_s * options_.video_rate_hz));
+  // The first look: the video since the loss and some before it; the second: since the loss,
+  // and against a reference the newest span through it too.
+  std::int64_t from = since;
+  if (first_look) from = since - static_cast<std::int64_t>(options_.reacquire_before_s * options_.video_rate_hz);
+  if (spans_loss(first_look)) from = std::min(since, at + 1 - static_cast<std::int64_t>(options_.reacquire_span_s * options_.video_rate_hz));
   const int rows = static_cast<int>(at - std::max(ledger_.first(), from) + 1);
   start_epoch();  // what is in flight belongs to the warp that was lost
   windows_.start_at(at);
@@ -180,7 +182,7 @@ void OnlineAligner::maybe_reacquire() {
   AcquireJob job = acquire_job(at, ledger_.first() + first, rows_of(video_, first, rows),
                                reacquire_mocap(ledger_.first() + first, at, first_look), true, true, first_look);
   job.lost_since = *loss_.lost_since();
-  if (!first_look) job.tail_row = static_cast<int>(since - job.first);
+  if (spans_loss(first_look)) job.tail_row = static_cast<int>(since - job.first);
   acquisitions_.push(std::move(job));
 }
 

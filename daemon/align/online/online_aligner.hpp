@@ -18,7 +18,7 @@
 //   lost      committed residuals far above their level after acquisition: acquire again
 //             `reacquire_s` later on the video through the loss, in the mocap near the warp in
 //             use; if that keeps the warp, `reacquire_again_s` later in all the mocap, on the
-//             video since the loss alone and on the newest `reacquire_span_s` through it.
+//             video since the loss alone and (a reference) on the newest `reacquire_span_s` through it.
 // Deterministic in data time: acquisitions, window and camera steps are data (AcquireJob,
 // WindowJob, CameraJob) that the caller may solve on worker threads and hand back whenever they
 // are done; that changes when results come out, never what they are (unless the caller commits
@@ -156,7 +156,7 @@ struct OnlineAlignOptions {
   // and also the newest `reacquire_span_s` of video through the loss (a routine repeated whole
   // fits each repetition, the more so for another performer, until the video outlasts one), and
   // takes the one that fits the video since the loss better. With live mocap, the second look
-  // alone [s].
+  // alone, on the video since the loss [s].
   double reacquire_s = 6;
   double reacquire_before_s = 14;
   double reacquire_reach_s = 30;
@@ -255,6 +255,10 @@ class OnlineAligner {
   // the lock holds its line and tempo) the second look alone, as a first look's new warps broke
   // the lock again and again over an hour of the routine at 20 x.
   bool first_look_due() const { return mocap_.fixed() && !second_look_; }
+  // A second look against a reference also aligns the newest reacquire_span_s through the loss
+  // (with live mocap, the only look: the lock holds the tempo, and an hour at 20 x fell 10 s
+  // behind with the span's solves).
+  bool spans_loss(bool first_look) const { return !first_look && mocap_.fixed() && options_.reacquire_span_s > 0; }
   // Mocap time [s] of video frames [first, first + count) by the sync box or frame_sync; empty
   // when the timing is not known.
   std::vector<double> known_mocap_time_s(std::int64_t first, int count) const;
