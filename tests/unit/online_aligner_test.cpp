@@ -595,6 +595,17 @@ TEST(OnlineAligner, BadOptionsAreRefused) {
   EXPECT_TRUE(o.check());
   o.lag_frames = 0;
   EXPECT_FALSE(o.check());
+  OnlineAlignOptions newest = o;
+  newest.lag_frames = 60;
+  EXPECT_TRUE(newest.check());
+  newest.newest_fit_ratio = 0.5;
+  const Status refused = newest.check();
+  EXPECT_FALSE(refused);
+  EXPECT_NE(refused.message().find("alignment.newest_fit_ratio"), std::string::npos) << refused.message();
+  OnlineAlignOptions span = newest;
+  span.newest_fit_ratio = 2;
+  span.reacquire_span_s = -1;
+  EXPECT_FALSE(span.check());
 }
 
 }  // namespace
