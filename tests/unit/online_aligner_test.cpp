@@ -465,9 +465,9 @@ TEST(OnlineAligner, MemoryStaysBoundedOnALongStream) {
   }
   EXPECT_GT(committed, 8000u);
   EXPECT_LE(max_mocap, static_cast<std::size_t>((30 + 10) * 100 + 1));
-  // Video rows: a window and a camera refresh's history, or a second look's span after a loss, behind the committed frame.
-  const double keep_s = std::max(oo.window_s + oo.camera_history_s, oo.reacquire_span_s);
-  EXPECT_LE(max_rows, static_cast<std::size_t>(keep_s * 30 + 300 + oo.lag_frames + 1));
+  // Video rows: a window and a camera refresh's history behind the committed frame (live mocap:
+  // no second look's span is kept).
+  EXPECT_LE(max_rows, static_cast<std::size_t>((10 + 10) * 30 + 300 + oo.lag_frames + 1));
 }
 
 // The video jumps back: after frame 1500 it shows what it showed 10 s earlier (an edit, or a

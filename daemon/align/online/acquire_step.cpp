@@ -60,18 +60,25 @@ std::string choice_of(const AlignmentRecord& rec, double min_apart_s) {
 
 // How well a camera and a warp fit a stretch of video: the median over frames of the mean joint
 // distance from detection to projection after the frame's median offset, clamped (step 6's
-// offset, the camera's robust cost) [px].
-double stretch_fit_px(const AcquireJob& job, const CameraCalibration& cam, const std::vector<double>& mocap_time_s, double min_confidence,
-                      double clamp_px) {
+// offset, the camera's robust cost), on the job's detections and clamp [px].
+double stretch_fit_px(const AcquireJob& job, const CameraCalibration& cam, const std::vector<double>& mocap_time_s) {
   std::vector<double> per_frame;
   for (int i = 0; i < job.video.frame_count(); ++i) {
     const double t = mocap_time_s[static_cast<std::size_t>(i)];
     if (!std::isfinite(t)) continue;
     const Projected p = project_at(job.mocap, cam, (t - job.mocap.start_time_s) * job.mocap.rate_hz, job.mocap.frame_count);
-    const FrameFit fit = frame_fit(usable_detections(job.video, i, min_confidence), p, clamp_px);
+    const FrameFit fit = frame_fit(usable_detections(job.video, i, job.align.min_detection_confidence), p, job.align.camera.clamp_px);
     if (fit.joints >= 3) per_frame.push_back(fit.cost_px / fit.joints);
   }
   return per_frame.empty() ? 1e9 : median_of(per_frame);
+}
+
+// A record's warp per row of the job's video, the record starting at row `record_row`, over rows
+// [from, job's end) only (NaN elsewhere) [mocap s].
+std::vector<double> warp_over(const AcquireJob& job, const AlignmentRecord& rec, std::size_t record_row, std::size_t from) {
+  std::vector<double> out(static_cast<std::size_t>(job.video.frame_count()), NAN);
+  for (std::size_t i = std::max(from, record_row); i < out.size(); ++i) out[i] = rec.frames[i - record_row].mocap_time_s;
+  return out;
 }
 
 // Rows [first_row, end) of the job's video aligned alone (the whole of it from row 0).
@@ -87,26 +94,15 @@ Result<AlignmentRecord> align_rows(const AcquireJob& job, int first_row) {
 // A second look's two alignments, each with its own camera, on the video since the loss (the
 // job's rows from tail_row): whether the tail's own fits them better than the whole span's.
 bool tail_fits_better(const AcquireJob& job, const AlignmentRecord& whole, const AlignmentRecord& tail) {
-  const auto rows = static_cast<std::size_t>(job.video.frame_count()), from = static_cast<std::size_t>(job.tail_row);
-  std::vector<double> by_whole(rows, NAN), by_tail(rows, NAN);
-  for (std::size_t i = from; i < rows; ++i) {
-    by_whole[i] = whole.frames[i].mocap_time_s;
-    by_tail[i] = tail.frames[i - from].mocap_time_s;
-  }
-  const double min_confidence = job.align.min_detection_confidence, clamp_px = job.align.camera.clamp_px;
-  return stretch_fit_px(job, tail.camera.camera, by_tail, min_confidence, clamp_px) <
-         stretch_fit_px(job, whole.camera.camera, by_whole, min_confidence, clamp_px);
+  const auto from = static_cast<std::size_t>(job.tail_row);
+  return stretch_fit_px(job, tail.camera.camera, warp_over(job, tail, from, from)) <
+         stretch_fit_px(job, whole.camera.camera, warp_over(job, whole, 0, from));
 }
 
-// An alignment's fit over its newest `rows` rows, and over all [px].
-std::pair<double, double> newest_fit(const AcquireJob& job, const AlignmentRecord& rec, double rows) {
-  std::vector<double> all(rec.frames.size(), NAN), newest(rec.frames.size(), NAN);
-  for (std::size_t i = 0; i < rec.frames.size(); ++i) {
-    all[i] = rec.frames[i].mocap_time_s;
-    if (static_cast<double>(i) >= static_cast<double>(rec.frames.size()) - rows) newest[i] = all[i];
-  }
-  const double min_confidence = job.align.min_detection_confidence, clamp_px = job.align.camera.clamp_px;
-  return {stretch_fit_px(job, rec.camera.camera, newest, min_confidence, clamp_px), stretch_fit_px(job, rec.camera.camera, all, min_confidence, clamp_px)};
+// A record of the whole job's video: its fit over the newest `rows` rows, and over all [px].
+std::pair<double, double> newest_fit(const AcquireJob& job, const AlignmentRecord& rec, int rows) {
+  const auto newest_from = static_cast<std::size_t>(std::max(0, job.video.frame_count() - rows));
+  return {stretch_fit_px(job, rec.camera.camera, warp_over(job, rec, 0, newest_from)), stretch_fit_px(job, rec.camera.camera, warp_over(job, rec, 0, 0))};
 }
 
 }  // namespace
@@ -253,7 +249,7 @@ AcquireSolution OnlineAligner::solve_acquire(const AcquireJob& job) {
   // Its newest seconds fit far worse than the rest: the open end of the warp (where tracking
   // goes on from) stalled or ran ahead, as the video it has is not enough to place them.
   if (!job.accept_any) {
-    const auto [newest_px, all_px] = newest_fit(job, *rec, 5 * job.video_rate_hz);
+    const auto [newest_px, all_px] = newest_fit(job, *rec, static_cast<int>(std::lround(5 * job.video_rate_hz)));
     if (newest_px > job.newest_fit_ratio * all_px) {
       std::snprintf(why, sizeof why, "; waiting for more video: its newest 5 s fit %.1f px against %.1f px over all", newest_px, all_px);
       out.choice += why;
@@ -299,9 +295,7 @@ bool OnlineAligner::keeps_warp(const AcquireJob& job, const AlignmentRecord& rec
   if (!gaps_s.empty() && median_of(gaps_s) <= options_.reacquire_agree_s) return true;  // the same warp
   // Another warp: taken only if it fits the video clearly better (an alignment of 20 s of
   // another performer can itself go wrong: one put the warp 3 s ahead).
-  const double min_confidence = options_.acquire.min_detection_confidence, clamp_px = options_.acquire.camera.clamp_px;
-  return stretch_fit_px(job, rec.camera.camera, found, min_confidence, clamp_px) >
-         options_.reacquire_better * stretch_fit_px(job, camera_.camera()->camera, current, min_confidence, clamp_px);
+  return stretch_fit_px(job, rec.camera.camera, found) > options_.reacquire_better * stretch_fit_px(job, camera_.camera()->camera, current);
 }
 
 bool OnlineAligner::install_acquisition(const AcquireJob& job, AlignmentRecord rec) {

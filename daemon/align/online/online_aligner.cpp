@@ -440,9 +440,10 @@ int OnlineAligner::arrived_mocap(std::int64_t index) const {
 }
 
 void OnlineAligner::trim() {
-  // Keep the rows a window, a camera refresh and a second look after a loss need behind the
-  // committed frame; drop older ones in chunks.
-  const double keep_s = std::max(options_.window_s + options_.camera_history_s, options_.reacquire_span_s);
+  // Keep the rows a window and a camera refresh need behind the committed frame, and against a
+  // reference a second look's span after a loss; drop older ones in chunks.
+  double keep_s = options_.window_s + options_.camera_history_s;
+  if (mocap_.fixed()) keep_s = std::max(keep_s, options_.reacquire_span_s);
   const std::int64_t keep_from = ledger_.committed_until() - static_cast<std::int64_t>(keep_s * options_.video_rate_hz);
   const std::int64_t excess = keep_from - ledger_.first();
   if (excess < 300) return;
