@@ -31,6 +31,7 @@ add_executable(mvalign_unit_tests
   unit/session_test.cpp
   unit/settings_test.cpp
   unit/subframe_shift_test.cpp
+  unit/limb_labels_test.cpp
   unit/linear_warp_lock_test.cpp
   unit/sync_clock_test.cpp
   unit/sync_offsets_test.cpp

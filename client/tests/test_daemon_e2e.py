@@ -158,7 +158,7 @@ def offline_alignment(session, out):
 # take of the same performer, or another performer), and only the video's keypoints stream in.
 # Held: the spatial ratio to `mvalign align` on the same session, the temporal median [ms] and
 # the share of frames within 2 video frames of the offline warp. The issue asks 1.2 x and 95%:
-# intra 1.01 x, 97.9%; inter 1.04 x, 95.9% (the rest in the last 15 s, half of it in the last
+# intra 1.01 x, 97.9%; inter 1.04 x, 95.9% (sessions 19-20: 1.04 x, 98.0%; 1.03 x, 95.4%) (the rest in the last 15 s, half of it in the last
 # 2 s, where the other performer stands still and any moment of the standing pose fits); inter
 # waits for a first alignment that fits, about 60 s of a smaller, faster performer.
 @pytest.mark.parametrize("pairing, spatial_ratio, temporal_ms, within_share", [("intra", 1.2, 40, 0.97), ("inter", 1.2, 60, 0.95)])
@@ -235,6 +235,9 @@ def longest_wrong_s(t, truth_t, rate_hz, tolerance_s=0.5):
 # Session 16: a form done once more in the mocap (the offline method failed there, 36.4 px, until
 # the CTW rounds' second CCA regularisation; live, the window steps' own): 1.17 x / 18 ms against
 # 24 ms / 5.7 s (before: 17.3 px, held here to 1.3 x).
+# Sessions 19-20 (a window's limb labels matched to the mocap, its open end tried on lines):
+# 1.06 x / 0 s, 1.32 x / 6.8 s (1.22 x before: the lines), 0.94 x / 0 s (1.28 x / 4.0 s before),
+# 0.96 x / 3.4 s, 1.14 x / 5.9 s.
 @pytest.mark.parametrize("name, args, rate_hz, spatial_ratio", [
     ("repeated_together", ["--duration", "60", "--repeat", "2"], 30, 1.2),
     ("repeated_other_take", ["--duration", "60", "--repeat", "2", "--pairing", "intra"], 30, 1.35),

@@ -19,6 +19,7 @@ add_library(mvalign_align STATIC
   pipeline/credibility.cpp
   pipeline/frame_joints.cpp
   pipeline/frame_offsets.cpp
+  pipeline/limb_labels.cpp
   pipeline/offline_aligner.cpp
   pipeline/pairing.cpp
   pipeline/start_candidates.cpp

@@ -127,6 +127,9 @@ void bind_online_options(SettingsTable* t, OnlineAlignOptions* o) {
   t->add(a + ".tempo_s", &o->tempo_s, "the window's mocap is sampled at the performer's tempo over this much committed warp", "s");
   t->add(a + ".window_ctw_iterations", &o->window_ctw_iterations, "CCA + DTW alternations per window step (one: the alternation goes on across steps)");
   t->add(a + ".window_alternative_regularisation", &o->window_alternative_regularisation, "> 0: each window step also tries this CCA regularisation, kept where it fits within offline.ctw_alternative_ratio of the other");
+  t->add(a + ".limb_swap_ratio", &o->limb_swap_ratio, "each window's detections take the mirrored left/right labels of an arm or leg where they fit the mocap projected at the predicted warp below this share of the given ones (a detector's swapped legs); 0: off");
+  t->add(a + ".open_end_tempo_ratio", &o->open_end_tempo_ratio, "each window's frames not yet committed are also tried on straight lines from the last committed frame at tempos 1 / this to this x the window's; the best fitting replaces the CTW warp there where it fits better (<= 1: off)");
+  t->add(a + ".open_end_apart_s", &o->open_end_apart_s, "... a line within this of the CTW warp everywhere is not taken", "s");
   t->add(a + ".warp_lock", &o->lock.enabled, "live mocap: once the warp runs straight, frames are committed on its line (offset and clock drift) until the window estimates leave it");
   t->add(a + ".lock_evidence_back_s", &o->lock_evidence_back_s, "a window's estimate this far behind its end is the lock's evidence", "s");
   t->add(a + ".window_smoothing_s", &o->window_smoothing_s, "each window's path is a local line over +- this", "s");

@@ -580,6 +580,38 @@ TEST(OnlineAligner, ASecondLookTakesTheSpanThatOutlastsARepeatedRoutine) {
   EXPECT_LE(look_s, alone_s + 1e-9);
 }
 
+// A detector that labels the legs (or arms) the other way round for 1.5 s now and then, as
+// MediaPipe does on a body seen side-on, with a heavier tail: the window steps' CTW follows the
+// tempo it was sampled at through them and runs off. The windows' limb labels from the mocap and
+// their open end tried on lines (the joints' own fit) keep it; each alone does part of it.
+// Another take against its reference file.
+TEST(OnlineAligner, ADetectorsSwappedLegsDoNotRunTheWarpOff) {
+  sim::SessionOptions so;
+  so.mocap.duration_s = 90;
+  so.pairing = sim::Pairing::kIntraSubject;
+  so.detector.swap_start_probability = 0.01;
+  so.detector.swap_mean_frames = 45;
+  so.detector.heavy_tail_probability = 0.1;
+  OnlineAlignOptions plain;
+  plain.limb_swap_ratio = 0;
+  plain.open_end_tempo_ratio = 0;
+  OnlineAlignOptions labels = plain, lines = plain;
+  labels.limb_swap_ratio = OnlineAlignOptions{}.limb_swap_ratio;
+  lines.open_end_tempo_ratio = OnlineAlignOptions{}.open_end_tempo_ratio;
+  const Errors before = errors(run_online(so, plain, Reference::kFromFile)), after = errors(run_online(so, {}, Reference::kFromFile));
+  const Errors labels_only = errors(run_online(so, labels, Reference::kFromFile)), lines_only = errors(run_online(so, lines, Reference::kFromFile));
+  auto say = [](const char* what, const Errors& e) {
+    std::printf("  %s: %.2f px, temporal median %.1f ms, %.1f%% within 2 frames\n", what, e.spatial_mean_px, e.temporal_median_ms, 100 * e.within_2_frames);
+  };
+  say("neither", before);
+  say("limb labels only", labels_only);
+  say("open end on lines only", lines_only);
+  say("both (the defaults)", after);
+  EXPECT_LT(after.spatial_mean_px, 0.7 * before.spatial_mean_px);
+  EXPECT_GT(after.within_2_frames, 0.9);
+  EXPECT_LT(after.spatial_mean_px, 12.0);
+}
+
 TEST(OnlineAligner, AnInputShorterThanTheAcquisitionIsAlignedAtItsEnd) {
   sim::SessionOptions so;
   so.mocap.duration_s = 12;  // about 9 s of video: less than acquire_s
@@ -606,6 +638,15 @@ TEST(OnlineAligner, BadOptionsAreRefused) {
   span.newest_fit_ratio = 2;
   span.reacquire_span_s = -1;
   EXPECT_FALSE(span.check());
+  for (auto [limb, open_end] : {std::pair{1.0, 2.0}, std::pair{-0.1, 2.0}, std::pair{0.5, 5.0}, std::pair{0.5, -1.0}}) {
+    OnlineAlignOptions window = newest;
+    window.newest_fit_ratio = 2;
+    window.limb_swap_ratio = limb;
+    window.open_end_tempo_ratio = open_end;
+    const Status bad = window.check();
+    EXPECT_FALSE(bad) << limb << " " << open_end;
+    EXPECT_NE(bad.message().find(limb == 0.5 ? "alignment.open_end_tempo_ratio" : "alignment.limb_swap_ratio"), std::string::npos) << bad.message();
+  }
 }
 
 }  // namespace

@@ -52,6 +52,9 @@ Status OnlineAlignOptions::check() const {
   if (!(window_alternative_regularisation >= 0 && window_alternative_regularisation < 1))
     return invalid_argument("alignment.window_alternative_regularisation must be in [0, 1)");
   if (step_frames < 1) return invalid_argument("alignment.step_frames must be >= 1");
+  if (!(limb_swap_ratio >= 0 && limb_swap_ratio < 1)) return invalid_argument("alignment.limb_swap_ratio must be in [0, 1)");
+  if (!(open_end_tempo_ratio >= 0 && open_end_tempo_ratio <= 4 && open_end_apart_s >= 0))
+    return invalid_argument("alignment.open_end_tempo_ratio must be in [0, 4] and alignment.open_end_apart_s >= 0");
   if (!(refine_s >= 0)) return invalid_argument("alignment.refine_s must be >= 0");
   if (!(tempo_s > 0 && reacquire_agree_s >= 0 && reacquire_better > 0 && reacquire_better <= 1))
     return invalid_argument("alignment.tempo_s must be > 0, alignment.reacquire_agree_s >= 0, alignment.reacquire_better in (0, 1]");

@@ -121,6 +121,21 @@ struct OnlineAlignOptions {
   // of the residuals and a reacquisition instead of 2 rises and the warp lock, and ended 9.2 s
   // behind instead of 1.0 s.
   double window_alternative_regularisation = 0.6;
+  // Each window's detections have the left/right labels of each arm and leg that fit the mocap
+  // projected at the predicted warp (limb_labels.hpp): the mirrored labels are taken where they
+  // fit below this share of the given ones (0: off).
+  double limb_swap_ratio = 0.5;
+  // Each window's frames not yet committed are also tried on straight lines from the last
+  // committed frame at tempos [1 / this, this] x the window's, and the line that fits them best
+  // (the joints after the frame's offset, clamped) replaces the CTW warp there where it fits them
+  // better and departs from it by open_end_apart_s somewhere (window_step.cpp: where a detector's
+  // errors hide the moment from CTW's canonical space) (<= 1: off). The rendered 5-minute session
+  // with MediaPipe's keypoints: 38.6 px, 68% of frames over 0.5 s off without; 13.5 px, 12% with.
+  // open_end_apart_s: where CTW is right a line near it may fit as well and times coarser: with
+  // 0.1 s another performer's 90 s had 91.0% of frames within 2 of the offline warp, with every
+  // line 91.8%, with 0.2 s 95.4% (96.3% without lines).
+  double open_end_tempo_ratio = 2;
+  double open_end_apart_s = 0.2;
   // Live mocap of the performance in the video: once the window steps' estimates lie on a line
   // (linear_warp_lock.hpp), frames are committed on it. Not with a reference performance or a
   // sync box (its line is known).

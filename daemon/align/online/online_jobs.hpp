@@ -25,6 +25,7 @@ struct WindowJob {
   std::vector<std::uint8_t> y_ok;   // per Y row and joint: projected (else Y holds the image centre)
   RowMatrixXd fallback;             // projected mocap at the predicted warp, for undetected joints
   std::vector<double> predicted;    // predicted warp [Y rows]
+  int final_rows = 0;               // rows from 0 whose warp is final (committed)
   bool known = false;               // the prediction is the sync box's or frame_sync's: no CTW, only the cleaning
   KeypointCleanerOptions clean;
   CtwOptions ctw;
@@ -35,6 +36,11 @@ struct WindowJob {
   // refine_shift_frames [video frames], joints with confidence >= min_detection_confidence, clamp [px].
   int refine_rows = 0;
   double refine_shift_frames = 1.5, min_detection_confidence = 0.3, clamp_px = 100;
+  // > 0: the rows' left/right limb labels matched to `fallback` first (limb_labels.hpp).
+  double limb_swap_ratio = 0;
+  // > 1: the rows not yet committed are also tried on lines (straighten_open_end), taken where
+  // they fit better and depart from the CTW warp by open_end_apart_rows [Y rows] somewhere.
+  double open_end_tempo_ratio = 2, open_end_apart_rows = 6;
 };
 struct WindowSolution {
   std::uint64_t epoch = 0;

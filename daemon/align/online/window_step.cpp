@@ -5,6 +5,7 @@
 #include "align/online/keypoint_rows.hpp"
 #include "align/online/online_aligner.hpp"
 #include "align/pipeline/frame_joints.hpp"
+#include "align/pipeline/limb_labels.hpp"
 #include "align/pipeline/subframe_shift.hpp"
 #include "align/pipeline/warp_tools.hpp"
 
@@ -52,6 +53,9 @@ void set_solve_options(WindowJob* job, const OnlineAlignOptions& o, int band, bo
   job->refine_shift_frames = o.acquire.refine_shift_frames;
   job->min_detection_confidence = o.acquire.min_detection_confidence;
   job->clamp_px = o.acquire.camera.clamp_px;
+  job->limb_swap_ratio = o.limb_swap_ratio;
+  job->open_end_tempo_ratio = o.open_end_tempo_ratio;
+  job->open_end_apart_rows = o.open_end_apart_s * rate;
 }
 
 }  // namespace
@@ -154,6 +158,7 @@ std::optional<WindowJob> OnlineAligner::window_job(std::int64_t end) {
   m = std::min(m, static_cast<int>(std::floor(arrived_rows)) + 1);
   if (m < n / 2 || m < 10) return std::nullopt;
   job.rows = rows_of(video_, a, n);
+  job.final_rows = static_cast<int>(std::clamp<std::int64_t>(committed - anchor, 0, n));
   job.clean = options_.acquire.clean;
   if (job.known) {  // solve_window only cleans and clamps the warp to the mocap's m rows: nothing to project
     job.Y.resize(m, 0);
@@ -209,6 +214,40 @@ double window_fit(const WindowJob& job, const std::vector<double>& rows) {
   return sum;
 }
 
+// The window's rows not yet committed (its open end) on a straight line from the last committed
+// row, at the tempo [1 / open_end_tempo_ratio, open_end_tempo_ratio] x the window's (in steps of
+// 0.05) whose line they fit best (window_frame_cost: the joints themselves, after the frame's
+// offset, clamped), where that fits them better than the CTW warp and departs from it by at least
+// open_end_apart_rows somewhere. CTW compares the frames in canonical space, where a detector's
+// errors (a leg labelled as the other, a second of jitter) flatten the valley, and its step
+// penalty then holds the tempo the window was sampled at: a tempo that once ran wrong went on,
+// 2 x or 0.5 x for seconds (MediaPipe on the rendered 5-minute session); the joints' own fit
+// still tells the right moment there. A line near the CTW warp is no such error, and CTW times
+// finer than a line: kept.
+void straighten_open_end(const WindowJob& job, std::vector<double>* rows) {
+  const int n = static_cast<int>(rows->size()), m = static_cast<int>(job.Y.rows()), first = job.final_rows;
+  if (first < 1 || first > n - 5) return;  // nothing final to start from, or too little to tell
+  auto open_end_cost = [&](auto&& y_of) {
+    double sum = 0;
+    for (int i = first; i < n; ++i) sum += window_frame_cost(job, i, std::clamp(y_of(i), 0.0, m - 1.0));
+    return sum;
+  };
+  const double y0 = job.predicted[static_cast<std::size_t>(first - 1)];  // the last committed row's warp
+  auto line = [&](double tempo, int i) { return y0 + (i - first + 1) * tempo; };
+  double best = open_end_cost([&](int i) { return (*rows)[static_cast<std::size_t>(i)]; }), best_tempo = 0;
+  for (double tempo = 1 / job.open_end_tempo_ratio; tempo <= job.open_end_tempo_ratio + 1e-9; tempo += 0.05) {
+    double apart = 0;
+    for (int i = first; i < n; ++i) apart = std::max(apart, std::abs(line(tempo, i) - (*rows)[static_cast<std::size_t>(i)]));
+    if (apart < job.open_end_apart_rows) continue;
+    if (const double c = open_end_cost([&](int i) { return line(tempo, i); }); c < best) {
+      best = c;
+      best_tempo = tempo;
+    }
+  }
+  if (best_tempo > 0)
+    for (int i = first; i < n; ++i) (*rows)[static_cast<std::size_t>(i)] = line(best_tempo, i);
+}
+
 // The window's CTW warp from `initial`, smoothed [Y row per window row]; empty when it fails.
 std::vector<double> window_warp(const WindowJob& job, const RowMatrixXd& X, const WarpPath& initial, const CtwOptions& options) {
   Result<CtwResult> w = ctw(X, job.Y, options, &initial);
@@ -225,6 +264,12 @@ WindowSolution OnlineAligner::solve_window(const WindowJob& job) {
   out.end = job.end;
   const int n = job.rows.frame_count(), m = static_cast<int>(job.Y.rows());
   if (n == 0 || m == 0) return out;  // a step with nothing to solve
+  if (job.limb_swap_ratio > 0 && !job.known) {  // on the worker: the loop only prepares the job
+    WindowJob matched = job;
+    match_limb_labels(&matched.rows, matched.fallback, {job.min_detection_confidence, job.limb_swap_ratio});
+    matched.limb_swap_ratio = 0;
+    return solve_window(matched);
+  }
   Result<CleanedKeypoints> cleaned = clean_keypoints(job.rows, job.clean);
   if (!cleaned) return out;
   if (job.known) {
@@ -251,6 +296,7 @@ WindowSolution OnlineAligner::solve_window(const WindowJob& job) {
     std::vector<double> other = window_warp(job, X, initial, alternative);
     if (!other.empty() && window_fit(job, other) < job.alternative_ratio * window_fit(job, rows)) rows = std::move(other);
   }
+  if (job.open_end_tempo_ratio > 1) straighten_open_end(job, &rows);
   if (job.refine_rows > 0) {
     double shift = refine_shift(job, rows);
     // At the edge of the range the warp is off by more than a frame or so: that is for the DTW

@@ -17,9 +17,9 @@ double median_first(std::array<double, kJointCount> v, std::size_t n) {
 
 }  // namespace
 
-double offset_fit_cost(const std::array<Eigen::Vector2d, kJointCount>& detected_px,
-                                       const std::array<Eigen::Vector2d, kJointCount>& projected_px,
-                                       const std::array<bool, kJointCount>& usable, double clamp_px) {
+std::optional<Eigen::Vector2d> median_offset(const std::array<Eigen::Vector2d, kJointCount>& detected_px,
+                                             const std::array<Eigen::Vector2d, kJointCount>& projected_px,
+                                             const std::array<bool, kJointCount>& usable) {
   std::array<double, kJointCount> dx{}, dy{};
   std::size_t n = 0;
   for (std::size_t k = 0; k < static_cast<std::size_t>(kJointCount); ++k)
@@ -28,10 +28,18 @@ double offset_fit_cost(const std::array<Eigen::Vector2d, kJointCount>& detected_
       dy[n] = detected_px[k].y() - projected_px[k].y();
       ++n;
     }
-  if (n < 3) return 0.0;
-  const Eigen::Vector2d offset(median_first(dx, n), median_first(dy, n));
+  if (n < 3) return std::nullopt;
+  return Eigen::Vector2d(median_first(dx, n), median_first(dy, n));
+}
+
+double offset_fit_cost(const std::array<Eigen::Vector2d, kJointCount>& detected_px,
+                                       const std::array<Eigen::Vector2d, kJointCount>& projected_px,
+                                       const std::array<bool, kJointCount>& usable, double clamp_px) {
+  const std::optional<Eigen::Vector2d> offset = median_offset(detected_px, projected_px, usable);
+  if (!offset) return 0.0;
   double sum = 0;
-  for (std::size_t i = 0; i < n; ++i) sum += std::min((Eigen::Vector2d(dx[i], dy[i]) - offset).norm(), clamp_px);
+  for (std::size_t k = 0; k < static_cast<std::size_t>(kJointCount); ++k)
+    if (usable[k]) sum += std::min((detected_px[k] - projected_px[k] - *offset).norm(), clamp_px);
   return sum;
 }
 

@@ -6,12 +6,18 @@
 #include <Eigen/Core>
 #include <array>
 #include <functional>
+#include <optional>
 #include <vector>
 
 #include "core/joints.hpp"
 
 namespace mvalign {
 
+// A frame's offset (step 6): the median of its usable joints' detection minus projection [px];
+// none with fewer than 3 usable joints.
+std::optional<Eigen::Vector2d> median_offset(const std::array<Eigen::Vector2d, kJointCount>& detected_px,
+                                             const std::array<Eigen::Vector2d, kJointCount>& projected_px,
+                                             const std::array<bool, kJointCount>& usable);
 // How well one frame fits: each usable joint's detection against its projection after the
 // frame's median offset (step 6), clamped to clamp_px, summed [px]; 0 with fewer than 3 usable
 // joints (no offset to fit).
