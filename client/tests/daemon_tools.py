@@ -82,6 +82,14 @@ class Daemon:
                 _, buf = self.status.recv_multipart()
                 self.statuses.append(mvalign.decode(buf).payload)
 
+    def missing_results(self, frames):
+        """Why fewer than `frames` committed results came: for an assertion's message."""
+        missing = sorted(set(range(frames)) - set(self.by_frame))
+        alive = "running" if self.proc.poll() is None else f"exited with {self.proc.returncode}"
+        status = self.statuses[-1].message if self.statuses else "no status"
+        return (f"{len(self.by_frame)} committed results of {frames} frames (missing {missing[:3]} .. {missing[-3:]}); "
+                f"mvalignd {alive}; its last status: {status}")
+
     def settle(self, timeout=30.0):
         """Pumps until the daemon has digested its input: no new results over half a second and its
         two newest statuses count the same input. (A loaded machine digests a 20 x replay seconds

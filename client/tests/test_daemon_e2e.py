@@ -176,7 +176,7 @@ def test_recorded_apart_against_a_reference_file(pairing, spatial_ratio, tempora
         d.pump(1.0)
         if len(d.by_frame) == frames:
             break
-    assert len(d.by_frame) == frames
+    assert len(d.by_frame) == frames, d.missing_results(frames)
     d.stop()
     spatial, median_ms, t_live = errors(d.by_frame, session / "truth.csv")
     offline, offline_warp = offline_alignment(session, tmp_path / "offline")
@@ -272,7 +272,7 @@ def fool_it(name, args, rate_hz, spatial_ratio, tmp_path, request):
         d.pump(1.0)
         if len(d.by_frame) == frames:
             break
-    assert len(d.by_frame) == frames
+    assert len(d.by_frame) == frames, d.missing_results(frames)
     d.settle()
     message = " ".join(s.message for s in d.statuses if "video on mocap" in s.message)[-400:]
     d.stop()
