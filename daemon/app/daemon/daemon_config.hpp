@@ -26,7 +26,11 @@ struct DaemonConfig {
   std::string status_endpoint = "tcp://127.0.0.1:5702";
   std::string preview_endpoint = "tcp://127.0.0.1:5703";
   std::string control_endpoint = "tcp://127.0.0.1:5700";
-  int send_hwm = 1000;
+  // Results queued per subscriber before it misses some (a PUB drops them without a word). With
+  // a queue of 3,250 a test subscriber on a loaded 2-core machine missed 20 consecutive results
+  // of a 20 x replay that mvalignd had sent (a full queue is where ZeroMQ drops them); 20,000
+  // results (about 730 B each) are 15 MB for a subscriber that stopped reading.
+  int send_hwm = 20000;
   // [camera]
   std::string calibration;          // a calibration file we read (intrinsics, maybe a pose)
   std::string calibration_name;     // camera in a multi-camera file
