@@ -174,11 +174,10 @@ namespace {
 // How well window row i fits at Y row y (fractional: projections between Y rows interpolated
 // linearly), after the frame's offset. On the detector's own measurements, as offline
 // (AlignContext::measured): the cleaner's choices lag fast motion.
-double window_frame_cost(const WindowJob& job, int i, double y) {
+double window_frame_cost(const WindowJob& job, const FrameDetections& d, double y) {
   const int m = static_cast<int>(job.Y.rows());
   const int y0 = std::min(static_cast<int>(y), m - 2);
   const double u = y - y0;
-  const FrameDetections d = usable_detections(job.rows, i, job.min_detection_confidence, nullptr);
   Projected p;
   for (int j = 0; j < kJointCount; ++j) {
     const auto k = static_cast<std::size_t>(j);
@@ -186,6 +185,9 @@ double window_frame_cost(const WindowJob& job, int i, double y) {
     p.ok[k] = job.y_ok[static_cast<std::size_t>(y0) * kJointCount + k] && job.y_ok[static_cast<std::size_t>(y0 + 1) * kJointCount + k];
   }
   return frame_fit(d, p, job.clamp_px).cost_px;
+}
+double window_frame_cost(const WindowJob& job, int i, double y) {
+  return window_frame_cost(job, usable_detections(job.rows, i, job.min_detection_confidence, nullptr), y);
 }
 
 // The sub-frame shift of a window's warp (`rows`: Y row per window row) that fits its last
@@ -227,9 +229,12 @@ double window_fit(const WindowJob& job, const std::vector<double>& rows) {
 void straighten_open_end(const WindowJob& job, std::vector<double>* rows) {
   const int n = static_cast<int>(rows->size()), m = static_cast<int>(job.Y.rows()), first = job.final_rows;
   if (first < 1 || first > n - 5) return;  // nothing final to start from, or too little to tell
+  std::vector<FrameDetections> detections;  // read once: each of the ~30 lines is costed on them
+  for (int i = first; i < n; ++i) detections.push_back(usable_detections(job.rows, i, job.min_detection_confidence, nullptr));
   auto open_end_cost = [&](auto&& y_of) {
     double sum = 0;
-    for (int i = first; i < n; ++i) sum += window_frame_cost(job, i, std::clamp(y_of(i), 0.0, m - 1.0));
+    for (int i = first; i < n; ++i)
+      sum += window_frame_cost(job, detections[static_cast<std::size_t>(i - first)], std::clamp(y_of(i), 0.0, m - 1.0));
     return sum;
   };
   const double y0 = job.predicted[static_cast<std::size_t>(first - 1)];  // the last committed row's warp

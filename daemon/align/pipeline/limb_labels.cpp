@@ -3,6 +3,7 @@
 #include <array>
 #include <utility>
 
+#include "align/pipeline/frame_joints.hpp"
 #include "align/pipeline/subframe_shift.hpp"
 
 namespace mvalign {
@@ -19,14 +20,14 @@ int match_limb_labels(KeypointSequence* keypoints, const Eigen::Matrix<double, E
   int swapped = 0;
   const int rows = std::min(keypoints->frame_count(), static_cast<int>(projected.rows()));
   for (int r = 0; r < rows; ++r) {
-    std::array<Eigen::Vector2d, kJointCount> detected = zero_per_joint<Eigen::Vector2d>(), proj = zero_per_joint<Eigen::Vector2d>();
+    const FrameDetections d = usable_detections(*keypoints, r, o.min_confidence);
+    const std::array<Eigen::Vector2d, kJointCount>& detected = d.px;
+    std::array<Eigen::Vector2d, kJointCount> proj = zero_per_joint<Eigen::Vector2d>();
     std::array<bool, kJointCount> usable{};
     for (int j = 0; j < kJointCount; ++j) {
       const auto k = static_cast<std::size_t>(j);
-      const Keypoint2& kp = keypoints->keypoints[KeypointSequence::at(r, joint_at(j))];
-      detected[k] = Eigen::Vector2d(kp.x_px, kp.y_px);
       proj[k] = projected.row(r).segment<2>(2 * j).transpose();
-      usable[k] = kp.confidence >= o.min_confidence && proj[k].allFinite();
+      usable[k] = d.usable[k] && proj[k].allFinite();
     }
     const std::optional<Eigen::Vector2d> offset = median_offset(detected, proj, usable);
     if (!offset) continue;
