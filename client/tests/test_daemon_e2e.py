@@ -238,8 +238,11 @@ def longest_wrong_s(t, truth_t, rate_hz, tolerance_s=0.5):
 # Sessions 19-20 (a window's limb labels matched to the mocap, its open end tried on lines):
 # 1.06 x / 0 s, 1.32 x / 6.8 s (1.22 x before: the lines), 0.94 x / 0 s (1.28 x / 4.0 s before),
 # 0.96 x / 3.4 s, 1.14 x / 5.9 s.
+# Session 21: seed 2 of the routine done twice together, 3.21 x and 79.5 s wrong until the first
+# alignment's rival at another place ran within 2.5 x of the best screen (was 1.6): 0.99 x / 0.1 s.
 @pytest.mark.parametrize("name, args, rate_hz, spatial_ratio", [
     ("repeated_together", ["--duration", "60", "--repeat", "2"], 30, 1.2),
+    ("repeated_together_seed_2", ["--duration", "60", "--repeat", "2", "--seed", "2"], 30, 1.2),
     ("repeated_other_take", ["--duration", "60", "--repeat", "2", "--pairing", "intra"], 30, 1.35),
     ("tempo_swings", ["--duration", "120", "--pairing", "intra", "--tempo-variation", "0.5", "--fps", "25"], 25, 1.45),
     ("form_twice_in_the_video", ["--duration", "90", "--pairing", "intra", "--mistake", "repeat", "--mistake-by", "video"], 30, 1.2),

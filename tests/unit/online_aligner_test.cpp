@@ -49,6 +49,19 @@ Result<Message> decoded(const recording::RecordedMessage& m) {
 
 enum class Reference { kNone, kInMemory, kFromFile };  // kFromFile: as mvalignd reads it (the session's mocap.c3d: joints from markers)
 
+// The session's mocap as mvalignd reads it from its mocap.c3d.
+std::optional<MocapSequence> mocap_from_file(const sim::Session& session) {
+  const auto dir = std::filesystem::temp_directory_path() / ("mvalign_online_reference_" + std::to_string(::getpid()));
+  sim::SessionFileOptions files;
+  files.openpose = files.recording = false;
+  EXPECT_TRUE(sim::write_session_files(session, dir, files));
+  Result<MocapSequence> m = load_mocap(dir / "mocap.c3d");
+  EXPECT_TRUE(m) << m.status().message();
+  std::filesystem::remove_all(dir);
+  if (!m) return std::nullopt;
+  return std::move(*m);
+}
+
 // Feeds a session's mocap and keypoint messages in log-time order, as the daemon would.
 // With a reference, the mocap is a recorded performance given whole (another take or performer).
 // `mocap_delay_s`: the live mocap reaches the aligner this much after the video of its moment.
@@ -60,16 +73,8 @@ OnlineRun run_online(const sim::SessionOptions& so, OnlineAlignOptions oo, Refer
   oo.external_steps = workers.has_value();
   OnlineAligner online(oo);
   if (reference == Reference::kInMemory) online.set_reference(run.session.mocap.mocap);
-  if (reference == Reference::kFromFile) {
-    const auto dir = std::filesystem::temp_directory_path() / ("mvalign_online_reference_" + std::to_string(::getpid()));
-    sim::SessionFileOptions files;
-    files.openpose = files.recording = false;
-    EXPECT_TRUE(sim::write_session_files(run.session, dir, files));
-    Result<MocapSequence> m = load_mocap(dir / "mocap.c3d");
-    EXPECT_TRUE(m) << m.status().message();
-    if (m) online.set_reference(std::move(*m));
-    std::filesystem::remove_all(dir);
-  }
+  if (reference == Reference::kFromFile)
+    if (std::optional<MocapSequence> m = mocap_from_file(run.session)) online.set_reference(std::move(*m));
   std::optional<WindowJob> window;
   std::optional<CameraJob> camera;
   std::optional<AcquireJob> acquisition;
@@ -578,6 +583,30 @@ TEST(OnlineAligner, ASecondLookTakesTheSpanThatOutlastsARepeatedRoutine) {
               look.first_row == 0 ? "the 60 s span" : "the 20 s alone", look_s, look.choice.c_str());
   EXPECT_LT(look_s, 0.1);
   EXPECT_LE(look_s, alone_s + 1e-9);
+}
+
+// The routine done twice, recorded together (seed 2), against its reference file: the first 20 s
+// of video have their right repetition's start in a head-height peak 2.3 s off, which screens
+// 2.2 x behind a coarse CTW warp at the other repetition. The first alignment runs the best start
+// at another place within acquire_rival_screen_ratio of the best screen, and the final fits tell
+// the two apart.
+TEST(OnlineAligner, AFirstAlignmentRunsARivalPlaceThatScreenedWorse) {
+  sim::SessionOptions so;
+  so.mocap.duration_s = 60;
+  so.mocap.repetitions = 2;
+  so.seed = so.mocap.seed = 2;  // as mvalign-sim synth --seed 2
+  OnlineAlignOptions narrow;
+  narrow.acquire_rival_screen_ratio = 1.6;
+  const OnlineRun before = run_online(so, narrow, Reference::kFromFile), after = run_online(so, {}, Reference::kFromFile);
+  const Errors e_before = errors(before), e_after = errors(after);
+  auto say = [](double ratio, const Errors& e, const OnlineRun& r) {
+    std::printf("  rival within %.1f x: %.2f px, temporal median %.1f ms; %s\n", ratio, e.spatial_mean_px, e.temporal_median_ms,
+                r.choices.empty() ? "" : r.choices.back().c_str());
+  };
+  say(narrow.acquire_rival_screen_ratio, e_before, before);
+  say(OnlineAlignOptions{}.acquire_rival_screen_ratio, e_after, after);
+  EXPECT_LT(e_after.temporal_median_ms, 10);
+  EXPECT_LE(e_after.spatial_mean_px, e_before.spatial_mean_px);
 }
 
 // A detector that labels the legs (or arms) the other way round for 1.5 s now and then, as

@@ -89,8 +89,12 @@ struct OnlineAlignOptions {
   double newest_fit_ratio = 2;
   // The first alignment's finalists: the best start at another place within this ratio of the
   // best screen (offline.rival_screen_ratio), and the best head-height peak at rate 1 too
-  // (offline.best_peak_at_rate_1), so that two places are weighed on their final fits.
-  double acquire_rival_screen_ratio = 1.6;
+  // (offline.best_peak_at_rate_1), so that two places are weighed on their final fits. The
+  // screen is a short camera search on the start as it is: 20 s of a routine done twice put the
+  // right repetition 1.4 x behind the other (hence 1.6), and recorded together (seed 2) its
+  // head-height peak 2.3 s off and 2.2 x behind a coarse CTW warp at the other (hence 2.5: run
+  // from there, the right one fits 14.9 px against 30.8 and was taken; 1.6: 3.21 x offline).
+  double acquire_rival_screen_ratio = 2.5;
   double acquire_retry_s = 5;       // how often to try again meanwhile [s of video]
   int lag_frames = 60;              // results trail the newest video frame [video frames]
   // Video that reaches us ahead of its live mocap (the mocap arrives later): a frame's result
