@@ -160,9 +160,15 @@ def offline_alignment(session, out):
 # the share of frames within 2 video frames of the offline warp. The issue asks 1.2 x and 95%:
 # intra 1.01 x, 97.9%; inter 1.04 x, 95.9% (sessions 19-20: 1.04 x, 98.0%; 1.03 x, 95.4%) (the rest in the last 15 s, half of it in the last
 # 2 s, where the other performer stands still and any moment of the standing pose fits); inter
-# waits for a first alignment that fits, about 60 s of a smaller, faster performer.
-@pytest.mark.parametrize("pairing, spatial_ratio, temporal_ms, within_share", [("intra", 1.2, 40, 0.97), ("inter", 1.2, 60, 0.95)])
-def test_recorded_apart_against_a_reference_file(pairing, spatial_ratio, temporal_ms, within_share, tmp_path, request):
+# waits for a first alignment that fits, about 60 s of a smaller, faster performer. Also held:
+# the share within 2 video frames of the true warp. Session 21 (the first alignment's rival at
+# another place run within 2.5 x of the best screen, was 1.6): intra 10.24 -> 9.85 px, within 2
+# frames of the truth 97.9 -> 98.4%, but of the offline warp 98.0 -> 96.1% (offline is 95.4%
+# within 2 frames of the truth; inter live 88.0%, offline 86.8%): closer to the truth, further
+# from offline.
+@pytest.mark.parametrize("pairing, spatial_ratio, temporal_ms, within_share, truth_share",
+                         [("intra", 1.2, 40, 0.95, 0.97), ("inter", 1.2, 60, 0.95, 0.85)])
+def test_recorded_apart_against_a_reference_file(pairing, spatial_ratio, temporal_ms, within_share, truth_share, tmp_path, request):
     session = synth(tmp_path / pairing, "--duration", "90", "--pairing", pairing)
     d = Daemon(tmp_path, session / "camera.yml", f"alignment.reference={session / 'mocap.c3d'}")
     request.addfinalizer(lambda: d.__exit__())
@@ -180,12 +186,17 @@ def test_recorded_apart_against_a_reference_file(pairing, spatial_ratio, tempora
     d.stop()
     spatial, median_ms, t_live = errors(d.by_frame, session / "truth.csv")
     offline, offline_warp = offline_alignment(session, tmp_path / "offline")
-    within = np.mean(np.abs(t_live - offline_warp[np.array(sorted(d.by_frame))]) <= 2 / 30)
+    indices = np.array(sorted(d.by_frame))
+    truth_t = np.genfromtxt(session / "truth.csv", delimiter=",", skip_header=1)[indices, 1]
+    within = np.mean(np.abs(t_live - offline_warp[indices]) <= 2 / 30)
+    within_truth, offline_truth = np.mean(np.abs(t_live - truth_t) <= 2 / 30), np.mean(np.abs(offline_warp[indices] - truth_t) <= 2 / 30)
     print(f"live {pairing}: spatial mean {spatial:.2f} px (offline {offline:.2f}, {spatial / offline:.2f} x), "
-          f"temporal median {median_ms:.1f} ms, warp within 2 frames of the offline one {within:.3f}")
+          f"temporal median {median_ms:.1f} ms, warp within 2 frames of the offline one {within:.3f}, of the true one {within_truth:.3f} "
+          f"(offline {offline_truth:.3f})")
     assert spatial <= spatial_ratio * offline
     assert median_ms <= temporal_ms
     assert within >= within_share
+    assert within_truth >= truth_share
 
 
 def test_config_errors_name_the_key(tmp_path):
