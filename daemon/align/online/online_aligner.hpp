@@ -93,7 +93,8 @@ struct OnlineAlignOptions {
   // screen is a short camera search on the start as it is: 20 s of a routine done twice put the
   // right repetition 1.4 x behind the other (hence 1.6), and recorded together (seed 2) its
   // head-height peak 2.3 s off and 2.2 x behind a coarse CTW warp at the other (hence 2.5: run
-  // from there, the right one fits 14.9 px against 30.8 and was taken; 1.6: 3.21 x offline).
+  // from there, the right one fits 12.6 px against 19.0 on 20 s of video; 1.6: 3.21 x offline).
+  // Measured on the fooling sessions and the 90 s intra / inter sessions, not on other styles.
   double acquire_rival_screen_ratio = 2.5;
   double acquire_retry_s = 5;       // how often to try again meanwhile [s of video]
   int lag_frames = 60;              // results trail the newest video frame [video frames]
